@@ -1,0 +1,200 @@
+//! The τ-map of a scene (Fig. 9, 15): a grid precomputed over the operational
+//! limits for fast lookups in the closed-loop simulation.
+//!
+//! Interpolating τ itself cannot be accurate near a surface: close to the
+//! non-flyable band τ'' reaches ~6000 m⁻², so a 1e-3 bilinear error would
+//! need 1 mm cells. The map therefore stores, per grid node, *which surface*
+//! is nearest on each side (ids into [`SceneTau`]'s floor and ceiling lists).
+//! A lookup reads the four corners of its cell: where they agree, that one
+//! surface is evaluated in closed form (distance and disk coverage, O(1));
+//! where they disagree — a cell in which the nearest surface changes — the
+//! lookup falls back to the exact scan. The result equals the exact
+//! evaluation except for features smaller than a cell.
+
+use super::{SceneTau, Surface, TauField, TauSample};
+use crate::geometry::P2;
+
+const NONE: u32 = u32::MAX;
+
+/// Precomputed nearest-surface grid over a box, with exact fallback.
+#[derive(Clone, Debug)]
+pub struct TauMap {
+    exact: SceneTau,
+    origin: P2,
+    h: f64,
+    inv_h: f64,
+    nx: usize,
+    nz: usize,
+    /// `[below_id, above_id]` per node, row-major in x.
+    ids: Vec<[u32; 2]>,
+}
+
+impl TauMap {
+    /// Builds the map of `exact` over `[x0, x1] × [z0, z1]` with cell size `h` \[m\].
+    pub fn new(exact: SceneTau, x: [f64; 2], z: [f64; 2], h: f64) -> Self {
+        let nx = (((x[1] - x[0]) / h).ceil() as usize).max(1) + 1;
+        let nz = (((z[1] - z[0]) / h).ceil() as usize).max(1) + 1;
+        let mut ids = Vec::with_capacity(nx * nz);
+        for j in 0..nz {
+            for i in 0..nx {
+                let p = [x[0] + i as f64 * h, z[0] + j as f64 * h];
+                let b = exact.nearest(true, p).map_or(NONE, |s| s.id);
+                let a = exact.nearest(false, p).map_or(NONE, |s| s.id);
+                ids.push([b, a]);
+            }
+        }
+        Self {
+            exact,
+            origin: [x[0], z[0]],
+            h,
+            inv_h: 1.0 / h,
+            nx,
+            nz,
+            ids,
+        }
+    }
+
+    /// The exact evaluator behind the map.
+    pub fn exact(&self) -> &SceneTau {
+        &self.exact
+    }
+
+    /// Grid node coordinates `(xs, zs)` \[m\].
+    pub fn nodes(&self) -> (Vec<f64>, Vec<f64>) {
+        let xs = (0..self.nx)
+            .map(|i| self.origin[0] + i as f64 * self.h)
+            .collect();
+        let zs = (0..self.nz)
+            .map(|j| self.origin[1] + j as f64 * self.h)
+            .collect();
+        (xs, zs)
+    }
+
+    /// Cell size \[m\].
+    pub fn resolution(&self) -> f64 {
+        self.h
+    }
+
+    #[inline]
+    fn side(&self, below: bool, k: usize, corner: [usize; 4], p: P2) -> Option<Surface> {
+        let id = self.ids[corner[0]][k];
+        if corner[1..].iter().all(|&c| self.ids[c][k] == id) {
+            if id == NONE {
+                return None;
+            }
+            if let Some(s) = self.exact.surface_at(below, id, p) {
+                return Some(s);
+            }
+        }
+        self.exact.nearest(below, p)
+    }
+
+    /// τ sample at a rotor centre (same fields as [`SceneTau::sample`]).
+    #[inline]
+    pub fn sample(&self, p: P2) -> TauSample {
+        let fx = (p[0] - self.origin[0]) * self.inv_h;
+        let fz = (p[1] - self.origin[1]) * self.inv_h;
+        // Outside the grid (or NaN): exact evaluation.
+        if !(fx >= 0.0 && fz >= 0.0) {
+            return self.exact.sample(p);
+        }
+        let (i, j) = (fx as usize, fz as usize);
+        if i + 1 >= self.nx || j + 1 >= self.nz {
+            return self.exact.sample(p);
+        }
+        let c0 = j * self.nx + i;
+        let corner = [c0, c0 + 1, c0 + self.nx, c0 + self.nx + 1];
+        let m = &self.exact.model;
+        let below = if m.ground {
+            self.side(true, 0, corner, p)
+        } else {
+            None
+        };
+        let above = if m.ceiling {
+            self.side(false, 1, corner, p)
+        } else {
+            None
+        };
+        m.combine(below, above)
+    }
+}
+
+impl TauField for TauMap {
+    #[inline]
+    fn tau(&self, p: P2) -> f64 {
+        self.sample(p).tau
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::AeroConfig;
+    use crate::scene::{Limits, Obstacle, Scene};
+
+    #[test]
+    fn map_agrees_with_exact_evaluation() {
+        // Deck, pillar, ground and a sloped roof: steps, edges and slopes.
+        let scene = Scene::new(
+            Limits {
+                x: [-8.0, 8.0],
+                z: [0.0, 10.0],
+            },
+            vec![
+                Obstacle {
+                    name: "deck".into(),
+                    polygon: vec![[-6.0, 6.0], [2.0, 6.0], [2.0, 7.0], [-6.0, 7.0]],
+                },
+                Obstacle {
+                    name: "pillar".into(),
+                    polygon: vec![[-1.0, 0.0], [0.0, 0.0], [0.0, 6.0], [-1.0, 6.0]],
+                },
+                Obstacle {
+                    name: "ground".into(),
+                    polygon: vec![[-8.0, -1.0], [8.0, -1.0], [8.0, 0.0], [-8.0, 0.0]],
+                },
+                Obstacle {
+                    name: "roof".into(),
+                    polygon: vec![[3.0, 8.0], [6.0, 9.0], [3.0, 9.5]],
+                },
+            ],
+            0.2,
+        )
+        .unwrap();
+        let cfg = AeroConfig::default();
+        let exact = SceneTau::new(&scene, &cfg, 0.19);
+        let map = TauMap::new(exact.clone(), [-8.0, 8.0], [0.0, 10.0], 0.05);
+        let mut seed = 3u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64)
+        };
+        let mut checked = 0;
+        let mut worst: f64 = 0.0;
+        for _ in 0..200_000 {
+            let p = [-8.0 + 16.0 * next(), 10.0 * next()];
+            let e = exact.sample(p);
+            if e.non_flyable {
+                continue;
+            }
+            let m = map.sample(p);
+            assert!(!m.non_flyable);
+            worst = worst.max((e.tau - m.tau).abs());
+            checked += 1;
+        }
+        assert!(checked > 150_000);
+        assert!(worst < 1e-3, "worst map error {worst}");
+        // Points near the surfaces, where τ varies fastest.
+        for i in 0..4000 {
+            let x = -7.0 + 14.0 * (i as f64) / 4000.0;
+            for z in [5.6, 5.75, 5.9, 7.1, 7.3, 0.1, 0.3] {
+                let e = exact.sample([x, z]);
+                if !e.non_flyable {
+                    assert!((e.tau - map.sample([x, z]).tau).abs() < 1e-3);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,407 @@
+//! Aerodynamic effects near surfaces (section 3) and the aerodynamic block of
+//! the closed loop (eq. 10-12, Fig. 13b).
+//!
+//! * [`models`]: the single-rotor τ models, ground (eq. 8) and ceiling (eq. 9).
+//! * [`SceneTau`]: τ for a rotor anywhere in a scene (exact evaluation).
+//! * [`map::TauMap`]: the precomputed τ-map over a scene (Fig. 9, 15).
+//! * [`block`]: commanded `(F3, T2)` → per-rotor thrust × τ → `(F3, T2)` (eq. 10, 12).
+//!
+//! ## How a rotor sees a scene (our choices, see the model notes)
+//! * A rotor is a disk of radius `R` whose projection on the x axis is
+//!   `[x - R, x + R]`, with `(x, z)` its centre (eq. 11). Tilt is neglected
+//!   for the projection (it shortens it by `cos q5 ≥ 0.9`).
+//! * **Below**: among the up-facing obstacle edges overlapping that span and
+//!   lying (at least partly) below the centre, the *nearest* one sets the
+//!   ground effect, at the vertical distance `d` from the centre to its
+//!   highest point over the overlap. **Above**: the same with down-facing
+//!   edges and the ceiling effect. Vertical walls have no effect (section 3).
+//! * **Partial overlap** (a rotor only partly under an edge): the effect is
+//!   weighted by the covered fraction `f` of the rotor disk's area,
+//!   `τ_side = 1 + f (τ_model(d) - 1)`, which goes continuously to 1 as the
+//!   rotor leaves the edge.
+//! * **Both surfaces near**: `τ = τ_below · τ_above` (independent thrust ratios).
+//! * **Non-flyable band**: a side with `f > 0` whose full-coverage model value
+//!   exceeds `tau_max` (or is singular, eq. 8 at `d ≤ R/4`, eq. 9 at
+//!   `d ≤ R/√k1 - k2`). There τ is reported as non-flyable and saturates at
+//!   `1 + f (tau_max - 1)`; the footprint's safety margin makes it a collision
+//!   long before in any sensible scenario.
+
+pub mod block;
+pub mod map;
+pub mod models;
+
+use crate::geometry::P2;
+use crate::params::AeroConfig;
+use crate::scene::{FacingEdge, Scene};
+pub use models::{tau_ceiling, tau_ground};
+
+/// The aerodynamic parameters one rotor needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AeroModel {
+    /// Rotor radius `R` \[m\].
+    pub r: f64,
+    /// Ceiling fit `k1`.
+    pub k1: f64,
+    /// Ceiling fit `k2` \[m\].
+    pub k2_m: f64,
+    /// Non-flyable threshold on the full-coverage τ.
+    pub tau_max: f64,
+    /// Ground effect on.
+    pub ground: bool,
+    /// Ceiling effect on.
+    pub ceiling: bool,
+}
+
+impl AeroModel {
+    /// The model of a configuration and rotor radius.
+    pub fn new(cfg: &AeroConfig, r: f64) -> Self {
+        Self {
+            r,
+            k1: cfg.k1,
+            k2_m: cfg.k2_m(),
+            tau_max: cfg.tau_max,
+            ground: cfg.ground,
+            ceiling: cfg.ceiling,
+        }
+    }
+
+    /// `(τ_side, non_flyable)` of a surface at distance `d` covering fraction `f`.
+    #[inline]
+    fn side(&self, ground: bool, d: f64, f: f64) -> (f64, bool) {
+        if f <= 0.0 {
+            return (1.0, false);
+        }
+        let full = if ground {
+            models::tau_ground(d, self.r)
+        } else {
+            models::tau_ceiling(d, self.r, self.k1, self.k2_m)
+        };
+        if full > self.tau_max {
+            (1.0 + f * (self.tau_max - 1.0), true)
+        } else {
+            (1.0 + f * (full - 1.0), false)
+        }
+    }
+
+    /// Combines the two sides into a sample.
+    #[inline]
+    pub fn combine(&self, below: Option<Surface>, above: Option<Surface>) -> TauSample {
+        let (tb, nb) = match below {
+            Some(s) if self.ground => self.side(true, s.d, s.f),
+            _ => (1.0, false),
+        };
+        let (ta, na) = match above {
+            Some(s) if self.ceiling => self.side(false, s.d, s.f),
+            _ => (1.0, false),
+        };
+        TauSample {
+            tau: tb * ta,
+            tau_below: tb,
+            tau_above: ta,
+            non_flyable: nb || na,
+            below,
+            above,
+        }
+    }
+}
+
+/// The surface that sets one side's effect on a rotor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    /// Vertical distance from the rotor centre \[m\] (≤ 0: touching).
+    pub d: f64,
+    /// Covered fraction of the rotor disk, in `[0, 1]`.
+    pub f: f64,
+    /// Index of the surface in the scene's floor or ceiling list.
+    pub id: u32,
+}
+
+/// τ at one rotor position, with what produced it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TauSample {
+    /// Thrust ratio `τ = F_IAE / F_OAE` (eq. 7).
+    pub tau: f64,
+    /// Ground-effect factor.
+    pub tau_below: f64,
+    /// Ceiling-effect factor.
+    pub tau_above: f64,
+    /// In the non-flyable band (τ saturated there).
+    pub non_flyable: bool,
+    /// Nearest surface below.
+    pub below: Option<Surface>,
+    /// Nearest surface above.
+    pub above: Option<Surface>,
+}
+
+/// A τ field over the plane: what the aerodynamic block reads (eq. 12).
+pub trait TauField: Sync {
+    /// τ at a rotor centre `(x, z)`.
+    fn tau(&self, p: P2) -> f64;
+}
+
+/// No aerodynamic effects (τ ≡ 1): the world of MP-ARM-DA.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoAero;
+
+impl TauField for NoAero {
+    #[inline]
+    fn tau(&self, _p: P2) -> f64 {
+        1.0
+    }
+}
+
+/// A uniform τ everywhere (test fixture for disturbance rejection).
+#[derive(Clone, Copy, Debug)]
+pub struct UniformTau(pub f64);
+
+impl TauField for UniformTau {
+    #[inline]
+    fn tau(&self, _p: P2) -> f64 {
+        self.0
+    }
+}
+
+/// Exact τ of a scene: every up/down-facing edge is examined.
+#[derive(Clone, Debug)]
+pub struct SceneTau {
+    /// The per-rotor model.
+    pub model: AeroModel,
+    floors: Vec<FacingEdge>,
+    ceilings: Vec<FacingEdge>,
+}
+
+/// Merges collinear horizontal edges at the same height that touch or
+/// overlap, so that one flat surface is one span.
+fn merge_flat(edges: Vec<FacingEdge>) -> Vec<FacingEdge> {
+    let (mut flat, sloped): (Vec<_>, Vec<_>) = edges.into_iter().partition(|e| e.a[1] == e.b[1]);
+    flat.sort_by(|p, q| {
+        (p.a[1], p.a[0])
+            .partial_cmp(&(q.a[1], q.a[0]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut out: Vec<FacingEdge> = Vec::with_capacity(flat.len() + sloped.len());
+    for e in flat {
+        if let Some(last) = out.last_mut() {
+            if last.a[1] == e.a[1] && e.a[0] <= last.b[0] {
+                last.b[0] = last.b[0].max(e.b[0]);
+                continue;
+            }
+        }
+        out.push(e);
+    }
+    out.extend(sloped);
+    out
+}
+
+impl SceneTau {
+    /// τ model of `scene` with configuration `cfg` and rotor radius `r`.
+    pub fn new(scene: &Scene, cfg: &AeroConfig, r: f64) -> Self {
+        Self {
+            model: AeroModel::new(cfg, r),
+            floors: merge_flat(scene.floors().to_vec()),
+            ceilings: merge_flat(scene.ceilings().to_vec()),
+        }
+    }
+
+    /// Up-facing surfaces (after merging).
+    pub fn floors(&self) -> &[FacingEdge] {
+        &self.floors
+    }
+
+    /// Down-facing surfaces (after merging).
+    pub fn ceilings(&self) -> &[FacingEdge] {
+        &self.ceilings
+    }
+
+    /// Evaluates one surface for a rotor at `p`: `(d, f)` or `None` if it is
+    /// not on the requested side or does not overlap the rotor.
+    #[inline]
+    pub(crate) fn surface_at(&self, below: bool, id: u32, p: P2) -> Option<Surface> {
+        let e = if below {
+            &self.floors[id as usize]
+        } else {
+            &self.ceilings[id as usize]
+        };
+        let r = self.model.r;
+        let lo = e.a[0].max(p[0] - r);
+        let hi = e.b[0].min(p[0] + r);
+        if lo >= hi {
+            return None;
+        }
+        let h1 = e.height_at(lo);
+        let h2 = e.height_at(hi);
+        let d = if below {
+            if h1.min(h2) >= p[1] {
+                return None;
+            }
+            p[1] - h1.max(h2)
+        } else {
+            if h1.max(h2) <= p[1] {
+                return None;
+            }
+            h1.min(h2) - p[1]
+        };
+        Some(Surface {
+            d,
+            f: models::coverage(p[0], r, lo, hi),
+            id,
+        })
+    }
+
+    /// Nearest surface on one side of a rotor at `p`.
+    pub fn nearest(&self, below: bool, p: P2) -> Option<Surface> {
+        let n = if below {
+            self.floors.len()
+        } else {
+            self.ceilings.len()
+        };
+        let mut best: Option<Surface> = None;
+        for id in 0..n as u32 {
+            if let Some(s) = self.surface_at(below, id, p) {
+                if best.is_none_or(|b| s.d < b.d) {
+                    best = Some(s);
+                }
+            }
+        }
+        best
+    }
+
+    /// Full exact sample at a rotor centre.
+    pub fn sample(&self, p: P2) -> TauSample {
+        let below = if self.model.ground {
+            self.nearest(true, p)
+        } else {
+            None
+        };
+        let above = if self.model.ceiling {
+            self.nearest(false, p)
+        } else {
+            None
+        };
+        self.model.combine(below, above)
+    }
+}
+
+impl TauField for SceneTau {
+    fn tau(&self, p: P2) -> f64 {
+        self.sample(p).tau
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Limits, Obstacle};
+
+    fn bridge_like() -> Scene {
+        Scene::new(
+            Limits {
+                x: [-10.0, 10.0],
+                z: [0.0, 10.0],
+            },
+            vec![
+                Obstacle {
+                    name: "deck".into(),
+                    polygon: vec![[-5.0, 6.0], [5.0, 6.0], [5.0, 7.0], [-5.0, 7.0]],
+                },
+                Obstacle {
+                    name: "ground".into(),
+                    polygon: vec![[-10.0, -1.0], [10.0, -1.0], [10.0, 0.0], [-10.0, 0.0]],
+                },
+            ],
+            0.2,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn full_coverage_reduces_to_the_single_rotor_models() {
+        let s = bridge_like();
+        let cfg = AeroConfig::default();
+        let t = SceneTau::new(&s, &cfg, 0.19);
+        // Under the deck centre, 0.3 m below it; ground 5.7 m below.
+        let smp = t.sample([0.0, 5.7]);
+        let ce = tau_ceiling(0.3, 0.19, cfg.k1, cfg.k2_m());
+        let ge = tau_ground(5.7, 0.19);
+        assert!((smp.tau_above - ce).abs() < 1e-12);
+        assert!((smp.tau_below - ge).abs() < 1e-12);
+        assert!((smp.tau - ce * ge).abs() < 1e-12);
+        assert!(!smp.non_flyable);
+        // Above the deck: ground effect of the deck top, nothing above.
+        let smp = t.sample([1.0, 7.19]);
+        assert!((smp.tau - tau_ground(0.19, 0.19)).abs() < 1e-12);
+        assert!(smp.above.is_none());
+    }
+
+    #[test]
+    fn partial_overlap_is_continuous_and_weighted() {
+        let s = bridge_like();
+        let cfg = AeroConfig::default();
+        let t = SceneTau::new(&s, &cfg, 0.19);
+        let ce = tau_ceiling(0.3, 0.19, cfg.k1, cfg.k2_m());
+        // Rotor centred on the deck edge: half covered.
+        let smp = t.sample([5.0, 5.7]);
+        assert!((smp.above.unwrap().f - 0.5).abs() < 1e-12);
+        assert!((smp.tau_above - (1.0 + 0.5 * (ce - 1.0))).abs() < 1e-12);
+        // Just past R beyond the edge: no ceiling effect; continuous in between.
+        assert!(t.sample([5.0 + 0.19 + 1e-9, 5.7]).above.is_none());
+        let mut last = smp.tau_above;
+        for i in 1..=100 {
+            let x = 5.0 + 0.19 * i as f64 / 100.0;
+            let v = t.sample([x, 5.7]).tau_above;
+            assert!(v <= last + 1e-15 && last - v < 0.01);
+            last = v;
+        }
+        assert!((last - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn non_flyable_band_is_flagged() {
+        let s = bridge_like();
+        let cfg = AeroConfig::default();
+        let t = SceneTau::new(&s, &cfg, 0.19);
+        let smp = t.sample([0.0, 6.0 - 0.03]);
+        assert!(smp.non_flyable);
+        assert!((smp.tau_above - cfg.tau_max).abs() < 1e-12);
+        let smp = t.sample([0.0, 0.04]);
+        assert!(smp.non_flyable, "{smp:?}");
+        assert!(!t.sample([0.0, 0.3]).non_flyable);
+    }
+
+    #[test]
+    fn switches_turn_effects_off() {
+        let s = bridge_like();
+        let cfg = AeroConfig {
+            ceiling: false,
+            ..AeroConfig::default()
+        };
+        let t = SceneTau::new(&s, &cfg, 0.19);
+        assert!((t.sample([0.0, 5.7]).tau - tau_ground(5.7, 0.19)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn flat_edges_merge() {
+        // Two boxes side by side under one ceiling height form one surface.
+        let s = Scene::new(
+            Limits {
+                x: [-10.0, 10.0],
+                z: [0.0, 10.0],
+            },
+            vec![
+                Obstacle {
+                    name: "a".into(),
+                    polygon: vec![[-2.0, 6.0], [0.0, 6.0], [0.0, 7.0], [-2.0, 7.0]],
+                },
+                Obstacle {
+                    name: "b".into(),
+                    polygon: vec![[0.0, 6.0], [2.0, 6.0], [2.0, 7.0], [0.0, 7.0]],
+                },
+            ],
+            0.2,
+        )
+        .unwrap();
+        let t = SceneTau::new(&s, &AeroConfig::default(), 0.19);
+        assert_eq!(t.ceilings().len(), 1);
+        assert!((t.sample([0.0, 5.7]).above.unwrap().f - 1.0).abs() < 1e-12);
+    }
+}

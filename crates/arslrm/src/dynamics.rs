@@ -1,0 +1,376 @@
+//! Planar multibody dynamics of the ARS-LRM: Kane's equations (3)-(5).
+//!
+//! `A(q) u̇ = B(q, u, F3, T2, T7)` with `q = (q1, q3, q5, q7)`, `u = q̇` (eq. 2).
+//! The structure of `A` gives a closed-form solve: rows 3 and 4 differ only in
+//! `I22a u̇5`, so `u̇5 = (B3 - B4) / I22a`; the rest is a 3×3 system in
+//! `(u̇1, u̇3, ω̇)` with `ω = u5 + u7`, eliminated by hand. No LU, no heap.
+
+use crate::params::VehicleParams;
+use nalgebra::{Matrix4, Vector4};
+
+/// Generalized coordinates and speeds `(q, u)`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct State {
+    /// `(q1, q3, q5, q7)`: UAV x \[m\], UAV z \[m\], pitch \[rad\], arm joint \[rad\].
+    pub q: [f64; 4],
+    /// `(u1, u3, u5, u7)` = `q̇` (eq. 2).
+    pub u: [f64; 4],
+}
+
+/// Generalized forces: lift `F3` \[N\] along `a3`, pitch torque `T2` \[N m\],
+/// arm joint torque `T7` \[N m\].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Inputs {
+    /// Total lift `F3` \[N\].
+    pub f3: f64,
+    /// Pitch torque on the UAV `T2` \[N m\].
+    pub t2: f64,
+    /// Arm joint torque `T7` \[N m\].
+    pub t7: f64,
+}
+
+/// The equations of motion, with the parameter combinations precomputed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Model {
+    /// Parameters this model was built from.
+    pub params: VehicleParams,
+    m: f64,
+    k1: f64,
+    j77: f64,
+    ia: f64,
+    g: f64,
+    inv_m: f64,
+    inv_ia: f64,
+    inv_schur: f64,
+}
+
+impl Model {
+    /// Builds the model of `params` (assumed validated).
+    pub fn new(params: VehicleParams) -> Self {
+        let m = params.total_mass();
+        let k1 = params.l_b * params.xi1();
+        let j77 = params.i_b + params.l_b * params.l_b * params.xi2();
+        Self {
+            params,
+            m,
+            k1,
+            j77,
+            ia: params.i_a,
+            g: params.g,
+            inv_m: 1.0 / m,
+            inv_ia: 1.0 / params.i_a,
+            // Schur complement of the translational block: J77 - (l_b ξ1)² / m > 0.
+            inv_schur: 1.0 / (j77 - k1 * k1 / m),
+        }
+    }
+
+    /// Total mass `m_a + m_b + m_e` \[kg\].
+    pub fn total_mass(&self) -> f64 {
+        self.m
+    }
+
+    /// `l_b ξ_{m,1}` \[kg m\]: the arm's first mass moment about the joint.
+    pub fn arm_moment(&self) -> f64 {
+        self.k1
+    }
+
+    /// `I22b + l_b² ξ_{m,2}` \[kg m²\]: the arm's inertia about the joint.
+    pub fn arm_inertia(&self) -> f64 {
+        self.j77
+    }
+
+    /// Mass matrix `A(q)` of eq. (4).
+    pub fn mass_matrix(&self, q: &[f64; 4]) -> Matrix4<f64> {
+        let (s, c) = (q[2] + q[3]).sin_cos();
+        let a = -self.k1 * s;
+        let b = -self.k1 * c;
+        let j = self.j77;
+        Matrix4::new(
+            self.m,
+            0.0,
+            a,
+            a, //
+            0.0,
+            self.m,
+            b,
+            b, //
+            a,
+            b,
+            self.ia + j,
+            j, //
+            a,
+            b,
+            j,
+            j,
+        )
+    }
+
+    /// Forcing vector `B(q, u, F3, T2, T7)` of eq. (5).
+    #[inline]
+    pub fn forcing(&self, q: &[f64; 4], u: &[f64; 4], inp: &Inputs) -> [f64; 4] {
+        let (s5, c5) = q[2].sin_cos();
+        let (s57, c57) = (q[2] + q[3]).sin_cos();
+        let w = u[2] + u[3];
+        let w2 = w * w;
+        let kc = self.k1 * c57;
+        [
+            inp.f3 * s5 + kc * w2,
+            inp.f3 * c5 - self.m * self.g - self.k1 * s57 * w2,
+            inp.t2 + kc * self.g,
+            inp.t7 + kc * self.g,
+        ]
+    }
+
+    /// Forcing vector as an nalgebra vector (for API users).
+    pub fn forcing_vector(&self, q: &[f64; 4], u: &[f64; 4], inp: &Inputs) -> Vector4<f64> {
+        Vector4::from(self.forcing(q, u, inp))
+    }
+
+    /// Generalized accelerations `u̇ = A⁻¹ B` (eq. 3), in closed form.
+    #[inline]
+    pub fn accelerations(&self, q: &[f64; 4], u: &[f64; 4], inp: &Inputs) -> [f64; 4] {
+        let (s5, c5) = q[2].sin_cos();
+        let (s57, c57) = (q[2] + q[3]).sin_cos();
+        let w = u[2] + u[3];
+        let w2 = w * w;
+        let ks = self.k1 * s57;
+        let kc = self.k1 * c57;
+        let b1 = inp.f3 * s5 + kc * w2;
+        let b2 = inp.f3 * c5 - self.m * self.g - ks * w2;
+        let b4 = inp.t7 + kc * self.g;
+        // Row 3 - row 4: I22a u̇5 = B3 - B4 = T2 - T7.
+        let u5d = (inp.t2 - inp.t7) * self.inv_ia;
+        // A13 = A14 = -ks, A23 = A24 = -kc; eliminate u̇1, u̇3 from row 4.
+        let wd = (b4 + (ks * b1 + kc * b2) * self.inv_m) * self.inv_schur;
+        let u1d = (b1 + ks * wd) * self.inv_m;
+        let u3d = (b2 + kc * wd) * self.inv_m;
+        [u1d, u3d, u5d, wd - u5d]
+    }
+
+    /// Kinetic energy `½ uᵀ A u` \[J\].
+    pub fn kinetic_energy(&self, q: &[f64; 4], u: &[f64; 4]) -> f64 {
+        let (s, c) = (q[2] + q[3]).sin_cos();
+        let w = u[2] + u[3];
+        0.5 * self.m * (u[0] * u[0] + u[1] * u[1]) - self.k1 * w * (s * u[0] + c * u[1])
+            + 0.5 * self.j77 * w * w
+            + 0.5 * self.ia * u[2] * u[2]
+    }
+
+    /// Potential energy `g (m q3 - l_b ξ1 sin θ)` \[J\], `θ = q5 + q7`.
+    pub fn potential_energy(&self, q: &[f64; 4]) -> f64 {
+        self.g * (self.m * q[1] - self.k1 * (q[2] + q[3]).sin())
+    }
+
+    /// Total mechanical energy \[J\]: conserved when `F3 = T2 = T7 = 0`.
+    pub fn energy(&self, s: &State) -> f64 {
+        self.kinetic_energy(&s.q, &s.u) + self.potential_energy(&s.q)
+    }
+
+    /// Lift that holds the vehicle still with pitch 0 and the arm at absolute
+    /// angle `θ`: hover needs `F3 = m g`, `T7 = -l_b ξ1 g cos θ`, `T2 = T7`.
+    pub fn hover_inputs(&self, theta: f64) -> Inputs {
+        let t7 = -self.k1 * self.g * theta.cos();
+        Inputs {
+            f3: self.m * self.g,
+            t2: t7,
+            t7,
+        }
+    }
+
+    /// Derivative of the state `(q̇, u̇)` (eq. 2-3).
+    #[inline]
+    pub fn derivative(&self, s: &State, inp: &Inputs) -> State {
+        State {
+            q: s.u,
+            u: self.accelerations(&s.q, &s.u, inp),
+        }
+    }
+
+    /// One classical RK4 step of length `dt` with inputs held constant.
+    #[inline]
+    pub fn rk4_step(&self, s: &State, inp: &Inputs, dt: f64) -> State {
+        let k1 = self.derivative(s, inp);
+        let k2 = self.derivative(&axpy(s, &k1, 0.5 * dt), inp);
+        let k3 = self.derivative(&axpy(s, &k2, 0.5 * dt), inp);
+        let k4 = self.derivative(&axpy(s, &k3, dt), inp);
+        let h6 = dt / 6.0;
+        let mut out = *s;
+        for i in 0..4 {
+            out.q[i] += h6 * (k1.q[i] + 2.0 * k2.q[i] + 2.0 * k3.q[i] + k4.q[i]);
+            out.u[i] += h6 * (k1.u[i] + 2.0 * k2.u[i] + 2.0 * k3.u[i] + k4.u[i]);
+        }
+        out
+    }
+}
+
+#[inline]
+fn axpy(s: &State, d: &State, h: f64) -> State {
+    let mut o = *s;
+    for i in 0..4 {
+        o.q[i] += h * d.q[i];
+        o.u[i] += h * d.u[i];
+    }
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> Model {
+        Model::new(VehicleParams::default())
+    }
+
+    /// Small deterministic generator for test states (no RNG dependency).
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn closed_form_matches_the_linear_solve() {
+        let m = model();
+        let mut seed = 7;
+        for _ in 0..200 {
+            let q = [
+                lcg(&mut seed) * 5.0,
+                lcg(&mut seed) * 5.0,
+                lcg(&mut seed) * 3.2,
+                lcg(&mut seed) * 6.3,
+            ];
+            let u = [
+                lcg(&mut seed) * 3.0,
+                lcg(&mut seed) * 3.0,
+                lcg(&mut seed) * 4.0,
+                lcg(&mut seed) * 6.0,
+            ];
+            let inp = Inputs {
+                f3: 50.0 + 20.0 * lcg(&mut seed),
+                t2: 5.0 * lcg(&mut seed),
+                t7: 3.0 * lcg(&mut seed),
+            };
+            let a = m.mass_matrix(&q);
+            let b = m.forcing_vector(&q, &u, &inp);
+            let x = a.lu().solve(&b).unwrap();
+            let y = m.accelerations(&q, &u, &inp);
+            for i in 0..4 {
+                // A is well conditioned (cond < 1e3): 1e-10 absolute is ample.
+                assert!(
+                    (x[i] - y[i]).abs() < 1e-10 * (1.0 + x[i].abs()),
+                    "{x:?} vs {y:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn mass_matrix_is_symmetric_positive_definite() {
+        let m = model();
+        let mut seed = 11;
+        for _ in 0..500 {
+            let q = [0.0, 0.0, lcg(&mut seed) * 10.0, lcg(&mut seed) * 10.0];
+            let a = m.mass_matrix(&q);
+            assert_eq!(a, a.transpose());
+            assert!(a.cholesky().is_some(), "A not SPD at {q:?}");
+            let e = a.symmetric_eigenvalues();
+            assert!(e.min() > 0.01, "{e}");
+        }
+    }
+
+    #[test]
+    fn energy_is_conserved_with_zero_inputs() {
+        let m = model();
+        let mut s = State {
+            q: [0.0, 10.0, 0.3, 1.0],
+            u: [0.5, 1.0, 2.0, -3.0],
+        };
+        let e0 = m.energy(&s);
+        let dt = 1e-3;
+        let mut worst: f64 = 0.0;
+        for _ in 0..10_000 {
+            s = m.rk4_step(&s, &Inputs::default(), dt);
+            worst = worst.max(((m.energy(&s) - e0) / e0).abs());
+        }
+        assert!(worst < 1e-6, "relative drift {worst}");
+        // Free fall: the centre of mass of the whole system falls at g.
+        let _ = s;
+    }
+
+    #[test]
+    fn system_centre_of_mass_falls_at_g_and_drifts_uniformly() {
+        // With no inputs the total linear momentum has ṗx = 0, ṗz = -m g.
+        let m = model();
+        let p = VehicleParams::default();
+        let com = |s: &State| {
+            let th = s.q[2] + s.q[3];
+            let k = p.l_b * p.xi1() / m.total_mass();
+            [s.q[0] + k * th.cos(), s.q[1] - k * th.sin()]
+        };
+        let mut s = State {
+            q: [0.0, 0.0, 0.2, 0.7],
+            u: [0.3, 0.0, 1.5, -2.0],
+        };
+        let c0 = com(&s);
+        let v0x = {
+            let th = s.q[2] + s.q[3];
+            let k = p.l_b * p.xi1() / m.total_mass();
+            s.u[0] - k * th.sin() * (s.u[2] + s.u[3])
+        };
+        let v0z = {
+            let th = s.q[2] + s.q[3];
+            let k = p.l_b * p.xi1() / m.total_mass();
+            s.u[1] - k * th.cos() * (s.u[2] + s.u[3])
+        };
+        let t = 2.0;
+        for _ in 0..2000 {
+            s = m.rk4_step(&s, &Inputs::default(), 1e-3);
+        }
+        let c = com(&s);
+        assert!((c[0] - (c0[0] + v0x * t)).abs() < 1e-8);
+        assert!((c[1] - (c0[1] + v0z * t - 0.5 * 9.81 * t * t)).abs() < 1e-8);
+    }
+
+    #[test]
+    fn hover_is_an_equilibrium() {
+        let m = model();
+        for th in [0.0, 0.7, std::f64::consts::FRAC_PI_2, 2.5, -1.0] {
+            let s = State {
+                q: [1.0, 2.0, 0.0, th],
+                u: [0.0; 4],
+            };
+            let a = m.accelerations(&s.q, &s.u, &m.hover_inputs(th));
+            for v in a {
+                assert!(v.abs() < 1e-12, "{a:?} at {th}");
+            }
+        }
+    }
+
+    #[test]
+    fn mirror_symmetry() {
+        // Reflecting x → -x maps (q1, q5, θ) to (-q1, -q5, π - θ) and flips T2, T7.
+        let m = model();
+        let q = [0.3, 1.0, 0.2, 0.9];
+        let u = [0.4, -0.2, 0.5, 1.1];
+        let inp = Inputs {
+            f3: 55.0,
+            t2: 1.3,
+            t7: -0.7,
+        };
+        let th = q[2] + q[3];
+        let qm = [-q[0], q[1], -q[2], std::f64::consts::PI - th + q[2]];
+        let um = [-u[0], u[1], -u[2], -u[3]];
+        let im = Inputs {
+            f3: inp.f3,
+            t2: -inp.t2,
+            t7: -inp.t7,
+        };
+        let a = m.accelerations(&q, &u, &inp);
+        let b = m.accelerations(&qm, &um, &im);
+        let expect = [-a[0], a[1], -a[2], -a[3]];
+        for i in 0..4 {
+            assert!((b[i] - expect[i]).abs() < 1e-12, "{b:?} vs {expect:?}");
+        }
+    }
+}

@@ -1,0 +1,28 @@
+//! # arslrm — motion planning with dynamics and aerodynamics awareness for
+//! aerial long-reach manipulators
+//!
+//! The system of Caballero et al. (2020), "An Aerodynamic Extension for Motion
+//! Planning with Dynamics Awareness in Aerial Long-Reach Manipulators".
+//!
+//! | paper | module |
+//! |---|---|
+//! | Table 1, parameters | [`params`] |
+//! | eq. (3)-(5), Kane's equations of motion | [`dynamics`] |
+//! | eq. (11), rotor centres; footprint | [`geometry`] |
+//! | eq. (7)-(9), τ models; Fig. 9/15 τ-maps; eq. (10), (12) aerodynamic block | [`aero`] |
+//! | section 2.3, model inversion + PID | [`control`] |
+//! | closed-loop simulation (Fig. 13b) | [`sim`] |
+//! | section 5, scenarios | [`scene`], [`scenario`] |
+//!
+//! Units are SI (m, kg, s, rad, N, N m) unless a name says otherwise. Frames:
+//! x horizontal (right), z vertical (up); `q = (q1, q3, q5, q7)` = UAV centre
+//! of mass x, z, UAV pitch, arm joint angle relative to the UAV.
+
+pub mod aero;
+pub mod control;
+pub mod dynamics;
+pub mod geometry;
+pub mod params;
+pub mod scenario;
+pub mod scene;
+pub mod sim;

@@ -1,0 +1,562 @@
+//! The scene: polygonal obstacles, operational limits and the safety margin.
+//!
+//! Clearance is the distance from the vehicle's [`Footprint`] (body box at the
+//! actual pitch, arm segment with the end effector at its tip) to the nearest
+//! obstacle, computed with parry2d. A state is a *collision* when that
+//! clearance is below the safety margin or any part of the footprint leaves
+//! the operational limits (section 5, Fig. 14b).
+
+use crate::geometry::{Footprint, P2};
+use parry2d_f64::math::{Isometry, Point, Vector};
+use parry2d_f64::query;
+use parry2d_f64::shape::{ConvexPolygon, Cuboid, Segment};
+
+/// Errors in the description of a scene.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneError {
+    /// A polygon is unusable (too few points, non-finite, self-intersecting, zero area).
+    #[error("obstacle {index} ({name}): {message}")]
+    Polygon {
+        /// Index of the obstacle in the scene.
+        index: usize,
+        /// Its name.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The operational limits are empty, inverted or not finite.
+    #[error("limits: {0}")]
+    Limits(String),
+    /// The safety margin is negative or not finite.
+    #[error("safety_margin: {0}")]
+    Margin(String),
+}
+
+/// Axis-aligned operational limits \[m\] (solid red line of Fig. 14b).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Limits {
+    /// `[x_min, x_max]` \[m\].
+    pub x: [f64; 2],
+    /// `[z_min, z_max]` \[m\].
+    pub z: [f64; 2],
+}
+
+impl Limits {
+    /// Checks that both intervals are finite and non-empty.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        for (n, r) in [("x", self.x), ("z", self.z)] {
+            if !(r[0].is_finite() && r[1].is_finite()) {
+                return Err(SceneError::Limits(format!("{n} must be finite, got {r:?}")));
+            }
+            if r[0] >= r[1] {
+                return Err(SceneError::Limits(format!(
+                    "{n} = [{}, {}] is empty or inverted (need min < max)",
+                    r[0], r[1]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Signed slack of a point: the distance to the nearest boundary, negative outside.
+    #[inline]
+    pub fn slack(&self, p: P2) -> f64 {
+        (p[0] - self.x[0])
+            .min(self.x[1] - p[0])
+            .min(p[1] - self.z[0])
+            .min(self.z[1] - p[1])
+    }
+}
+
+/// A polygonal obstacle (a deck, a pillar, a pipe, the ground).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Obstacle {
+    /// Name used in reports.
+    pub name: String,
+    /// Vertices `[x, z]` \[m\] of a simple polygon (either orientation).
+    pub polygon: Vec<P2>,
+}
+
+/// An edge of an obstacle that faces up (a floor) or down (a ceiling); the
+/// aerodynamic model reads surfaces from these (eq. 8-9).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FacingEdge {
+    /// Left end `(x, z)` (smaller x).
+    pub a: P2,
+    /// Right end `(x, z)` (larger x).
+    pub b: P2,
+    /// Obstacle index.
+    pub obstacle: usize,
+}
+
+impl FacingEdge {
+    /// Height of the edge at abscissa `x` (clamped to the edge's span).
+    #[inline]
+    pub fn height_at(&self, x: f64) -> f64 {
+        let span = self.b[0] - self.a[0];
+        if span <= 0.0 {
+            return self.a[1].max(self.b[1]);
+        }
+        let t = ((x - self.a[0]) / span).clamp(0.0, 1.0);
+        self.a[1] + t * (self.b[1] - self.a[1])
+    }
+}
+
+/// Nearest obstacle to a footprint.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// Distance \[m\] from the footprint to the nearest obstacle (0 when touching
+    /// or overlapping; `f64::INFINITY` without obstacles).
+    pub distance: f64,
+    /// Index of that obstacle.
+    pub obstacle: Option<usize>,
+}
+
+/// Result of checking one configuration against the scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateCheck {
+    /// Clearance to the obstacles.
+    pub clearance: Clearance,
+    /// Smallest slack of the footprint inside the limits (negative: outside).
+    pub limit_slack: f64,
+}
+
+impl StateCheck {
+    /// True when the state violates the safety margin or the limits.
+    #[inline]
+    pub fn is_collision(&self, margin: f64) -> bool {
+        self.clearance.distance < margin || self.limit_slack < 0.0
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Part {
+    obstacle: usize,
+    shape: ConvexPolygon,
+    lo: P2,
+    hi: P2,
+}
+
+/// Obstacles, limits and margin, with the convex pieces parry2d queries.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// Operational limits.
+    pub limits: Limits,
+    /// Obstacles as given.
+    pub obstacles: Vec<Obstacle>,
+    /// Safety margin \[m\]: a clearance below it is a collision.
+    pub safety_margin: f64,
+    parts: Vec<Part>,
+    floors: Vec<FacingEdge>,
+    ceilings: Vec<FacingEdge>,
+}
+
+impl Scene {
+    /// Builds a scene, validating and decomposing every polygon.
+    pub fn new(
+        limits: Limits,
+        obstacles: Vec<Obstacle>,
+        safety_margin: f64,
+    ) -> Result<Self, SceneError> {
+        limits.validate()?;
+        if !(safety_margin.is_finite() && safety_margin >= 0.0) {
+            return Err(SceneError::Margin(format!(
+                "must be a finite number >= 0 m, got {safety_margin}"
+            )));
+        }
+        let mut parts = Vec::new();
+        let mut floors = Vec::new();
+        let mut ceilings = Vec::new();
+        for (index, ob) in obstacles.iter().enumerate() {
+            let err = |message: String| SceneError::Polygon {
+                index,
+                name: ob.name.clone(),
+                message,
+            };
+            let poly = normalise_polygon(&ob.polygon).map_err(err)?;
+            for tri in convex_decomposition(&poly) {
+                let pts: Vec<Point<f64>> = tri.iter().map(|p| Point::new(p[0], p[1])).collect();
+                let shape = ConvexPolygon::from_convex_polyline(pts)
+                    .ok_or_else(|| err("degenerate (flat) piece".into()))?;
+                let (lo, hi) = bounds_of(&tri);
+                parts.push(Part {
+                    obstacle: index,
+                    shape,
+                    lo,
+                    hi,
+                });
+            }
+            // Counter-clockwise polygon: the outward normal of edge (p, q) is
+            // (dz, -dx). Up-facing edges run right-to-left, down-facing left-to-right.
+            let n = poly.len();
+            for i in 0..n {
+                let p = poly[i];
+                let q = poly[(i + 1) % n];
+                let dx = q[0] - p[0];
+                if dx.abs() < 1e-12 {
+                    continue; // vertical wall: no ground/ceiling effect (section 3)
+                }
+                if dx < 0.0 {
+                    floors.push(FacingEdge {
+                        a: q,
+                        b: p,
+                        obstacle: index,
+                    });
+                } else {
+                    ceilings.push(FacingEdge {
+                        a: p,
+                        b: q,
+                        obstacle: index,
+                    });
+                }
+            }
+        }
+        Ok(Self {
+            limits,
+            obstacles,
+            safety_margin,
+            parts,
+            floors,
+            ceilings,
+        })
+    }
+
+    /// Up-facing obstacle edges (sources of ground effect).
+    pub fn floors(&self) -> &[FacingEdge] {
+        &self.floors
+    }
+
+    /// Down-facing obstacle edges (sources of ceiling effect).
+    pub fn ceilings(&self) -> &[FacingEdge] {
+        &self.ceilings
+    }
+
+    /// Exact clearance from a footprint to the obstacles (parry2d distance queries).
+    ///
+    /// Pieces whose bounding box is already farther than the best distance so
+    /// far are skipped: the result is the same, only cheaper.
+    pub fn clearance(&self, fp: &Footprint) -> Clearance {
+        let body = Cuboid::new(Vector::new(fp.half_extents[0], fp.half_extents[1]));
+        // parry's rotation angle maps x to (cos a, sin a); the body axis is (cos q5, -sin q5).
+        let body_pos = Isometry::new(Vector::new(fp.centre[0], fp.centre[1]), -fp.pitch);
+        let arm = Segment::new(
+            Point::new(fp.centre[0], fp.centre[1]),
+            Point::new(fp.tip[0], fp.tip[1]),
+        );
+        let id = Isometry::identity();
+        let (lo, hi) = fp.bounds();
+        let mut best = Clearance {
+            distance: f64::INFINITY,
+            obstacle: None,
+        };
+        for part in &self.parts {
+            let gap_x = (part.lo[0] - hi[0]).max(lo[0] - part.hi[0]).max(0.0);
+            let gap_z = (part.lo[1] - hi[1]).max(lo[1] - part.hi[1]).max(0.0);
+            if gap_x.hypot(gap_z) >= best.distance {
+                continue;
+            }
+            let d_body = query::distance(&body_pos, &body, &id, &part.shape).unwrap_or(0.0);
+            let d_arm = query::distance(&id, &arm, &id, &part.shape).unwrap_or(0.0);
+            let d = d_body.min(d_arm);
+            if d < best.distance {
+                best = Clearance {
+                    distance: d,
+                    obstacle: Some(part.obstacle),
+                };
+            }
+        }
+        best
+    }
+
+    /// Smallest slack of the footprint inside the operational limits.
+    pub fn limit_slack(&self, fp: &Footprint) -> f64 {
+        let mut s = self.limits.slack(fp.tip);
+        for c in fp.corners() {
+            s = s.min(self.limits.slack(c));
+        }
+        s
+    }
+
+    /// Clearance and limit slack of a footprint.
+    pub fn check(&self, fp: &Footprint) -> StateCheck {
+        StateCheck {
+            clearance: self.clearance(fp),
+            limit_slack: self.limit_slack(fp),
+        }
+    }
+
+    /// True when the footprint violates the safety margin or the limits.
+    pub fn is_collision(&self, fp: &Footprint) -> bool {
+        self.check(fp).is_collision(self.safety_margin)
+    }
+}
+
+fn bounds_of(pts: &[P2]) -> (P2, P2) {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in pts {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+fn cross(o: P2, a: P2, b: P2) -> f64 {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+fn signed_area(poly: &[P2]) -> f64 {
+    let n = poly.len();
+    (0..n)
+        .map(|i| {
+            let p = poly[i];
+            let q = poly[(i + 1) % n];
+            p[0] * q[1] - q[0] * p[1]
+        })
+        .sum::<f64>()
+        * 0.5
+}
+
+fn segments_cross(p1: P2, p2: P2, q1: P2, q2: P2) -> bool {
+    let d1 = cross(q1, q2, p1);
+    let d2 = cross(q1, q2, p2);
+    let d3 = cross(p1, p2, q1);
+    let d4 = cross(p1, p2, q2);
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    let on = |a: P2, b: P2, p: P2, d: f64| {
+        d == 0.0
+            && p[0] >= a[0].min(b[0])
+            && p[0] <= a[0].max(b[0])
+            && p[1] >= a[1].min(b[1])
+            && p[1] <= a[1].max(b[1])
+    };
+    on(q1, q2, p1, d1) || on(q1, q2, p2, d2) || on(p1, p2, q1, d3) || on(p1, p2, q2, d4)
+}
+
+/// Validates a simple polygon and returns it counter-clockwise, without a
+/// repeated closing vertex.
+pub fn normalise_polygon(polygon: &[P2]) -> Result<Vec<P2>, String> {
+    let mut poly: Vec<P2> = polygon.to_vec();
+    if poly.len() >= 2 && poly.first() == poly.last() {
+        poly.pop();
+    }
+    if poly.len() < 3 {
+        return Err(format!(
+            "a polygon needs at least 3 distinct points, got {}",
+            poly.len()
+        ));
+    }
+    if let Some((i, p)) = poly
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return Err(format!("point {i} is not finite: {p:?}"));
+    }
+    let n = poly.len();
+    for i in 0..n {
+        if poly[i] == poly[(i + 1) % n] {
+            return Err(format!("points {i} and {} coincide", (i + 1) % n));
+        }
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            // Adjacent edges share a vertex; skip them.
+            if j == i + 1 || (i == 0 && j == n - 1) {
+                continue;
+            }
+            if segments_cross(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]) {
+                return Err(format!(
+                    "self-intersecting: edge {i}-{} crosses edge {j}-{}",
+                    (i + 1) % n,
+                    (j + 1) % n
+                ));
+            }
+        }
+    }
+    let area = signed_area(&poly);
+    if area.abs() < 1e-9 {
+        return Err("zero area".into());
+    }
+    if area < 0.0 {
+        poly.reverse();
+    }
+    Ok(poly)
+}
+
+/// Splits a counter-clockwise simple polygon into convex pieces: the polygon
+/// itself when convex, otherwise triangles by ear clipping.
+fn convex_decomposition(poly: &[P2]) -> Vec<Vec<P2>> {
+    let n = poly.len();
+    let convex = (0..n).all(|i| cross(poly[i], poly[(i + 1) % n], poly[(i + 2) % n]) >= 0.0);
+    if convex {
+        // Drop collinear vertices, which parry's convex polygon does not want.
+        let pts: Vec<P2> = (0..n)
+            .filter(|&i| cross(poly[(i + n - 1) % n], poly[i], poly[(i + 1) % n]).abs() > 1e-12)
+            .map(|i| poly[i])
+            .collect();
+        return vec![pts];
+    }
+    let mut idx: Vec<usize> = (0..n).collect();
+    let mut out = Vec::new();
+    let mut guard = 0;
+    while idx.len() > 3 && guard < 10 * n * n {
+        guard += 1;
+        let m = idx.len();
+        let mut clipped = false;
+        for k in 0..m {
+            let (ia, ib, ic) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
+            let (a, b, c) = (poly[ia], poly[ib], poly[ic]);
+            if cross(a, b, c) <= 1e-12 {
+                continue;
+            }
+            let inside = idx.iter().any(|&j| {
+                j != ia
+                    && j != ib
+                    && j != ic
+                    && cross(a, b, poly[j]) >= 0.0
+                    && cross(b, c, poly[j]) >= 0.0
+                    && cross(c, a, poly[j]) >= 0.0
+            });
+            if !inside {
+                out.push(vec![a, b, c]);
+                idx.remove(k);
+                clipped = true;
+                break;
+            }
+        }
+        if !clipped {
+            break;
+        }
+    }
+    if idx.len() == 3 {
+        let tri = vec![poly[idx[0]], poly[idx[1]], poly[idx[2]]];
+        if cross(tri[0], tri[1], tri[2]).abs() > 1e-12 {
+            out.push(tri);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::VehicleParams;
+
+    fn rect(x0: f64, x1: f64, z0: f64, z1: f64) -> Vec<P2> {
+        vec![[x0, z0], [x1, z0], [x1, z1], [x0, z1]]
+    }
+
+    fn scene(obs: Vec<Vec<P2>>) -> Scene {
+        let obstacles = obs
+            .into_iter()
+            .enumerate()
+            .map(|(i, polygon)| Obstacle {
+                name: format!("o{i}"),
+                polygon,
+            })
+            .collect();
+        Scene::new(
+            Limits {
+                x: [-10.0, 10.0],
+                z: [-10.0, 10.0],
+            },
+            obstacles,
+            0.2,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn clearance_to_a_ceiling_is_the_box_top_gap() {
+        let p = VehicleParams::default();
+        let s = scene(vec![rect(-5.0, 5.0, 3.0, 4.0)]);
+        // Arm hanging down, UAV centre at z=2: box top at 2.2, ceiling at 3.
+        let fp = Footprint::new(&p, &[0.0, 2.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        let c = s.clearance(&fp);
+        assert!((c.distance - 0.8).abs() < 1e-9, "{c:?}");
+        assert_eq!(c.obstacle, Some(0));
+        // Arm pointing straight up reaches 3.0: touching.
+        let fp = Footprint::new(&p, &[0.0, 2.0, 0.0, -std::f64::consts::FRAC_PI_2]);
+        assert!(s.clearance(&fp).distance < 1e-9);
+        assert!(s.is_collision(&fp));
+    }
+
+    #[test]
+    fn pitched_box_corner_distance() {
+        let p = VehicleParams::default();
+        let s = scene(vec![rect(-5.0, 5.0, -4.0, -3.0)]);
+        let a = 0.3f64;
+        let fp = Footprint::new(&p, &[0.0, 0.0, a, -std::f64::consts::FRAC_PI_2 - a]);
+        let lowest = fp
+            .corners()
+            .iter()
+            .map(|c| c[1])
+            .fold(f64::INFINITY, f64::min);
+        assert!((s.clearance(&fp).distance - (lowest + 3.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn non_convex_polygon_is_decomposed() {
+        let p = VehicleParams::default();
+        // An L: the notch at x in [1, 3], z in [1, 3] is free space.
+        let l = vec![
+            [0.0, 0.0],
+            [3.0, 0.0],
+            [3.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 3.0],
+            [0.0, 3.0],
+        ];
+        let s = scene(vec![l]);
+        let fp = Footprint::new(&p, &[2.2, 2.0, 0.0, -std::f64::consts::FRAC_PI_2]);
+        let c = s.clearance(&fp).distance;
+        // Body box spans x in [1.6, 2.8], z in [1.8, 2.2]: 0.6 from the wall at x=1,
+        // 0.8 from the floor at z=1.
+        assert!((c - 0.6).abs() < 1e-9, "{c}");
+    }
+
+    #[test]
+    fn bad_polygons_are_rejected() {
+        assert!(normalise_polygon(&[[0.0, 0.0], [1.0, 0.0]]).is_err());
+        let bow = [[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]];
+        assert!(normalise_polygon(&bow)
+            .unwrap_err()
+            .contains("self-intersecting"));
+        assert!(normalise_polygon(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]).is_err());
+        assert!(normalise_polygon(&[[0.0, 0.0], [f64::NAN, 0.0], [0.0, 1.0]]).is_err());
+        // Clockwise input is accepted and reoriented.
+        let cw = normalise_polygon(&[[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]).unwrap();
+        assert!(signed_area(&cw) > 0.0);
+    }
+
+    #[test]
+    fn facing_edges_of_a_rectangle() {
+        let s = scene(vec![rect(-1.0, 2.0, 3.0, 4.0)]);
+        assert_eq!(s.floors().len(), 1);
+        assert_eq!(s.ceilings().len(), 1);
+        assert_eq!(s.floors()[0].a, [-1.0, 4.0]);
+        assert_eq!(s.ceilings()[0].a, [-1.0, 3.0]);
+    }
+
+    #[test]
+    fn limits_are_checked() {
+        assert!(Limits {
+            x: [1.0, 0.0],
+            z: [0.0, 1.0]
+        }
+        .validate()
+        .is_err());
+        let p = VehicleParams::default();
+        let s = scene(vec![]);
+        let fp = Footprint::new(&p, &[9.5, 0.0, 0.0, 0.0]);
+        assert!(s.limit_slack(&fp) < 0.0, "arm tip at x=10.5");
+        assert!(s.is_collision(&fp));
+    }
+}
