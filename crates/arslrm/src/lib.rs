@@ -12,7 +12,8 @@
 //! | eq. (7)-(9), τ models; Fig. 9/15 τ-maps; eq. (10), (12) aerodynamic block | [`aero`] |
 //! | section 2.3, model inversion + PID | [`control`] |
 //! | closed-loop simulation (Fig. 13b) | [`sim`] |
-//! | section 5, scenarios | [`scene`], [`scenario`] |
+//! | section 5, scenarios | [`scene`], [`scenario`], [`world`] |
+//! | section 4, Algorithm 1, MP-ARM / -DA / -ADA; section 6, execution | [`plan`] |
 //!
 //! Units are SI (m, kg, s, rad, N, N m) unless a name says otherwise. Frames:
 //! x horizontal (right), z vertical (up); `q = (q1, q3, q5, q7)` = UAV centre
@@ -23,6 +24,9 @@ pub mod control;
 pub mod dynamics;
 pub mod geometry;
 pub mod params;
+pub mod plan;
+pub mod report;
 pub mod scenario;
 pub mod scene;
 pub mod sim;
+pub mod world;

@@ -232,9 +232,9 @@ impl AeroConfig {
 pub struct ControllerConfig {
     /// Controller sampling rate \[Hz\]; default 200. `1/rate_hz` must be a multiple of `sim.dt`.
     pub rate_hz: f64,
-    /// Horizontal position loop poles \[rad/s\]; default `[0.8, 1.2, 1.6]`.
+    /// Horizontal position loop poles \[rad/s\]; default `[0.6, 0.8, 1.0]`.
     pub poles_x: [f64; 3],
-    /// Vertical position loop poles \[rad/s\]; default `[1.0, 1.5, 2.0]`.
+    /// Vertical position loop poles \[rad/s\]; default `[0.8, 1.0, 1.2]`.
     pub poles_z: [f64; 3],
     /// Pitch loop poles \[rad/s\]; default `[8, 10, 12]`.
     pub poles_pitch: [f64; 3],
@@ -252,8 +252,8 @@ impl Default for ControllerConfig {
     fn default() -> Self {
         Self {
             rate_hz: 200.0,
-            poles_x: [0.8, 1.2, 1.6],
-            poles_z: [1.0, 1.5, 2.0],
+            poles_x: [0.6, 0.8, 1.0],
+            poles_z: [0.8, 1.0, 1.2],
             poles_pitch: [8.0, 10.0, 12.0],
             poles_arm: [3.0, 4.0, 5.0],
             f_side_max: 45.0,

@@ -141,6 +141,22 @@ pub struct SimState {
     pub min_clearance: f64,
 }
 
+impl SimState {
+    /// A still hover at `q = (q1, q3, 0, q7)` at step 0, with the controller's
+    /// integrators at their equilibrium values (a bumpless start in flight).
+    pub fn hover(controller: &Controller, q1: f64, q3: f64, q7: f64) -> Self {
+        let q = [q1, q3, 0.0, q7];
+        SimState {
+            k: 0,
+            x: State { q, u: [0.0; 4] },
+            ctrl: controller.hover_state(&q),
+            cmd: Command::default(),
+            budget: -1.0,
+            min_clearance: f64::INFINITY,
+        }
+    }
+}
+
 /// Where and when a flight ended badly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Violation {
@@ -375,15 +391,7 @@ impl<'a, T: TauField> Simulator<'a, T> {
 
     /// Steady hover at `q = (q1, q3, 0, q7)`, at step 0.
     pub fn hover_start(&self, q1: f64, q3: f64, q7: f64) -> SimState {
-        let q = [q1, q3, 0.0, q7];
-        SimState {
-            k: 0,
-            x: State { q, u: [0.0; 4] },
-            ctrl: self.controller.hover_state(&q),
-            cmd: Command::default(),
-            budget: -1.0,
-            min_clearance: f64::INFINITY,
-        }
+        SimState::hover(self.controller, q1, q3, q7)
     }
 
     /// Time of a state \[s\].
@@ -465,7 +473,7 @@ impl<'a, T: TauField> Simulator<'a, T> {
             s.x = self.model.rk4_step(&s.x, &inp, dt);
             s.k += 1;
             let v1 = self.speed_bound(&s.x);
-            if !(v1 < self.cfg.max_speed * 4.0) {
+            if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
                 return Outcome::Divergence {
                     t: self.time(s),
                     reason: if v1.is_nan() {
@@ -488,7 +496,7 @@ impl<'a, T: TauField> Simulator<'a, T> {
         let (c, ob, slack) = self.exact_check(&s.x);
         s.min_clearance = s.min_clearance.min(c);
         s.budget = (c - margin).min(slack);
-        if let Some(tr) = trace.as_deref_mut() {
+        if let Some(tr) = trace {
             let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
             tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, c);
         }
@@ -604,9 +612,22 @@ mod tests {
             .run(&mut st, &r, 30_000, Some(&mut tr), None)
             .is_completed());
         let peak = tr.q[1].iter().fold(0.0f64, |a, v| a.max(*v));
-        // 10 % of m g = 5.25 N against 35 N/m of stiffness: the transient
-        // peak is bounded well below the 0.15 m of a proportional-only loop.
-        assert!(peak > 0.01 && peak < 0.15, "peak {peak}");
+        // Linear prediction: z'' = 1.1 a_cmd + 0.1 g with the PID on z, i.e.
+        // the error obeys s³ + 1.1 (kd s² + kp s + ki) driven by the step 0.1 g.
+        let g = c.gz;
+        let (mut z, mut v, mut iz, mut lin_peak) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        let h = 1e-4;
+        for _ in 0..300_000 {
+            let a = 1.1 * (-g.kd * v - g.kp * z - g.ki * iz) + 0.1 * 9.81;
+            iz += h * z;
+            z += h * v;
+            v += h * a;
+            lin_peak = lin_peak.max(z);
+        }
+        assert!(
+            (peak - lin_peak).abs() < 0.15 * lin_peak,
+            "peak {peak} vs linear {lin_peak}"
+        );
         assert!(st.x.q[1].abs() < 2e-3, "final z error {}", st.x.q[1]);
         // The controller commanded the reduced thrust the plant needed.
         let f3 = *tr.f3_cmd.last().unwrap();

@@ -1,0 +1,112 @@
+//! Edge validators: how the planner decides an edge is safe (OMPL's motion
+//! validator). One trait, three strengths:
+//!
+//! * [`Geometric`] — MP-ARM: the footprint at configurations interpolated
+//!   along the edge (pitch 0), at a fixed resolution.
+//! * [`ClosedLoop`] with [`NoAero`](crate::aero::NoAero) — MP-ARM-DA: the
+//!   controlled system is simulated along the edge (Fig. 12).
+//! * [`ClosedLoop`] with the scene's τ-map — MP-ARM-ADA: the same simulation
+//!   with the aerodynamic block in the loop (Fig. 13).
+//!
+//! Closed-loop validation is **root to candidate**: each node keeps the full
+//! simulator state at its arrival, and an edge is flown from its parent's
+//! state, so the flight of a candidate is the flight of its whole path from
+//! the root — without re-simulating that path.
+
+use crate::aero::TauField;
+use crate::geometry::Footprint;
+use crate::params::VehicleParams;
+use crate::scene::Scene;
+use crate::sim::{Segment, SegmentRef, SimState, Simulator};
+
+/// Decides whether tree edges are valid, and what a node remembers.
+pub trait EdgeValidator: Sync {
+    /// What each node keeps (the simulator state for closed-loop validators).
+    type Data: Clone + Send + Sync + std::fmt::Debug;
+    /// True when a node's data depends on its path (rewires must re-validate).
+    const PATH_DEPENDENT: bool;
+    /// Validates the edge `seg` leaving a node with data `parent`; returns the
+    /// child's data, or `None` when the edge is invalid.
+    fn check_edge(&self, parent: &Self::Data, seg: &Segment) -> Option<Self::Data>;
+    /// Validates holding the end of `seg` for `steps` more steps from `at`
+    /// (the inspection hover at a goal); returns the data at the end.
+    fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data>;
+}
+
+/// MP-ARM: geometric interpolation of the footprint along an edge.
+#[derive(Clone, Copy, Debug)]
+pub struct Geometric<'a> {
+    /// Vehicle geometry.
+    pub params: &'a VehicleParams,
+    /// Scene to check against.
+    pub scene: &'a Scene,
+    /// Largest displacement of any footprint point between two checks \[m\].
+    pub resolution: f64,
+}
+
+impl EdgeValidator for Geometric<'_> {
+    type Data = ();
+    const PATH_DEPENDENT: bool = false;
+
+    fn check_edge(&self, _parent: &(), seg: &Segment) -> Option<()> {
+        let d = &seg.delta;
+        let travel = d[0].hypot(d[1]) + d[2].abs() * self.params.l_b;
+        let n = ((travel / self.resolution).ceil() as usize).max(1);
+        for i in 0..=n {
+            let s = i as f64 / n as f64;
+            let q = [
+                seg.from[0] + s * d[0],
+                seg.from[1] + s * d[1],
+                0.0,
+                seg.from[2] + s * d[2],
+            ];
+            if self.scene.is_collision(&Footprint::new(self.params, &q)) {
+                return None;
+            }
+        }
+        Some(())
+    }
+
+    fn check_hold(&self, _at: &(), _seg: &Segment, _steps: u64) -> Option<()> {
+        // A static pose already checked as the edge's end.
+        Some(())
+    }
+}
+
+/// MP-ARM-DA / MP-ARM-ADA: closed-loop simulation of the edge from the
+/// parent's simulator state; `T` is the τ field of the simulated world.
+#[derive(Clone, Copy, Debug)]
+pub struct ClosedLoop<'a, T: TauField> {
+    /// The simulator (model, controller, scene, τ field).
+    pub sim: Simulator<'a, T>,
+}
+
+impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
+    type Data = SimState;
+    const PATH_DEPENDENT: bool = true;
+
+    fn check_edge(&self, parent: &SimState, seg: &Segment) -> Option<SimState> {
+        debug_assert_eq!(parent.k, seg.k0, "an edge starts where its parent arrived");
+        let mut s = *parent;
+        let r = SegmentRef {
+            seg: *seg,
+            dt: self.sim.cfg.dt,
+        };
+        self.sim
+            .run(&mut s, &r, seg.k_end(), None, None)
+            .is_completed()
+            .then_some(s)
+    }
+
+    fn check_hold(&self, at: &SimState, seg: &Segment, steps: u64) -> Option<SimState> {
+        let mut s = *at;
+        let r = SegmentRef {
+            seg: *seg,
+            dt: self.sim.cfg.dt,
+        };
+        self.sim
+            .run(&mut s, &r, at.k + steps, None, None)
+            .is_completed()
+            .then_some(s)
+    }
+}

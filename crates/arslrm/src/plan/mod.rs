@@ -1,0 +1,254 @@
+//! The motion planner (section 4): one RRT* ([`rrt_star`]) with a pluggable
+//! edge validator ([`edge`]) in three strengths, the cost model ([`cost`])
+//! and the execution of a plan in the world with aerodynamics ([`execute`]).
+//!
+//! | planner | edges checked by |
+//! |---|---|
+//! | MP-ARM | geometric interpolation |
+//! | MP-ARM-DA | closed-loop simulation, no aerodynamics, root to candidate |
+//! | MP-ARM-ADA | closed-loop simulation with the aerodynamic block, root to candidate |
+
+pub mod cost;
+pub mod edge;
+pub mod execute;
+pub mod rrt_star;
+
+use crate::aero::NoAero;
+use crate::geometry::Footprint;
+use crate::params::PlannerConfig;
+use crate::scenario::Scenario;
+use crate::sim::{PathReference, SimError, SimState};
+use crate::world::World;
+use edge::{ClosedLoop, Geometric};
+use rrt_star::{search, CostSample, GoalRegion, Hooks, SearchSpace, StopReason, Tree};
+
+/// Which planner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum PlannerKind {
+    /// MP-ARM: geometric edges.
+    #[serde(rename = "mp-arm")]
+    MpArm,
+    /// MP-ARM-DA: closed-loop edges without aerodynamics.
+    #[serde(rename = "mp-arm-da")]
+    Da,
+    /// MP-ARM-ADA: closed-loop edges with aerodynamics.
+    #[serde(rename = "mp-arm-ada")]
+    Ada,
+}
+
+impl PlannerKind {
+    /// The paper's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::MpArm => "mp-arm",
+            PlannerKind::Da => "mp-arm-da",
+            PlannerKind::Ada => "mp-arm-ada",
+        }
+    }
+    /// All three.
+    pub const ALL: [PlannerKind; 3] = [PlannerKind::MpArm, PlannerKind::Da, PlannerKind::Ada];
+}
+
+/// Errors that stop planning before it starts.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// The start configuration collides or leaves the limits.
+    #[error("start: the start pose is in collision or outside the limits")]
+    InvalidStart,
+    /// Simulator assembly failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// Bad planner configuration.
+    #[error("planner.{0}: {1}")]
+    Config(&'static str, String),
+}
+
+/// How a planning run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanStatus {
+    /// A path reaching the goal region was found.
+    Solved,
+    /// No node reached the goal region with a valid inspection hover.
+    NoSolution,
+}
+
+/// The result of a planning run.
+#[derive(Clone, Debug)]
+pub struct PlanResult {
+    /// Planner used.
+    pub planner: PlannerKind,
+    /// Seed used.
+    pub seed: u64,
+    /// Solved or not.
+    pub status: PlanStatus,
+    /// Why the search stopped.
+    pub stop: StopReason,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Tree size.
+    pub nodes: usize,
+    /// Wall-clock planning time \[s\].
+    pub time_s: f64,
+    /// Cost of the chosen path (`CF`), infinite without a solution.
+    pub cost: f64,
+    /// UAV energy of the chosen path \[J\].
+    pub e_uav: f64,
+    /// Arm energy of the chosen path \[J\].
+    pub e_arm: f64,
+    /// Best cost over time.
+    pub history: Vec<CostSample>,
+    /// Configurations `(x, z, q7)` of the path's nodes, root first.
+    pub waypoints: Vec<[f64; 3]>,
+    /// The time-parameterized reference of the path (exactly the validated segments).
+    pub reference: PathReference,
+    /// Last step to fly: end of the motion plus the inspection hover.
+    pub k_end: u64,
+    /// Edge validations run.
+    pub validations: u64,
+    /// Rewires applied / refused.
+    pub rewires: (u64, u64),
+    /// For closed-loop planners: the simulator state the validation reached at
+    /// the end of the goal hover (what executing the plan in the validated
+    /// world must reproduce bit for bit).
+    pub validated_end: Option<SimState>,
+    /// Tree edges `(parent q, child q)` for plotting.
+    pub tree_edges: Vec<([f64; 3], [f64; 3])>,
+}
+
+/// Plans in `world` towards `goal` with `cfg` and planner `kind`.
+pub fn plan(
+    world: &World,
+    goal: GoalRegion,
+    cfg: &PlannerConfig,
+    kind: PlannerKind,
+    hooks: &Hooks<'_>,
+) -> Result<PlanResult, PlanError> {
+    cfg.validate().map_err(|(f, m)| PlanError::Config(f, m))?;
+    let start = world.start;
+    let params = &world.model.params;
+    if world.scene.is_collision(&Footprint::new(
+        params,
+        &[start[0], start[1], 0.0, start[2]],
+    )) {
+        return Err(PlanError::InvalidStart);
+    }
+    let probe = world.simulator(&NoAero)?;
+    let dt = world.sim.dt;
+    let space = SearchSpace {
+        params,
+        scene: &world.scene,
+        cost: cost::CostModel::new(&world.model, cfg, dt, probe.ctrl_every()),
+        goal,
+        hold_steps: (world.sim.hold_s / dt).round() as u64,
+    };
+    let t0 = std::time::Instant::now();
+    let result = match kind {
+        PlannerKind::MpArm => {
+            let v = Geometric {
+                params,
+                scene: &world.scene,
+                resolution: cfg.resolution,
+            };
+            let tree = search(&space, cfg, &v, start, (), hooks);
+            finish(&space, kind, cfg, tree, dt, |_| None)
+        }
+        PlannerKind::Da => {
+            let v = ClosedLoop { sim: probe };
+            let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
+            finish(&space, kind, cfg, tree, dt, |d| Some(*d))
+        }
+        PlannerKind::Ada => {
+            let v = ClosedLoop {
+                sim: world.simulator(&world.tau)?,
+            };
+            let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
+            finish(&space, kind, cfg, tree, dt, |d| Some(*d))
+        }
+    };
+    Ok(PlanResult {
+        time_s: t0.elapsed().as_secs_f64(),
+        ..result
+    })
+}
+
+/// Plans a scenario with its own `[planner]` table, overriding the planner kind.
+pub fn plan_scenario(
+    scn: &Scenario,
+    kind: PlannerKind,
+    hooks: &Hooks<'_>,
+) -> Result<(World, PlanResult), PlanError> {
+    let world = World::new(scn)?;
+    let goal = GoalRegion {
+        point: scn.goal.point,
+        tolerance: scn.goal.tolerance,
+    };
+    let r = plan(&world, goal, &scn.planner, kind, hooks)?;
+    Ok((world, r))
+}
+
+fn finish<D: Clone>(
+    space: &SearchSpace<'_>,
+    kind: PlannerKind,
+    cfg: &PlannerConfig,
+    tree: Tree<D>,
+    dt: f64,
+    end_state: impl Fn(&D) -> Option<SimState>,
+) -> PlanResult {
+    let tree_edges = tree
+        .nodes
+        .iter()
+        .skip(1)
+        .map(|n| (tree.nodes[n.parent].q, n.q))
+        .collect();
+    let (status, cost, e_uav, e_arm, waypoints, segments, k_end, validated_end) = match tree.best {
+        Some(b) => {
+            let path = tree.path_to(b);
+            let segs: Vec<_> = path.iter().skip(1).map(|&i| tree.nodes[i].seg).collect();
+            let e_uav = path.iter().map(|&i| tree.nodes[i].edge.e_uav).sum();
+            let e_arm = path.iter().map(|&i| tree.nodes[i].edge.e_arm).sum();
+            let end = tree.nodes[b].arrival() + space.hold_steps;
+            let ve = tree.nodes[b].goal_hold.as_ref().and_then(&end_state);
+            (
+                PlanStatus::Solved,
+                tree.nodes[b].cost,
+                e_uav,
+                e_arm,
+                path.iter().map(|&i| tree.nodes[i].q).collect(),
+                segs,
+                end,
+                ve,
+            )
+        }
+        None => (
+            PlanStatus::NoSolution,
+            f64::INFINITY,
+            0.0,
+            0.0,
+            Vec::new(),
+            Vec::new(),
+            0,
+            None,
+        ),
+    };
+    PlanResult {
+        planner: kind,
+        seed: cfg.seed,
+        status,
+        stop: tree.stop,
+        iterations: tree.iterations,
+        nodes: tree.nodes.len(),
+        time_s: 0.0,
+        cost,
+        e_uav,
+        e_arm,
+        history: tree.history,
+        waypoints,
+        reference: PathReference { dt, segments },
+        k_end,
+        validations: tree.validations,
+        rewires: (tree.rewires, tree.rewires_refused),
+        validated_end,
+        tree_edges,
+    }
+}

@@ -1,0 +1,641 @@
+//! RRT* (Algorithm 1) over `(q1, q3, q7)` with a pluggable edge validator.
+//!
+//! * SAMPLE: uniform in the operational limits and the arm circle, or (with
+//!   probability `goal_bias`) a goal pose: the end effector on the viewing
+//!   point, the arm at a random angle. ChaCha8 seeded by `seed`: portable.
+//! * NEAREST / NEAR: an R*-tree (rstar) on `(x, z, w·q7)`; the arm angle is
+//!   periodic, so queries are repeated at `q7 ± 2π`. NEAR takes the
+//!   `k = k_rrt ln n` nearest nodes (k-nearest RRT*).
+//! * STEER: at most `step_xz` of UAV motion and `step_arm` of arm rotation.
+//! * ADD: near nodes sorted by the cost through them; validated in that order
+//!   (in parallel batches) until the first valid one, which becomes the parent.
+//! * REWIRE: near nodes that get cheaper through the new node. With a
+//!   path-dependent validator the whole subtree's flight changes, so the new
+//!   edge *and every edge and goal hover below it* are re-simulated; a rewire
+//!   whose subtree is larger than `rewire_subtree_max`, or any of whose
+//!   re-simulations fails, is refused. Candidates are validated in parallel
+//!   and applied in a fixed order, so the tree does not depend on the thread
+//!   count.
+//! * TRAJECTORY: the cheapest node whose end effector is within the goal
+//!   tolerance and whose inspection hover (`sim.hold_s`) was validated.
+
+use super::cost::{CostModel, EdgeCost};
+use super::edge::EdgeValidator;
+use crate::control::wrap_angle;
+use crate::geometry::{end_effector, Footprint};
+use crate::params::{PlannerConfig, VehicleParams};
+use crate::scene::Scene;
+use crate::sim::Segment;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+use rayon::prelude::*;
+use rstar::primitives::GeomWithData;
+use rstar::RTree;
+use std::f64::consts::{PI, TAU};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+const NO_PARENT: usize = usize::MAX;
+
+/// A tree node.
+#[derive(Clone, Debug)]
+pub struct Node<D> {
+    /// Configuration `(x, z, q7)`, `q7` in `(-π, π]`.
+    pub q: [f64; 3],
+    /// Parent index (`usize::MAX` for the root).
+    pub parent: usize,
+    /// Edge from the parent (its `k0` is the parent's arrival step).
+    pub seg: Segment,
+    /// Price of that edge.
+    pub edge: EdgeCost,
+    /// Cost from the root.
+    pub cost: f64,
+    /// Validator data at arrival (simulator state for closed-loop validators).
+    pub data: D,
+    /// Children indices.
+    pub children: Vec<usize>,
+    /// Validator data at the end of the goal hover, for goal nodes.
+    pub goal_hold: Option<D>,
+}
+
+impl<D> Node<D> {
+    /// Arrival step.
+    pub fn arrival(&self) -> u64 {
+        self.seg.k_end()
+    }
+}
+
+/// Best cost found so far, over time (anytime behaviour).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CostSample {
+    /// Iteration at which it was found.
+    pub iteration: usize,
+    /// Planning time \[s\].
+    pub time_s: f64,
+    /// Best cost.
+    pub cost: f64,
+}
+
+/// Live progress of a planning run.
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    /// Iterations done.
+    pub iteration: usize,
+    /// Iteration budget.
+    pub iterations: usize,
+    /// Tree size.
+    pub nodes: usize,
+    /// Best cost (infinite until solved).
+    pub best_cost: f64,
+}
+
+/// The goal: the end effector within `tolerance` of `point`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalRegion {
+    /// Viewing point `[x, z]` \[m\].
+    pub point: [f64; 2],
+    /// Tolerance \[m\].
+    pub tolerance: f64,
+}
+
+/// Everything the tree search needs besides the validator.
+pub struct SearchSpace<'a> {
+    /// Vehicle (geometry of the footprint and the arm).
+    pub params: &'a VehicleParams,
+    /// Scene (state validity).
+    pub scene: &'a Scene,
+    /// Edge timing and pricing.
+    pub cost: CostModel,
+    /// Goal region.
+    pub goal: GoalRegion,
+    /// Steps of the inspection hover validated at a goal.
+    pub hold_steps: u64,
+}
+
+/// Termination and observation hooks.
+#[derive(Default)]
+pub struct Hooks<'a> {
+    /// Stop as soon as this becomes true.
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called every few iterations.
+    pub progress: Option<&'a (dyn Fn(&Progress) + Sync)>,
+}
+
+/// Why the search stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The iteration budget was used.
+    Iterations,
+    /// The time limit was reached.
+    TimeLimit,
+    /// Cancelled from outside.
+    Cancelled,
+}
+
+/// The finished tree.
+#[derive(Clone, Debug)]
+pub struct Tree<D> {
+    /// All nodes; index 0 is the root.
+    pub nodes: Vec<Node<D>>,
+    /// Best goal node.
+    pub best: Option<usize>,
+    /// Iterations done.
+    pub iterations: usize,
+    /// Best cost over time.
+    pub history: Vec<CostSample>,
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// Edge validations run (edges, rewire re-simulations and goal hovers).
+    pub validations: u64,
+    /// Rewires applied.
+    pub rewires: u64,
+    /// Rewires refused (subtree too large or re-validation failed).
+    pub rewires_refused: u64,
+}
+
+impl<D> Tree<D> {
+    /// Node indices from the root to `i`.
+    pub fn path_to(&self, mut i: usize) -> Vec<usize> {
+        let mut p = vec![i];
+        while self.nodes[i].parent != NO_PARENT {
+            i = self.nodes[i].parent;
+            p.push(i);
+        }
+        p.reverse();
+        p
+    }
+}
+
+type Point = GeomWithData<[f64; 3], usize>;
+
+struct Index {
+    tree: RTree<Point>,
+    w: f64,
+}
+
+impl Index {
+    fn key(&self, q: &[f64; 3]) -> [f64; 3] {
+        [q[0], q[1], self.w * q[2]]
+    }
+
+    fn dist2(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
+        let dx = a[0] - b[0];
+        let dz = a[1] - b[1];
+        let da = self.w * wrap_angle(a[2] - b[2]);
+        dx * dx + dz * dz + da * da
+    }
+
+    fn insert(&mut self, q: &[f64; 3], i: usize) {
+        self.tree.insert(GeomWithData::new(self.key(q), i));
+    }
+
+    /// The `k` nearest nodes to `q` under the periodic metric, nearest first.
+    fn k_nearest<D>(&self, nodes: &[Node<D>], q: &[f64; 3], k: usize) -> Vec<usize> {
+        let mut found: Vec<(f64, usize)> = Vec::with_capacity(3 * k);
+        for shift in [0.0, TAU, -TAU] {
+            let mut key = self.key(q);
+            key[2] += self.w * shift;
+            for p in self.tree.nearest_neighbor_iter(&key).take(k) {
+                found.push((self.dist2(&nodes[p.data].q, q), p.data));
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        found.dedup_by_key(|e| e.1);
+        found.truncate(k);
+        found.into_iter().map(|e| e.1).collect()
+    }
+}
+
+struct Rng(ChaCha8Rng);
+
+impl Rng {
+    fn unit(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// `(node, new seg, new data, new goal hold)` for one re-validated node.
+type NodeUpdate<D> = (usize, Segment, D, Option<D>);
+
+/// A candidate rewire, validated: new edge and re-simulated subtree.
+struct RewirePlan<D> {
+    node: usize,
+    seg: Segment,
+    edge: EdgeCost,
+    /// `(node, new seg, new data, new goal hold)` for every node of the subtree, in DFS order.
+    updates: Vec<NodeUpdate<D>>,
+}
+
+/// Runs RRT* from `root` with validator `v`.
+pub fn search<V: EdgeValidator>(
+    space: &SearchSpace<'_>,
+    cfg: &PlannerConfig,
+    v: &V,
+    root: [f64; 3],
+    root_data: V::Data,
+    hooks: &Hooks<'_>,
+) -> Tree<V::Data> {
+    let t0 = Instant::now();
+    let mut rng = Rng(ChaCha8Rng::seed_from_u64(cfg.seed));
+    let root_q = [root[0], root[1], wrap_angle(root[2])];
+    let mut nodes = vec![Node {
+        q: root_q,
+        parent: NO_PARENT,
+        seg: Segment {
+            k0: 0,
+            n: 0,
+            from: root_q,
+            delta: [0.0; 3],
+        },
+        edge: EdgeCost::default(),
+        cost: 0.0,
+        data: root_data,
+        children: Vec::new(),
+        goal_hold: None,
+    }];
+    let mut index = Index {
+        tree: RTree::new(),
+        w: cfg.arm_metric_weight,
+    };
+    index.insert(&root_q, 0);
+    let validations = AtomicU64::new(0);
+    let mut goals: Vec<usize> = Vec::new();
+    let mut best: Option<usize> = None;
+    let mut history = Vec::new();
+    let mut rewires = 0u64;
+    let mut refused = 0u64;
+    let batch = rayon::current_num_threads().max(1);
+    let mut stop = StopReason::Iterations;
+    let mut it = 0;
+    // The root itself may already be a solution.
+    try_goal(space, v, &mut nodes, 0, &validations, &mut goals);
+
+    while it < cfg.iterations {
+        if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            stop = StopReason::Cancelled;
+            break;
+        }
+        if cfg.time_limit_s > 0.0 && t0.elapsed().as_secs_f64() > cfg.time_limit_s {
+            stop = StopReason::TimeLimit;
+            break;
+        }
+        it += 1;
+        if let Some(p) = hooks.progress {
+            if it % 16 == 0 {
+                p(&Progress {
+                    iteration: it,
+                    iterations: cfg.iterations,
+                    nodes: nodes.len(),
+                    best_cost: best.map_or(f64::INFINITY, |b| nodes[b].cost),
+                });
+            }
+        }
+        // SAMPLE
+        let q_rand = sample(space, cfg, &mut rng);
+        // NEAREST, STEER
+        let nearest = index.k_nearest(&nodes, &q_rand, 1)[0];
+        let q_new = steer(&nodes[nearest].q, &q_rand, cfg);
+        if !state_valid(space, &q_new) {
+            continue;
+        }
+        // NEAR
+        let n = nodes.len() as f64;
+        let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
+        let mut near = index.k_nearest(&nodes, &q_new, k);
+        if !near.contains(&nearest) {
+            near.push(nearest);
+        }
+        // ADD: candidates by cost through them.
+        let mut cands: Vec<(f64, usize, Segment, EdgeCost)> = near
+            .iter()
+            .map(|&p| {
+                let (seg, ec) = edge_from(space, &nodes[p], &q_new);
+                (nodes[p].cost + ec.total, p, seg, ec)
+            })
+            .collect();
+        cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut chosen: Option<(usize, Segment, EdgeCost, V::Data)> = None;
+        let step = if V::PATH_DEPENDENT { batch } else { 1 };
+        for chunk in cands.chunks(step) {
+            let results: Vec<Option<V::Data>> = chunk
+                .par_iter()
+                .map(|(_, p, seg, _)| {
+                    validations.fetch_add(1, Ordering::Relaxed);
+                    v.check_edge(&nodes[*p].data, seg)
+                })
+                .collect();
+            if let Some((c, d)) = chunk
+                .iter()
+                .zip(results)
+                .find_map(|(c, r)| r.map(|d| (c, d)))
+            {
+                chosen = Some((c.1, c.2, c.3, d));
+                break;
+            }
+        }
+        let Some((parent, seg, ec, data)) = chosen else {
+            continue;
+        };
+        let new = nodes.len();
+        nodes.push(Node {
+            q: q_new,
+            parent,
+            seg,
+            edge: ec,
+            cost: nodes[parent].cost + ec.total,
+            data,
+            children: Vec::new(),
+            goal_hold: None,
+        });
+        nodes[parent].children.push(new);
+        index.insert(&q_new, new);
+        try_goal(space, v, &mut nodes, new, &validations, &mut goals);
+
+        // REWIRE
+        let ancestors = {
+            let mut a = Vec::new();
+            let mut i = parent;
+            while i != NO_PARENT {
+                a.push(i);
+                i = nodes[i].parent;
+            }
+            a
+        };
+        let rewire_cands: Vec<(usize, Segment, EdgeCost)> = near
+            .iter()
+            .filter(|&&p| p != parent && !ancestors.contains(&p))
+            .filter_map(|&p| {
+                let (seg, ec) = edge_from(space, &nodes[new], &nodes[p].q);
+                (nodes[new].cost + ec.total < nodes[p].cost - 1e-9).then_some((p, seg, ec))
+            })
+            .collect();
+        if !rewire_cands.is_empty() {
+            let plans: Vec<Option<RewirePlan<V::Data>>> = rewire_cands
+                .par_iter()
+                .map(|&(p, seg, ec)| {
+                    plan_rewire(space, cfg, v, &nodes, new, p, seg, ec, &validations)
+                })
+                .collect();
+            let mut touched: Vec<usize> = Vec::new();
+            for plan in plans {
+                let Some(plan) = plan else {
+                    refused += 1;
+                    continue;
+                };
+                let new_cost = nodes[new].cost + plan.edge.total;
+                if new_cost >= nodes[plan.node].cost - 1e-9
+                    || plan.updates.iter().any(|u| touched.contains(&u.0))
+                {
+                    refused += 1;
+                    continue;
+                }
+                apply_rewire(&mut nodes, new, plan, &mut touched);
+                rewires += 1;
+            }
+        }
+        // Best goal (costs may have changed through rewires).
+        let b = goals
+            .iter()
+            .copied()
+            .min_by(|&a, &b| nodes[a].cost.total_cmp(&nodes[b].cost).then(a.cmp(&b)));
+        if let Some(b) = b {
+            let cost = nodes[b].cost;
+            if history
+                .last()
+                .is_none_or(|h: &CostSample| cost < h.cost - 1e-12)
+            {
+                history.push(CostSample {
+                    iteration: it,
+                    time_s: t0.elapsed().as_secs_f64(),
+                    cost,
+                });
+            }
+            best = Some(b);
+        }
+    }
+    // The root may be the goal without any iteration.
+    if best.is_none() {
+        best = goals.first().copied();
+    }
+    Tree {
+        nodes,
+        best,
+        iterations: it,
+        history,
+        stop,
+        validations: validations.load(Ordering::Relaxed),
+        rewires,
+        rewires_refused: refused,
+    }
+}
+
+fn edge_from<D>(space: &SearchSpace<'_>, from: &Node<D>, to: &[f64; 3]) -> (Segment, EdgeCost) {
+    let delta = CostModel::delta(&from.q, to);
+    let n = space.cost.steps(&delta);
+    let seg = Segment {
+        k0: from.arrival(),
+        n,
+        from: from.q,
+        delta,
+    };
+    (seg, space.cost.price(from.q[2], &delta, n))
+}
+
+fn ee_in_goal(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
+    let e = end_effector(space.params, &[q[0], q[1], 0.0, q[2]]);
+    (e[0] - space.goal.point[0]).hypot(e[1] - space.goal.point[1]) <= space.goal.tolerance
+}
+
+fn try_goal<V: EdgeValidator>(
+    space: &SearchSpace<'_>,
+    v: &V,
+    nodes: &mut [Node<V::Data>],
+    i: usize,
+    validations: &AtomicU64,
+    goals: &mut Vec<usize>,
+) {
+    if !ee_in_goal(space, &nodes[i].q) {
+        return;
+    }
+    validations.fetch_add(1, Ordering::Relaxed);
+    let hold_seg = hold_segment(&nodes[i]);
+    if let Some(h) = v.check_hold(&nodes[i].data, &hold_seg, space.hold_steps) {
+        nodes[i].goal_hold = Some(h);
+        goals.push(i);
+    }
+}
+
+/// The reference a goal hover follows: the node's own edge, held at its end
+/// (exactly what the executed path reference does after its last segment).
+fn hold_segment<D>(n: &Node<D>) -> Segment {
+    if n.seg.n == 0 {
+        // Root: a zero motion at its position.
+        Segment {
+            k0: 0,
+            n: 1,
+            from: n.q,
+            delta: [0.0; 3],
+        }
+    } else {
+        n.seg
+    }
+}
+
+fn state_valid(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
+    !space
+        .scene
+        .is_collision(&Footprint::new(space.params, &[q[0], q[1], 0.0, q[2]]))
+}
+
+fn sample(space: &SearchSpace<'_>, cfg: &PlannerConfig, rng: &mut Rng) -> [f64; 3] {
+    let l = &space.scene.limits;
+    if rng.unit() < cfg.goal_bias {
+        let th = rng.range(-PI, PI);
+        let rad = 0.5 * space.goal.tolerance * rng.unit().sqrt();
+        let phi = rng.range(-PI, PI);
+        let lb = space.params.l_b;
+        let px = space.goal.point[0] + rad * phi.cos();
+        let pz = space.goal.point[1] + rad * phi.sin();
+        [px - lb * th.cos(), pz + lb * th.sin(), wrap_angle(th)]
+    } else {
+        [
+            rng.range(l.x[0], l.x[1]),
+            rng.range(l.z[0], l.z[1]),
+            rng.range(-PI, PI),
+        ]
+    }
+}
+
+fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64; 3] {
+    let d = CostModel::delta(from, to);
+    let lxz = d[0].hypot(d[1]);
+    let mut s: f64 = 1.0;
+    if lxz > cfg.step_xz {
+        s = s.min(cfg.step_xz / lxz);
+    }
+    if d[2].abs() > cfg.step_arm {
+        s = s.min(cfg.step_arm / d[2].abs());
+    }
+    [
+        from[0] + s * d[0],
+        from[1] + s * d[1],
+        wrap_angle(from[2] + s * d[2]),
+    ]
+}
+
+fn subtree(nodes: &[Node<impl Sized>], root: usize, cap: usize) -> Option<Vec<usize>> {
+    let mut out = vec![root];
+    let mut i = 0;
+    while i < out.len() {
+        for &c in &nodes[out[i]].children {
+            out.push(c);
+            if out.len() > cap {
+                return None;
+            }
+        }
+        i += 1;
+    }
+    Some(out)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn plan_rewire<V: EdgeValidator>(
+    space: &SearchSpace<'_>,
+    cfg: &PlannerConfig,
+    v: &V,
+    nodes: &[Node<V::Data>],
+    new: usize,
+    p: usize,
+    seg: Segment,
+    ec: EdgeCost,
+    validations: &AtomicU64,
+) -> Option<RewirePlan<V::Data>> {
+    if !V::PATH_DEPENDENT {
+        validations.fetch_add(1, Ordering::Relaxed);
+        v.check_edge(&nodes[new].data, &seg)?;
+        return Some(RewirePlan {
+            node: p,
+            seg,
+            edge: ec,
+            updates: Vec::new(),
+        });
+    }
+    // Breadth-first order: every parent is re-simulated before its children.
+    let order = subtree(nodes, p, cfg.rewire_subtree_max.max(1))?;
+    let mut updates: Vec<NodeUpdate<V::Data>> = Vec::with_capacity(order.len());
+    for (j, &i) in order.iter().enumerate() {
+        let (s, parent_data) = if j == 0 {
+            (seg, &nodes[new].data)
+        } else {
+            let par = nodes[i].parent;
+            let pu = updates.iter().find(|u| u.0 == par)?;
+            let old = nodes[i].seg;
+            (
+                Segment {
+                    k0: pu.1.k_end(),
+                    ..old
+                },
+                &pu.2,
+            )
+        };
+        validations.fetch_add(1, Ordering::Relaxed);
+        let d = v.check_edge(parent_data, &s)?;
+        let hold = if nodes[i].goal_hold.is_some() {
+            validations.fetch_add(1, Ordering::Relaxed);
+            Some(v.check_hold(&d, &s, space.hold_steps)?)
+        } else {
+            None
+        };
+        updates.push((i, s, d, hold));
+    }
+    Some(RewirePlan {
+        node: p,
+        seg,
+        edge: ec,
+        updates,
+    })
+}
+
+fn apply_rewire<D: Clone>(
+    nodes: &mut [Node<D>],
+    new: usize,
+    plan: RewirePlan<D>,
+    touched: &mut Vec<usize>,
+) {
+    let p = plan.node;
+    let old_parent = nodes[p].parent;
+    nodes[old_parent].children.retain(|&c| c != p);
+    nodes[new].children.push(p);
+    nodes[p].parent = new;
+    nodes[p].seg = plan.seg;
+    nodes[p].edge = plan.edge;
+    let delta = nodes[p].cost - (nodes[new].cost + plan.edge.total);
+    // Costs of the whole subtree drop by the same amount.
+    let mut stack = vec![p];
+    while let Some(i) = stack.pop() {
+        nodes[i].cost -= delta;
+        stack.extend(nodes[i].children.iter().copied());
+    }
+    for (i, seg, data, hold) in plan.updates {
+        nodes[i].seg = seg;
+        nodes[i].data = data;
+        nodes[i].goal_hold = hold;
+        touched.push(i);
+    }
+    if !touched.contains(&p) {
+        touched.push(p);
+    }
+    // Geometric trees keep their timing consistent too.
+    let mut stack = vec![p];
+    while let Some(i) = stack.pop() {
+        let k = nodes[i].arrival();
+        for c in nodes[i].children.clone() {
+            nodes[c].seg.k0 = k;
+            stack.push(c);
+        }
+    }
+}

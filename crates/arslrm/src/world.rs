@@ -1,0 +1,118 @@
+//! A scenario made ready to fly: model, controller, scene, τ-map and simulators.
+
+use crate::aero::map::TauMap;
+use crate::aero::{NoAero, SceneTau, TauField};
+use crate::control::Controller;
+use crate::dynamics::Model;
+use crate::params::{AeroConfig, SimConfig};
+use crate::scenario::Scenario;
+use crate::scene::Scene;
+use crate::sim::{Outcome, ReferenceSource, SimError, SimState, Simulator, Trace};
+use std::sync::atomic::AtomicBool;
+
+/// Everything a flight needs, built once from a scenario and shared by threads.
+#[derive(Clone, Debug)]
+pub struct World {
+    /// Plant (eq. 3-5).
+    pub model: Model,
+    /// Controller (section 2.3).
+    pub controller: Controller,
+    /// Obstacles, limits and margin.
+    pub scene: Scene,
+    /// τ-map of the scene (the world with aerodynamics).
+    pub tau: TauMap,
+    /// Simulator settings.
+    pub sim: SimConfig,
+    /// Start `(q1, q3, q7)`.
+    pub start: [f64; 3],
+}
+
+/// A recorded flight.
+#[derive(Clone, Debug)]
+pub struct Flight {
+    /// Recorded columns.
+    pub trace: Trace,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// State at the end.
+    pub state: SimState,
+}
+
+impl World {
+    /// Builds the world of a (validated) scenario.
+    pub fn new(scn: &Scenario) -> Result<Self, SimError> {
+        Self::from_parts(
+            Model::new(scn.vehicle),
+            Controller::new(&Model::new(scn.vehicle), scn.controller),
+            scn.scene.clone(),
+            &scn.aero,
+            scn.sim,
+            [scn.start.q1, scn.start.q3, scn.start.q7],
+        )
+    }
+
+    /// Builds a world from its parts (the τ-map covers the operational limits).
+    pub fn from_parts(
+        model: Model,
+        controller: Controller,
+        scene: Scene,
+        aero: &AeroConfig,
+        sim: SimConfig,
+        start: [f64; 3],
+    ) -> Result<Self, SimError> {
+        let exact = SceneTau::new(&scene, aero, model.params.r);
+        let l = scene.limits;
+        let tau = TauMap::new(exact, l.x, l.z, aero.map_resolution);
+        let w = Self {
+            model,
+            controller,
+            scene,
+            tau,
+            sim,
+            start,
+        };
+        // Validate the simulator assembly (controller period vs dt) once here.
+        w.simulator(&NoAero)?;
+        Ok(w)
+    }
+
+    /// A simulator of this world with the given τ field.
+    pub fn simulator<'a, T: TauField>(&'a self, tau: &'a T) -> Result<Simulator<'a, T>, SimError> {
+        Simulator::new(&self.model, &self.controller, &self.scene, tau, self.sim)
+    }
+
+    /// The steady hover at the start configuration.
+    pub fn start_state(&self) -> SimState {
+        SimState::hover(
+            &self.controller,
+            self.start[0],
+            self.start[1],
+            self.start[2],
+        )
+    }
+
+    /// Flies `reference` from the start until step `k_end`, recording every
+    /// step; `aero` selects the world with or without aerodynamic effects.
+    pub fn fly<R: ReferenceSource>(
+        &self,
+        reference: &R,
+        k_end: u64,
+        aero: bool,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Flight, SimError> {
+        let mut state = self.start_state();
+        let mut trace = Trace::default();
+        let outcome = if aero {
+            self.simulator(&self.tau)?
+                .run(&mut state, reference, k_end, Some(&mut trace), cancel)
+        } else {
+            self.simulator(&NoAero)?
+                .run(&mut state, reference, k_end, Some(&mut trace), cancel)
+        };
+        Ok(Flight {
+            trace,
+            outcome,
+            state,
+        })
+    }
+}

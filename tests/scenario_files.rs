@@ -1,0 +1,282 @@
+//! Scenario fixture files in `tests/data/`: the good ones load and round-trip,
+//! each bad one fails with the right field and line.
+
+use arslrm::scenario::{Scenario, ScenarioError};
+
+macro_rules! data {
+    ($name:literal) => {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/", $name)
+    };
+}
+
+fn load_err(path: &str) -> ScenarioError {
+    match Scenario::load(path) {
+        Ok(s) => panic!("{path} should fail to load, got {s:?}"),
+        Err(e) => e,
+    }
+}
+
+fn assert_round_trip(s: &Scenario) {
+    let text = s.to_toml_string();
+    let back = Scenario::from_toml_str(&text, "resolved.toml")
+        .unwrap_or_else(|e| panic!("{e}\n--- resolved text ---\n{text}"));
+    assert_eq!(back.name, s.name);
+    assert_eq!(back.scene.limits, s.scene.limits);
+    assert_eq!(back.scene.obstacles, s.scene.obstacles);
+    assert_eq!(back.scene.safety_margin, s.scene.safety_margin);
+    assert_eq!(back.start, s.start);
+    assert_eq!(back.goal, s.goal);
+    assert_eq!(back.vehicle, s.vehicle);
+    assert_eq!(back.aero, s.aero);
+    assert_eq!(back.controller, s.controller);
+    assert_eq!(back.sim, s.sim);
+    assert_eq!(back.planner, s.planner);
+    assert_eq!(format!("{back:?}"), format!("{s:?}"));
+    assert_eq!(
+        back.to_toml_string(),
+        text,
+        "the resolved text is a fixed point"
+    );
+}
+
+#[test]
+fn minimal_file_loads_and_round_trips() {
+    let s = Scenario::load(data!("minimal.toml")).unwrap();
+    assert_eq!(s.name, "minimal");
+    assert_eq!(s.scene.obstacles.len(), 1);
+    assert_eq!(s.scene.obstacles[0].name, "deck");
+    assert_eq!(s.scene.safety_margin, 0.2);
+    assert_eq!(s.start_q(), [-3.0, 2.0, 0.0, std::f64::consts::FRAC_PI_2]);
+    assert_eq!(s.goal.point, [2.0, 4.5]);
+    assert_eq!(s.vehicle, Default::default());
+    assert_eq!(s.aero, Default::default());
+    assert_eq!(s.controller, Default::default());
+    assert_eq!(s.sim, Default::default());
+    assert_eq!(s.planner, Default::default());
+    assert_round_trip(&s);
+}
+
+#[test]
+fn full_file_loads_and_round_trips() {
+    let s = Scenario::load(data!("full.toml")).unwrap();
+    assert_eq!(s.name, "bridge");
+    assert_eq!(s.scene.obstacles.len(), 2);
+    assert_eq!(s.scene.obstacles[1].polygon.len(), 6);
+    assert_eq!(s.vehicle.m_a, 4.5);
+    assert_eq!(
+        s.vehicle.m_b, 0.3,
+        "unset vehicle fields keep their default"
+    );
+    assert!(!s.aero.ceiling && s.aero.ground);
+    assert_eq!(s.aero.k2_unit, arslrm::params::LengthUnit::Mm);
+    assert_eq!(s.controller.rate_hz, 100.0);
+    assert_eq!(s.sim.dt, 0.0005);
+    assert_eq!((s.planner.seed, s.planner.iterations), (42, 300));
+    assert_round_trip(&s);
+}
+
+/// A parse error (syntax, type, unknown or missing key): line and column.
+#[track_caller]
+fn expect_parse(path: &str, line: usize, column: usize, contains: &str) {
+    let e = load_err(path);
+    let shown = e.to_string();
+    match &e {
+        ScenarioError::Parse {
+            line: l, column: c, ..
+        } => assert_eq!((*l, *c), (line, column), "{shown}"),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+    assert_eq!(e.field(), None);
+    assert_eq!(e.line(), Some(line));
+    assert!(
+        shown.starts_with(&format!("{path}:{line}:{column}: ")),
+        "{shown}"
+    );
+    assert!(shown.contains(contains), "{shown:?} lacks {contains:?}");
+}
+
+/// A semantic error: field path and line.
+#[track_caller]
+fn expect_invalid(path: &str, field: &str, line: usize, contains: &str) {
+    let e = load_err(path);
+    let shown = e.to_string();
+    assert!(matches!(e, ScenarioError::Invalid { .. }), "{e:?}");
+    assert_eq!(e.field(), Some(field), "{shown}");
+    assert_eq!(e.line(), Some(line), "{shown}");
+    assert!(
+        shown.starts_with(&format!("{path}:{line}: {field}: ")),
+        "{shown}"
+    );
+    assert!(shown.contains(contains), "{shown:?} lacks {contains:?}");
+}
+
+#[test]
+fn parse_errors() {
+    expect_parse(data!("bad_syntax.toml"), 14, 8, "expected newline");
+    expect_parse(
+        data!("bad_unknown_field.toml"),
+        3,
+        1,
+        "unknown field `safety_marign`",
+    );
+    expect_parse(
+        data!("bad_unknown_table.toml"),
+        22,
+        2,
+        "unknown field `plannr`",
+    );
+    expect_parse(data!("bad_wrong_type.toml"), 20, 13, "invalid type");
+    let e = load_err(data!("bad_missing_goal.toml"));
+    assert!(matches!(e, ScenarioError::Parse { .. }), "{e:?}");
+    assert!(e.to_string().contains("missing field `goal`"), "{e}");
+}
+
+#[test]
+fn io_error() {
+    let e = load_err(data!("does_not_exist.toml"));
+    assert!(matches!(e, ScenarioError::Io { .. }), "{e:?}");
+    assert!(e.to_string().starts_with("cannot read "), "{e}");
+    assert_eq!((e.field(), e.line()), (None, None));
+}
+
+#[test]
+fn parameter_tables() {
+    expect_invalid(
+        data!("bad_nan_vehicle.toml"),
+        "vehicle.m_a",
+        24,
+        "must be a finite number, got NaN",
+    );
+    expect_invalid(
+        data!("bad_vehicle_lambda.toml"),
+        "vehicle.lambda_b",
+        23,
+        "must be in [0, 1], got 1.5",
+    );
+    expect_invalid(
+        data!("bad_sim_dt.toml"),
+        "sim.dt",
+        23,
+        "must be in (0, 0.002]",
+    );
+    expect_invalid(
+        data!("bad_dt_rate.toml"),
+        "controller.rate_hz",
+        27,
+        "not a whole number of sim.dt",
+    );
+}
+
+#[test]
+fn limits_margin_and_obstacles() {
+    expect_invalid(
+        data!("bad_limits_inverted.toml"),
+        "limits.z",
+        7,
+        "[6, 0] is empty or inverted",
+    );
+    expect_invalid(
+        data!("bad_negative_margin.toml"),
+        "safety_margin",
+        3,
+        "must be >= 0",
+    );
+    expect_invalid(
+        data!("bad_polygon_two_points.toml"),
+        "obstacles[1].polygon",
+        15,
+        "at least 3 distinct points, got 2",
+    );
+    let path = data!("bad_polygon_self_intersecting.toml");
+    expect_invalid(
+        path,
+        "obstacles[1].polygon",
+        15,
+        "self-intersecting: edge 0-1 crosses edge 2-3",
+    );
+    assert_eq!(
+        load_err(path).to_string(),
+        format!("{path}:15: obstacles[1].polygon: self-intersecting: edge 0-1 crosses edge 2-3")
+    );
+    expect_invalid(
+        data!("bad_polygon_zero_area.toml"),
+        "obstacles[0].polygon",
+        11,
+        "zero area",
+    );
+    expect_invalid(
+        data!("bad_rect_inverted.toml"),
+        "obstacles[0].rect.x",
+        11,
+        "[5, -5] is empty or inverted (need x0 < x1)",
+    );
+    expect_invalid(
+        data!("bad_polygon_and_rect.toml"),
+        "obstacles[0]",
+        9,
+        "not both",
+    );
+    expect_invalid(data!("bad_no_shape.toml"), "obstacles[0]", 9, "needs a");
+    expect_invalid(
+        data!("bad_duplicate_name.toml"),
+        "obstacles[1].name",
+        14,
+        "duplicate obstacle name `deck`",
+    );
+    expect_invalid(
+        data!("bad_empty_name.toml"),
+        "obstacles[0].name",
+        10,
+        "must not be empty",
+    );
+}
+
+#[test]
+fn start_errors() {
+    expect_invalid(
+        data!("bad_start_inf.toml"),
+        "start.q1",
+        14,
+        "must be a finite number, got -inf",
+    );
+    expect_invalid(
+        data!("bad_start_collision.toml"),
+        "start",
+        17,
+        "in collision: clearance 0.000 m to obstacle `post` is below the safety margin 0.2 m",
+    );
+    expect_invalid(
+        data!("bad_start_outside.toml"),
+        "start",
+        13,
+        "leaves the operational limits: the body box reaches x = -5.300, below limits.x[0] = -5",
+    );
+}
+
+#[test]
+fn goal_errors() {
+    expect_invalid(
+        data!("bad_goal_nan.toml"),
+        "goal.point",
+        19,
+        "element [0] must be a finite number",
+    );
+    expect_invalid(
+        data!("bad_goal_far.toml"),
+        "goal.point",
+        19,
+        "no collision-free pose within the limits puts the end effector at [10, 4.5]: the arm is 1 m long",
+    );
+    expect_invalid(
+        data!("bad_goal_in_obstacle.toml"),
+        "goal.point",
+        19,
+        "no collision-free pose within the limits puts the end effector at [2, 5.5]",
+    );
+    expect_invalid(
+        data!("bad_goal_tolerance.toml"),
+        "goal.tolerance",
+        20,
+        "must be > 0 m, got -0.05",
+    );
+}
