@@ -492,22 +492,25 @@ impl<'a, T: TauField> Simulator<'a, T> {
             }
             s.budget -= dt * v0.max(v1);
         }
-        // Final state: one more exact check so a flight never ends inside the margin.
-        let (c, ob, slack) = self.exact_check(&s.x);
-        s.min_clearance = s.min_clearance.min(c);
-        s.budget = (c - margin).min(slack);
+        // The final state is covered by the budget (a lower bound on its slack);
+        // a recorded flight also gets its exact clearance in the last row. The
+        // check schedule depends only on the states, never on where a run was
+        // split, so a flight continued from a stored state is bit-identical.
         if let Some(tr) = trace {
+            let (c, ob, slack) = self.exact_check(&s.x);
+            s.min_clearance = s.min_clearance.min(c);
+            s.budget = (c - margin).min(slack);
             let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
             tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, c);
-        }
-        if s.budget < 0.0 {
-            return Outcome::Collision(Violation {
-                t: self.time(s),
-                q: s.x.q,
-                clearance: c,
-                obstacle: ob,
-                out_of_limits: slack < 0.0,
-            });
+            if s.budget < 0.0 {
+                return Outcome::Collision(Violation {
+                    t: self.time(s),
+                    q: s.x.q,
+                    clearance: c,
+                    obstacle: ob,
+                    out_of_limits: slack < 0.0,
+                });
+            }
         }
         Outcome::Completed
     }

@@ -1,0 +1,84 @@
+//! Planning the bridge scenario: one full MP-ARM-ADA plan with the scenario's
+//! own `[planner]` table (global rayon pool, then pools of 1 and 2 threads),
+//! and the growth of the planner's cost with the iteration budget for MP-ARM
+//! (geometric edges) and MP-ARM-DA (closed-loop edges without aerodynamics).
+//!
+//! A plan takes up to a few seconds: every benchmark runs criterion's minimum
+//! of 10 samples of one plan each (flat sampling, tiny warm-up).
+
+// `criterion_group!` expands to an undocumented `pub fn`.
+#![allow(missing_docs)]
+
+mod common;
+
+use arslrm::plan::rrt_star::Hooks;
+use arslrm::plan::{plan_scenario, PlanStatus, PlannerKind};
+use arslrm::scenario::Scenario;
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Plans `scn` with `kind`; returns the status and tree size (kept alive).
+fn plan_once(scn: &Scenario, kind: PlannerKind) -> (PlanStatus, usize) {
+    let (_, r) = plan_scenario(black_box(scn), kind, &Hooks::default()).expect("plan");
+    (r.status, r.nodes)
+}
+
+fn with_iterations(n: usize) -> Scenario {
+    let mut scn = common::bridge();
+    scn.planner.iterations = n;
+    scn
+}
+
+fn slow_group<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(name);
+    g.sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
+        .warm_up_time(Duration::from_millis(1))
+        .measurement_time(Duration::from_secs(1));
+    g
+}
+
+fn bench_ada(c: &mut Criterion) {
+    let scn = common::bridge();
+    let mut g = slow_group(c, "plan_ada_bridge");
+    g.bench_function("global_pool", |b| {
+        b.iter(|| plan_once(&scn, PlannerKind::Ada))
+    });
+    for threads in [1usize, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("rayon pool");
+        g.bench_with_input(BenchmarkId::new("threads", threads), &threads, |b, _| {
+            b.iter(|| pool.install(|| plan_once(&scn, PlannerKind::Ada)))
+        });
+    }
+    g.finish();
+}
+
+fn bench_scaling(c: &mut Criterion) {
+    let mut g = slow_group(c, "plan_mp_arm_iterations");
+    for n in [1000usize, 2000, 4000, 8000] {
+        let scn = with_iterations(n);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &scn, |b, scn| {
+            b.iter(|| plan_once(scn, PlannerKind::MpArm))
+        });
+    }
+    g.finish();
+
+    let mut g = slow_group(c, "plan_da_iterations");
+    for n in [500usize, 1000, 2000] {
+        let scn = with_iterations(n);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &scn, |b, scn| {
+            b.iter(|| plan_once(scn, PlannerKind::Da))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_ada, bench_scaling);
+criterion_main!(benches);

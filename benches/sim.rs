@@ -1,0 +1,68 @@
+//! One simulated second of closed-loop flight in the bridge world
+//! (controller → aerodynamic block → RK4 plant at dt = 1 ms, one thread):
+//! with the τ-map, without aerodynamics, and recording a trace.
+//! Target: ≤ 200 µs per simulated second (≥ 5000× real time).
+
+// `criterion_group!` expands to an undocumented `pub fn`.
+#![allow(missing_docs)]
+
+mod common;
+
+use arslrm::aero::NoAero;
+use arslrm::sim::Trace;
+use criterion::{criterion_group, criterion_main, Criterion};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn bench_sim(c: &mut Criterion) {
+    let world = common::bridge_world();
+    let reference = common::hover_and_move(&world);
+    let k_end = (1.0 / world.sim.dt).round() as u64;
+    assert_eq!(k_end, 1000, "the bridge scenario flies at dt = 1 ms");
+    let start = world.start_state();
+    let aero = world.simulator(&world.tau).expect("simulator");
+    let no_aero = world.simulator(&NoAero).expect("simulator");
+
+    // The fixture must be a clean flight, or we would time an early exit.
+    for completed in [
+        aero.run(&mut start.clone(), &reference, k_end, None, None),
+        no_aero.run(&mut start.clone(), &reference, k_end, None, None),
+    ] {
+        assert!(completed.is_completed(), "{completed:?}");
+    }
+
+    let mut g = c.benchmark_group("sim_1s");
+    g.bench_function("aero", |b| {
+        b.iter(|| {
+            let mut s = black_box(start);
+            let o = aero.run(&mut s, black_box(&reference), k_end, None, None);
+            (o, s)
+        })
+    });
+    g.bench_function("no_aero", |b| {
+        b.iter(|| {
+            let mut s = black_box(start);
+            let o = no_aero.run(&mut s, black_box(&reference), k_end, None, None);
+            (o, s)
+        })
+    });
+    g.bench_function("aero_trace", |b| {
+        b.iter(|| {
+            let mut s = black_box(start);
+            let mut tr = Trace::default();
+            let o = aero.run(&mut s, black_box(&reference), k_end, Some(&mut tr), None);
+            (o, tr)
+        })
+    });
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    targets = bench_sim
+}
+criterion_main!(benches);

@@ -1,0 +1,59 @@
+//! Fig. 10: the weights p1 (UAV energy) and p2 (arm energy) decide which
+//! subsystem moves. The goal can be reached by rotating the arm alone or by
+//! flying the UAV alone (or a mix); p1 ≫ p2 must favour the arm, p2 ≫ p1 the UAV.
+
+use arslrm::plan::rrt_star::Hooks;
+use arslrm::plan::{plan_scenario, PlannerKind};
+use arslrm::scenario::Scenario;
+
+const SCENE: &str = r#"
+name = "open"
+safety_margin = 0.1
+[limits]
+x = [-4.0, 4.0]
+z = [-4.0, 4.0]
+[start]
+q1 = 0.0
+q3 = 0.0
+q7 = 1.5707963267948966   # arm hanging down, end effector at (0, -1)
+[goal]
+point = [1.0, 0.0]        # reachable by raising the arm to horizontal
+tolerance = 0.1
+[sim]
+hold_s = 0.0
+[planner]
+iterations = 2500
+seed = 3
+p_time = 0.5
+"#;
+
+fn run(p1: f64, p2: f64) -> (f64, f64) {
+    let mut scn = Scenario::from_toml_str(SCENE, "open").unwrap();
+    scn.planner.p1 = p1;
+    scn.planner.p2 = p2;
+    let (_, r) = plan_scenario(&scn, PlannerKind::MpArm, &Hooks::default()).unwrap();
+    let w = &r.waypoints;
+    let uav: f64 = w
+        .windows(2)
+        .map(|p| (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]))
+        .sum();
+    let arm: f64 = w
+        .windows(2)
+        .map(|p| arslrm::control::wrap_angle(p[1][2] - p[0][2]).abs())
+        .sum();
+    (uav, arm)
+}
+
+#[test]
+fn uav_weight_moves_the_arm_and_arm_weight_moves_the_uav() {
+    let (uav_a, arm_a) = run(100.0, 1.0);
+    let (uav_b, arm_b) = run(1.0, 100.0);
+    assert!(
+        uav_a < uav_b,
+        "p1 >> p2 should move the UAV less: {uav_a} vs {uav_b}"
+    );
+    assert!(
+        arm_a > arm_b,
+        "p1 >> p2 should move the arm more: {arm_a} vs {arm_b}"
+    );
+}
