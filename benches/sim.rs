@@ -24,12 +24,27 @@ fn bench_sim(c: &mut Criterion) {
     let no_aero = world.simulator(&NoAero).expect("simulator");
 
     // The fixture must be a clean flight, or we would time an early exit.
-    for completed in [
-        aero.run(&mut start.clone(), &reference, k_end, None, None),
-        no_aero.run(&mut start.clone(), &reference, k_end, None, None),
-    ] {
-        assert!(completed.is_completed(), "{completed:?}");
-    }
+    let mut s = start;
+    let o = aero.run(&mut s, &reference, k_end, None, None);
+    assert!(o.is_completed(), "aero: {o:?}");
+    let mut s = start;
+    let o = no_aero.run(&mut s, &reference, k_end, None, None);
+    assert!(o.is_completed(), "no aero: {o:?}");
+    let mut s = start;
+    let mut tr = Trace::default();
+    let o = aero.run(&mut s, &reference, k_end, Some(&mut tr), None);
+    assert!(o.is_completed(), "aero, recorded: {o:?}");
+    let tau = tr
+        .tau_left
+        .iter()
+        .chain(&tr.tau_right)
+        .fold(1.0f64, |m, t| m.max(*t));
+    eprintln!(
+        "fixture: {} rows, min clearance {:.3} m, max tau {tau:.4}, end q {:.3?}",
+        tr.len(),
+        s.min_clearance,
+        s.x.q
+    );
 
     let mut g = c.benchmark_group("sim_1s");
     g.bench_function("aero", |b| {

@@ -1,0 +1,167 @@
+//! End-to-end: the `arslrm` binary on good and bad inputs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_arslrm"))
+}
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data")
+        .join(name)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("arslrm-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn check_accepts_the_shipped_scenarios() {
+    for s in ["bridge.toml", "corridor.toml", "pipe_rack.toml"] {
+        let out = bin().args(["check", s]).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{s}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));
+    }
+}
+
+#[test]
+fn bad_files_fail_cleanly_with_field_and_line() {
+    let cases = [
+        ("bad_syntax.toml", "bad_syntax.toml:14:"),
+        ("bad_unknown_field.toml", "safety_marign"),
+        ("bad_nan_vehicle.toml", "vehicle.m_a"),
+        ("bad_polygon_self_intersecting.toml", "obstacles[1].polygon"),
+        ("bad_start_collision.toml", "start"),
+        ("bad_goal_far.toml", "goal.point"),
+        ("bad_dt_rate.toml", "controller.rate_hz"),
+    ];
+    for (file, needle) in cases {
+        for cmd in ["check", "plan"] {
+            let out_dir = tmp(file);
+            let out = bin()
+                .args(
+                    [cmd, data(file).to_str().unwrap(), "--quiet"]
+                        .iter()
+                        .take(if cmd == "plan" { 3 } else { 2 }),
+                )
+                .args(if cmd == "plan" {
+                    vec!["--out", out_dir.to_str().unwrap()]
+                } else {
+                    vec![]
+                })
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(1), "{cmd} {file}: {err}");
+            assert!(
+                err.contains(needle),
+                "{cmd} {file}: message `{err}` lacks `{needle}`"
+            );
+            assert!(!err.contains("panicked"), "{cmd} {file} panicked: {err}");
+            assert!(
+                !out_dir.exists(),
+                "{cmd} {file}: output written for a bad file"
+            );
+        }
+    }
+}
+
+#[test]
+fn missing_file_and_bad_flags() {
+    let out = bin().args(["check", "no_such_file.toml"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_file.toml"));
+    let out = bin()
+        .args(["plan", "bridge.toml", "--time-limit", "nan", "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let out = bin()
+        .args(["plan", "bridge.toml", "--iterations", "0", "--quiet"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn plan_writes_the_outputs_and_simulate_replays_them() {
+    let dir = tmp("plan");
+    let out = bin()
+        .args([
+            "plan",
+            data("planner_small.toml").to_str().unwrap(),
+            "--planner",
+            "da",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("planning: solved"));
+    assert!(stdout.contains("executed with aerodynamics"));
+    for f in ["plan.json", "flight.csv", "plan.svg"] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(doc["planner"], "mp-arm-da");
+    let ex = &doc["execution"];
+    let n = ex["t"].as_array().unwrap().len();
+    for c in [
+        "q1",
+        "q3",
+        "q5",
+        "q7",
+        "u1",
+        "f3_cmd",
+        "t2",
+        "tau_left",
+        "tau_right",
+        "clearance",
+    ] {
+        assert_eq!(ex[c].as_array().unwrap().len(), n, "column {c}");
+    }
+    assert!(ex["collided"].is_boolean());
+    let r = bin()
+        .arg("simulate")
+        .arg(dir.join("plan.json"))
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // The replay is the same flight: identical CSV.
+    let a = std::fs::read_to_string(dir.join("flight.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.join("flight-replay.csv")).unwrap();
+    let first_diff = a.lines().zip(b.lines()).position(|(x, y)| x != y);
+    assert!(
+        first_diff.is_none() && a.len() == b.len(),
+        "replay differs from line {first_diff:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_rejects_a_bad_plan_file() {
+    let dir = tmp("badplan");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("plan.json");
+    std::fs::write(&p, "{\"planner\": \"mp-arm\"}").unwrap();
+    let r = bin().arg("simulate").arg(&p).output().unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("scenario_toml"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
