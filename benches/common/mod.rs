@@ -102,8 +102,8 @@ pub(crate) fn random_rotor_points(world: &World, n: usize, seed: u64) -> Vec<P2>
 }
 
 /// Hover-and-move reference of the bridge: 0.2 s hover at the start, then a
-/// 0.8 s minimum-jerk move of (+0.5 m, -0.3 m, -0.3 rad) towards the deck (the
-/// rotors end 0.9 m above it, in its ground effect).
+/// 0.8 s minimum-jerk move of (+0.3 m, -0.1 m, -0.3 rad) over the deck (the
+/// rotors stay about 1.1 m above it, in its ground effect).
 pub(crate) fn hover_and_move(world: &World) -> PathReference {
     let from = world.start;
     PathReference {
@@ -119,7 +119,7 @@ pub(crate) fn hover_and_move(world: &World) -> PathReference {
                 k0: 200,
                 n: 800,
                 from,
-                delta: [0.5, -0.3, -0.3],
+                delta: [0.3, -0.1, -0.3],
             },
         ],
     }

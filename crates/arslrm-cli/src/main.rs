@@ -291,28 +291,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             if cancel.load(Ordering::SeqCst) {
                 bail!("interrupted: nothing written");
             }
-            let pseudo = PlanResult {
-                planner: saved.planner,
-                seed: 0,
-                status: PlanStatus::Solved,
-                stop: arslrm::plan::rrt_star::StopReason::Iterations,
-                iterations: 0,
-                nodes: 0,
-                time_s: 0.0,
-                cost: f64::NAN,
-                e_uav: 0.0,
-                e_arm: 0.0,
-                history: vec![],
-                waypoints: vec![],
-                reference: saved.reference.clone(),
-                k_end: saved.k_end,
-                validations: 0,
-                rewires: (0, 0),
-                validated_end: None,
-                tree_edges: vec![],
-            };
-            let exec =
-                arslrm::plan::execute::measure(&world, &pseudo, saved.scenario.goal.point, flight);
+            let exec = arslrm::plan::execute::measure(
+                &world,
+                &saved.reference,
+                saved.scenario.goal.point,
+                flight,
+            );
             print_execution(
                 &saved.scenario,
                 &exec,
@@ -346,9 +330,15 @@ fn print_planning(scn: &Scenario, r: &PlanResult, threads: usize) {
         threads
     );
     println!(
-        "planning: {} · cost {} · {} nodes · {} iterations · {:.2} s · {} validations · rewires {}/{} refused",
+        "planning: {} · cost {} (tree {}, {} shortcuts) · {} nodes · {} iterations · {:.2} s · {} validations · rewires {}/{} refused",
         if r.status == PlanStatus::Solved { "solved" } else { "NOT solved" },
         if r.cost.is_finite() { format!("{:.2}", r.cost) } else { "-".into() },
+        if r.cost_tree.is_finite() {
+            format!("{:.2}", r.cost_tree)
+        } else {
+            "-".into()
+        },
+        r.shortcuts,
         r.nodes,
         r.iterations,
         r.time_s,

@@ -391,6 +391,8 @@ pub struct PlannerConfig {
     pub rewire_subtree_max: usize,
     /// Geometric interpolation resolution of MP-ARM edges \[m\]; default 0.02.
     pub resolution: f64,
+    /// Shortcut attempts on the solution path after the search (0 = none); default 200.
+    pub shortcut_attempts: usize,
 }
 
 impl Default for PlannerConfig {
@@ -411,6 +413,7 @@ impl Default for PlannerConfig {
             p_time: 5.0,
             rewire_subtree_max: 64,
             resolution: 0.02,
+            shortcut_attempts: 200,
         }
     }
 }
@@ -422,6 +425,22 @@ impl PlannerConfig {
             return Err((
                 "iterations",
                 format!("must be in [1, 10000000], got {}", self.iterations),
+            ));
+        }
+        if self.seed > i64::MAX as u64 {
+            return Err((
+                "seed",
+                format!(
+                    "must be at most {} (TOML integers are 64-bit signed), got {}",
+                    i64::MAX,
+                    self.seed
+                ),
+            ));
+        }
+        if self.shortcut_attempts > 1_000_000 {
+            return Err((
+                "shortcut_attempts",
+                format!("must be at most 1000000, got {}", self.shortcut_attempts),
             ));
         }
         let checks: [(&'static str, f64, f64, f64); 12] = [

@@ -53,6 +53,8 @@ pub fn plan_json(scn: &Scenario, plan: &PlanResult, exec: Option<&Execution>) ->
         "nodes": plan.nodes,
         "time_s": plan.time_s,
         "cost": if plan.cost.is_finite() { json!(plan.cost) } else { Value::Null },
+        "cost_tree": finite_or_null(plan.cost_tree),
+        "shortcuts": plan.shortcuts,
         "e_uav": plan.e_uav,
         "e_arm": plan.e_arm,
         "validations": plan.validations,

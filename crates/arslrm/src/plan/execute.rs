@@ -4,7 +4,7 @@
 
 use super::PlanResult;
 use crate::geometry::end_effector;
-use crate::sim::{Outcome, ReferenceSource, SimError, Violation};
+use crate::sim::{Outcome, PathReference, ReferenceSource, SimError, Violation};
 use crate::world::{Flight, World};
 use std::sync::atomic::AtomicBool;
 
@@ -48,13 +48,13 @@ pub fn execute(
     cancel: Option<&AtomicBool>,
 ) -> Result<Execution, SimError> {
     let flight = world.fly(&plan.reference, plan.k_end, aero, cancel)?;
-    Ok(measure(world, plan, goal_point, flight))
+    Ok(measure(world, &plan.reference, goal_point, flight))
 }
 
-/// Measures a recorded flight of `plan`.
+/// Measures a recorded flight that followed `reference`.
 pub fn measure(
     world: &World,
-    plan: &PlanResult,
+    reference: &PathReference,
     goal_point: [f64; 2],
     flight: Flight,
 ) -> Execution {
@@ -65,7 +65,7 @@ pub fn measure(
         (0.0, 0.0f64, 0.0, 0.0, 0.0, 0.0);
     let mut min_c = f64::INFINITY;
     for i in 0..n {
-        let r = plan.reference.at(i as u64);
+        let r = reference.at(i as u64);
         let e = (tr.q[0][i] - r.q[0]).hypot(tr.q[1][i] - r.q[1]);
         sq += e * e;
         worst = worst.max(e);

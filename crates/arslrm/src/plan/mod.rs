@@ -12,6 +12,7 @@ pub mod cost;
 pub mod edge;
 pub mod execute;
 pub mod rrt_star;
+pub mod simplify;
 
 use crate::aero::NoAero;
 use crate::geometry::Footprint;
@@ -19,7 +20,7 @@ use crate::params::PlannerConfig;
 use crate::scenario::Scenario;
 use crate::sim::{PathReference, SimError, SimState};
 use crate::world::World;
-use edge::{ClosedLoop, Geometric};
+use edge::{ClosedLoop, EdgeValidator, Geometric};
 use rrt_star::{search, CostSample, GoalRegion, Hooks, SearchSpace, StopReason, Tree};
 
 /// Which planner.
@@ -92,6 +93,10 @@ pub struct PlanResult {
     pub time_s: f64,
     /// Cost of the chosen path (`CF`), infinite without a solution.
     pub cost: f64,
+    /// Cost of the tree's best path before shortcutting.
+    pub cost_tree: f64,
+    /// Shortcuts applied to the tree's best path.
+    pub shortcuts: usize,
     /// UAV energy of the chosen path \[J\].
     pub e_uav: f64,
     /// Arm energy of the chosen path \[J\].
@@ -151,19 +156,19 @@ pub fn plan(
                 resolution: cfg.resolution,
             };
             let tree = search(&space, cfg, &v, start, (), hooks);
-            finish(&space, kind, cfg, tree, dt, |_| None)
+            finish(&space, &v, kind, cfg, tree, dt, |_| None)
         }
         PlannerKind::Da => {
             let v = ClosedLoop { sim: probe };
             let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
-            finish(&space, kind, cfg, tree, dt, |d| Some(*d))
+            finish(&space, &v, kind, cfg, tree, dt, |d| Some(*d))
         }
         PlannerKind::Ada => {
             let v = ClosedLoop {
                 sim: world.simulator(&world.tau)?,
             };
             let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
-            finish(&space, kind, cfg, tree, dt, |d| Some(*d))
+            finish(&space, &v, kind, cfg, tree, dt, |d| Some(*d))
         }
     };
     Ok(PlanResult {
@@ -187,13 +192,14 @@ pub fn plan_scenario(
     Ok((world, r))
 }
 
-fn finish<D: Clone>(
+fn finish<V: EdgeValidator>(
     space: &SearchSpace<'_>,
+    v: &V,
     kind: PlannerKind,
     cfg: &PlannerConfig,
-    tree: Tree<D>,
+    tree: Tree<V::Data>,
     dt: f64,
-    end_state: impl Fn(&D) -> Option<SimState>,
+    end_state: impl Fn(&V::Data) -> Option<SimState>,
 ) -> PlanResult {
     let tree_edges = tree
         .nodes
@@ -201,54 +207,54 @@ fn finish<D: Clone>(
         .skip(1)
         .map(|n| (tree.nodes[n.parent].q, n.q))
         .collect();
-    let (status, cost, e_uav, e_arm, waypoints, segments, k_end, validated_end) = match tree.best {
-        Some(b) => {
-            let path = tree.path_to(b);
-            let segs: Vec<_> = path.iter().skip(1).map(|&i| tree.nodes[i].seg).collect();
-            let e_uav = path.iter().map(|&i| tree.nodes[i].edge.e_uav).sum();
-            let e_arm = path.iter().map(|&i| tree.nodes[i].edge.e_arm).sum();
-            let end = tree.nodes[b].arrival() + space.hold_steps;
-            let ve = tree.nodes[b].goal_hold.as_ref().and_then(&end_state);
-            (
-                PlanStatus::Solved,
-                tree.nodes[b].cost,
-                e_uav,
-                e_arm,
-                path.iter().map(|&i| tree.nodes[i].q).collect(),
-                segs,
-                end,
-                ve,
-            )
-        }
-        None => (
-            PlanStatus::NoSolution,
-            f64::INFINITY,
-            0.0,
-            0.0,
-            Vec::new(),
-            Vec::new(),
-            0,
-            None,
-        ),
-    };
-    PlanResult {
+    let mut out = PlanResult {
         planner: kind,
         seed: cfg.seed,
-        status,
+        status: PlanStatus::NoSolution,
         stop: tree.stop,
         iterations: tree.iterations,
         nodes: tree.nodes.len(),
         time_s: 0.0,
-        cost,
-        e_uav,
-        e_arm,
-        history: tree.history,
-        waypoints,
-        reference: PathReference { dt, segments },
-        k_end,
+        cost: f64::INFINITY,
+        cost_tree: f64::INFINITY,
+        shortcuts: 0,
+        e_uav: 0.0,
+        e_arm: 0.0,
+        history: tree.history.clone(),
+        waypoints: Vec::new(),
+        reference: PathReference {
+            dt,
+            segments: Vec::new(),
+        },
+        k_end: 0,
         validations: tree.validations,
         rewires: (tree.rewires, tree.rewires_refused),
-        validated_end,
+        validated_end: None,
         tree_edges,
-    }
+    };
+    let Some(b) = tree.best else {
+        return out;
+    };
+    let Some(hold) = tree.nodes[b].goal_hold.clone() else {
+        return out;
+    };
+    let path: Vec<_> = tree
+        .path_to(b)
+        .iter()
+        .map(|&i| tree.nodes[i].clone())
+        .collect();
+    out.cost_tree = tree.nodes[b].cost;
+    let (path, hold, applied) =
+        simplify::shortcut(space, v, path, hold, cfg.shortcut_attempts, cfg.seed);
+    let last = &path[path.len() - 1];
+    out.status = PlanStatus::Solved;
+    out.cost = last.cost;
+    out.shortcuts = applied;
+    out.e_uav = path.iter().map(|n| n.edge.e_uav).sum();
+    out.e_arm = path.iter().map(|n| n.edge.e_arm).sum();
+    out.waypoints = path.iter().map(|n| n.q).collect();
+    out.reference.segments = path.iter().skip(1).map(|n| n.seg).collect();
+    out.k_end = last.arrival() + space.hold_steps;
+    out.validated_end = end_state(&hold);
+    out
 }

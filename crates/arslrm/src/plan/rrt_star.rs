@@ -207,10 +207,10 @@ impl Index {
     }
 }
 
-struct Rng(ChaCha8Rng);
+pub(crate) struct Rng(pub(crate) ChaCha8Rng);
 
 impl Rng {
-    fn unit(&mut self) -> f64 {
+    pub(crate) fn unit(&mut self) -> f64 {
         (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
     fn range(&mut self, lo: f64, hi: f64) -> f64 {
@@ -434,15 +434,25 @@ pub fn search<V: EdgeValidator>(
 }
 
 fn edge_from<D>(space: &SearchSpace<'_>, from: &Node<D>, to: &[f64; 3]) -> (Segment, EdgeCost) {
-    let delta = CostModel::delta(&from.q, to);
+    edge_between(space, &from.q, from.arrival(), to)
+}
+
+/// The timed, priced edge from `from` (reached at step `k0`) to `to`.
+pub(crate) fn edge_between(
+    space: &SearchSpace<'_>,
+    from: &[f64; 3],
+    k0: u64,
+    to: &[f64; 3],
+) -> (Segment, EdgeCost) {
+    let delta = CostModel::delta(from, to);
     let n = space.cost.steps(&delta);
     let seg = Segment {
-        k0: from.arrival(),
+        k0,
         n,
-        from: from.q,
+        from: *from,
         delta,
     };
-    (seg, space.cost.price(from.q[2], &delta, n))
+    (seg, space.cost.price(from[2], &delta, n))
 }
 
 fn ee_in_goal(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
@@ -471,7 +481,7 @@ fn try_goal<V: EdgeValidator>(
 
 /// The reference a goal hover follows: the node's own edge, held at its end
 /// (exactly what the executed path reference does after its last segment).
-fn hold_segment<D>(n: &Node<D>) -> Segment {
+pub(crate) fn hold_segment<D>(n: &Node<D>) -> Segment {
     if n.seg.n == 0 {
         // Root: a zero motion at its position.
         Segment {

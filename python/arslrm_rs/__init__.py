@@ -1,0 +1,54 @@
+"""arslrm_rs: Python bindings of arslrm.
+
+Dynamics (eq. 3-5), rotor geometry (eq. 11), the aerodynamic models
+(eq. 8-10, 12), scenarios, closed-loop flights and the MP-ARM / -DA / -ADA
+planners of Caballero et al. (2020), implemented in Rust.
+
+Units are SI (m, kg, s, rad, N, N m). ``q = (q1, q3, q5, q7)`` is the UAV
+centre of mass x, z, the UAV pitch and the arm joint angle; waypoints and
+start poses are ``(q1, q3, q7)`` with the pitch left to the controller.
+
+Plotting helpers live in :mod:`arslrm_rs.plot` (needs matplotlib).
+"""
+
+from ._core import (
+    TRACE_COLUMNS,
+    ArslrmError,
+    Model,
+    Params,
+    PlanningError,
+    Scenario,
+    ScenarioError,
+    SimulationError,
+    __version__,
+    aero_apply,
+    aero_split,
+    end_effector,
+    fly,
+    plan,
+    rotor_positions,
+    tau_ceiling,
+    tau_ground,
+    wrap_angle,
+)
+
+__all__ = [
+    "TRACE_COLUMNS",
+    "ArslrmError",
+    "Model",
+    "Params",
+    "PlanningError",
+    "Scenario",
+    "ScenarioError",
+    "SimulationError",
+    "__version__",
+    "aero_apply",
+    "aero_split",
+    "end_effector",
+    "fly",
+    "plan",
+    "rotor_positions",
+    "tau_ceiling",
+    "tau_ground",
+    "wrap_angle",
+]

@@ -1,0 +1,76 @@
+import copy
+import pickle
+
+import pytest
+
+import arslrm_rs as ar
+
+TABLE_1 = dict(
+    m_a=5.0, i_a=0.093, m_b=0.3, lambda_b=0.5, i_b=0.025, m_e=0.05,
+    w=1.2, h=0.4, d1=0.41, d3=0.2, r=0.19, l_b=1.0, g=9.81,
+)
+
+
+def test_defaults_are_table_1():
+    p = ar.Params()
+    assert p.to_dict() == TABLE_1
+    for k, v in TABLE_1.items():
+        assert getattr(p, k) == v
+    assert p.total_mass() == pytest.approx(5.35)
+    assert p.xi1() == pytest.approx(0.2)
+    assert p.xi2() == pytest.approx(0.125)
+
+
+def test_kwargs_and_setters():
+    p = ar.Params(m_a=4, l_b=1.5)
+    assert p.m_a == 4.0 and p.l_b == 1.5 and p.g == 9.81
+    p.m_e = 0.1
+    assert p.m_e == 0.1
+    assert p.xi1() == pytest.approx(0.1 + 0.5 * 0.3)
+
+
+def test_unknown_kwarg_is_a_type_error():
+    with pytest.raises(TypeError, match="mass"):
+        ar.Params(mass=3.0)
+
+
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        (dict(m_a=float("nan")), "m_a"),
+        (dict(lambda_b=1.5), "lambda_b"),
+        (dict(r=0.0), "r"),
+        (dict(m_e=-1.0), "m_e"),
+        (dict(d1=0.0), "d1"),
+        (dict(g=float("inf")), "g"),
+    ],
+)
+def test_invalid_values_are_value_errors(kw, field):
+    with pytest.raises(ValueError, match=field):
+        ar.Params(**kw)
+    p = ar.Params()
+    (name, value), = kw.items()
+    with pytest.raises(ValueError, match=field):
+        setattr(p, name, value)
+    assert p == ar.Params(), "a refused value leaves the object unchanged"
+
+
+def test_pickle_copy_repr_round_trip():
+    p = ar.Params(m_a=4.5, lambda_b=0.25, l_b=1.25)
+    for proto in range(2, pickle.HIGHEST_PROTOCOL + 1):
+        q = pickle.loads(pickle.dumps(p, protocol=proto))
+        assert q == p and q is not p
+        assert q.to_dict() == p.to_dict()
+    assert copy.deepcopy(p) == p
+    assert copy.copy(p) == p
+    assert eval(repr(p), {"Params": ar.Params}) == p
+    assert p != ar.Params()
+
+
+def test_model_keeps_its_params():
+    p = ar.Params(m_a=3.0)
+    m = ar.Model(p)
+    p.m_a = 4.0  # the model took a copy
+    assert m.params.m_a == 3.0
+    assert ar.Model().params == ar.Params()
+    assert "Model(Params(" in repr(m)
