@@ -129,8 +129,18 @@ impl Model {
     /// Generalized accelerations `u̇ = A⁻¹ B` (eq. 3), in closed form.
     #[inline]
     pub fn accelerations(&self, q: &[f64; 4], u: &[f64; 4], inp: &Inputs) -> [f64; 4] {
-        let (s5, c5) = q[2].sin_cos();
-        let (s57, c57) = (q[2] + q[3]).sin_cos();
+        self.accelerations_trig(q[2].sin_cos(), (q[2] + q[3]).sin_cos(), u, inp)
+    }
+
+    /// Eq. (3) with `sin_cos(q5)` and `sin_cos(q5 + q7)` already known.
+    #[inline]
+    fn accelerations_trig(
+        &self,
+        (s5, c5): (f64, f64),
+        (s57, c57): (f64, f64),
+        u: &[f64; 4],
+        inp: &Inputs,
+    ) -> [f64; 4] {
         let w = u[2] + u[3];
         let w2 = w * w;
         let ks = self.k1 * s57;
@@ -178,7 +188,6 @@ impl Model {
     }
 
     /// Derivative of the state `(q̇, u̇)` (eq. 2-3).
-    #[inline]
     pub fn derivative(&self, s: &State, inp: &Inputs) -> State {
         State {
             q: s.u,
@@ -187,12 +196,38 @@ impl Model {
     }
 
     /// One classical RK4 step of length `dt` with inputs held constant.
+    ///
+    /// The stage angles differ from the step's by `h·u` (milliradians), so
+    /// their sines and cosines come from the step's by the angle-addition
+    /// formulas with a short Taylor series of the increment (exact to
+    /// rounding for increments below 0.02 rad; larger ones call `sin_cos`):
+    /// two `sin_cos` per step instead of eight.
     #[inline]
     pub fn rk4_step(&self, s: &State, inp: &Inputs, dt: f64) -> State {
-        let k1 = self.derivative(s, inp);
-        let k2 = self.derivative(&axpy(s, &k1, 0.5 * dt), inp);
-        let k3 = self.derivative(&axpy(s, &k2, 0.5 * dt), inp);
-        let k4 = self.derivative(&axpy(s, &k3, dt), inp);
+        self.rk4_step_trig(s, inp, dt, s.q[2].sin_cos())
+    }
+
+    /// [`Model::rk4_step`] with `sin_cos(q5)` of `s` already known.
+    #[inline]
+    pub fn rk4_step_trig(&self, s: &State, inp: &Inputs, dt: f64, t5: (f64, f64)) -> State {
+        let a5 = s.q[2];
+        let a57 = s.q[2] + s.q[3];
+        let t57 = a57.sin_cos();
+        let stage = |x: &State| {
+            let d5 = x.q[2] - a5;
+            let d57 = x.q[2] + x.q[3] - a57;
+            State {
+                q: x.u,
+                u: self.accelerations_trig(shifted(t5, a5, d5), shifted(t57, a57, d57), &x.u, inp),
+            }
+        };
+        let k1 = State {
+            q: s.u,
+            u: self.accelerations_trig(t5, t57, &s.u, inp),
+        };
+        let k2 = stage(&axpy(s, &k1, 0.5 * dt));
+        let k3 = stage(&axpy(s, &k2, 0.5 * dt));
+        let k4 = stage(&axpy(s, &k3, dt));
         let h6 = dt / 6.0;
         let mut out = *s;
         for i in 0..4 {
@@ -201,6 +236,21 @@ impl Model {
         }
         out
     }
+}
+
+/// `sin_cos(a + d)` from `(sin a, cos a)`.
+#[inline]
+fn shifted((s, c): (f64, f64), a: f64, d: f64) -> (f64, f64) {
+    if d.abs() > 0.02 {
+        return (a + d).sin_cos();
+    }
+    let d2 = d * d;
+    // Horner forms of the sine and cosine series, multiplications only.
+    let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    let cd = 1.0
+        - d2 * 0.5
+            * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+    (s * cd + c * sd, c * cd - s * sd)
 }
 
 #[inline]
@@ -276,6 +326,47 @@ mod tests {
             assert!(a.cholesky().is_some(), "A not SPD at {q:?}");
             let e = a.symmetric_eigenvalues();
             assert!(e.min() > 0.01, "{e}");
+        }
+    }
+
+    #[test]
+    fn shifted_trig_is_exact_to_rounding() {
+        for k in 0..2000 {
+            let a = -7.0 + 0.007 * k as f64;
+            for d in [0.0, 1e-6, -3e-4, 0.005, -0.0199, 0.05, -0.3] {
+                let (s, c) = shifted(a.sin_cos(), a, d);
+                let (s0, c0) = (a + d).sin_cos();
+                assert!((s - s0).abs() < 4e-16 && (c - c0).abs() < 4e-16, "{a} {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn rk4_step_matches_a_plain_rk4_of_the_accelerations() {
+        let m = model();
+        let s = State {
+            q: [0.1, 2.0, 0.3, 1.1],
+            u: [0.5, -0.2, 1.5, -2.5],
+        };
+        let inp = Inputs {
+            f3: 55.0,
+            t2: 0.7,
+            t7: -0.4,
+        };
+        let dt = 1e-3;
+        let f = |x: &State| State {
+            q: x.u,
+            u: m.accelerations(&x.q, &x.u, &inp),
+        };
+        let k1 = f(&s);
+        let k2 = f(&axpy(&s, &k1, 0.5 * dt));
+        let k3 = f(&axpy(&s, &k2, 0.5 * dt));
+        let k4 = f(&axpy(&s, &k3, dt));
+        let fast = m.rk4_step(&s, &inp, dt);
+        for i in 0..4 {
+            let q = s.q[i] + dt / 6.0 * (k1.q[i] + 2.0 * k2.q[i] + 2.0 * k3.q[i] + k4.q[i]);
+            let u = s.u[i] + dt / 6.0 * (k1.u[i] + 2.0 * k2.u[i] + 2.0 * k3.u[i] + k4.u[i]);
+            assert!((q - fast.q[i]).abs() < 1e-14 && (u - fast.u[i]).abs() < 1e-13);
         }
     }
 

@@ -14,7 +14,12 @@ pub type P2 = [f64; 2];
 /// Rotor centres `((xL, zL), (xR, zR))` of eq. (11) for `q = (q1, q3, q5, q7)`.
 #[inline]
 pub fn rotor_positions(p: &VehicleParams, q: &[f64; 4]) -> (P2, P2) {
-    let (s5, c5) = q[2].sin_cos();
+    rotor_positions_trig(p, q, q[2].sin_cos())
+}
+
+/// [`rotor_positions`] with `sin_cos(q5)` already known.
+#[inline]
+pub fn rotor_positions_trig(p: &VehicleParams, q: &[f64; 4], (s5, c5): (f64, f64)) -> (P2, P2) {
     let left = [q[0] - p.d1 * c5 + p.d3 * s5, q[1] + p.d1 * s5 + p.d3 * c5];
     let right = [q[0] + p.d1 * c5 + p.d3 * s5, q[1] - p.d1 * s5 + p.d3 * c5];
     (left, right)

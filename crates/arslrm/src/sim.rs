@@ -18,7 +18,7 @@
 use crate::aero::{block, TauField};
 use crate::control::{Command, Controller, ControllerState, Reference};
 use crate::dynamics::{Inputs, Model, State};
-use crate::geometry::{rotor_positions, Footprint};
+use crate::geometry::{rotor_positions_trig, Footprint};
 use crate::params::SimConfig;
 use crate::scene::Scene;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -338,6 +338,7 @@ pub struct Simulator<'a, T: TauField> {
     /// Step and limits.
     pub cfg: SimConfig,
     ctrl_every: u64,
+    body_radius: f64,
 }
 
 /// Error building a simulator.
@@ -381,6 +382,7 @@ impl<'a, T: TauField> Simulator<'a, T> {
             tau,
             cfg,
             ctrl_every: n as u64,
+            body_radius: model.params.body_radius(),
         })
     }
 
@@ -402,7 +404,9 @@ impl<'a, T: TauField> Simulator<'a, T> {
     #[inline]
     fn speed_bound(&self, x: &State) -> f64 {
         let p = &self.model.params;
-        x.u[0].hypot(x.u[1]) + x.u[2].abs() * p.body_radius() + (x.u[2] + x.u[3]).abs() * p.l_b
+        (x.u[0] * x.u[0] + x.u[1] * x.u[1]).sqrt()
+            + x.u[2].abs() * self.body_radius
+            + (x.u[2] + x.u[3]).abs() * p.l_b
     }
 
     /// Exact check of a state; returns `(clearance, obstacle, limit slack)`.
@@ -432,8 +436,13 @@ impl<'a, T: TauField> Simulator<'a, T> {
         let d1 = self.model.params.d1;
         let margin = self.scene.safety_margin;
         let recording = trace.is_some();
+        // Steps until the next controller sample (k ≡ 0 mod ctrl_every), kept
+        // as a countdown so the loop needs no division per step.
+        let mut to_tick = (self.ctrl_every - s.k % self.ctrl_every) % self.ctrl_every;
+        let mut v_now = self.speed_bound(&s.x);
         while s.k < k_end {
-            if s.k % self.ctrl_every == 0 {
+            if to_tick == 0 {
+                to_tick = self.ctrl_every;
                 if let Some(c) = cancel {
                     if s.k % (self.ctrl_every * 64) == 0 && c.load(Ordering::Relaxed) {
                         return Outcome::Cancelled { t: self.time(s) };
@@ -465,14 +474,17 @@ impl<'a, T: TauField> Simulator<'a, T> {
                     });
                 }
             }
-            let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
+            let t5 = s.x.q[2].sin_cos();
+            let (inp, tau) = self.plant_inputs_trig(&s.x, &s.cmd, d1, t5);
             if let Some(tr) = trace.as_deref_mut() {
                 tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, clearance);
             }
-            let v0 = self.speed_bound(&s.x);
-            s.x = self.model.rk4_step(&s.x, &inp, dt);
+            let v0 = v_now;
+            s.x = self.model.rk4_step_trig(&s.x, &inp, dt, t5);
             s.k += 1;
+            to_tick -= 1;
             let v1 = self.speed_bound(&s.x);
+            v_now = v1;
             if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
                 return Outcome::Divergence {
                     t: self.time(s),
@@ -518,7 +530,19 @@ impl<'a, T: TauField> Simulator<'a, T> {
     /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`.
     #[inline]
     fn plant_inputs(&self, x: &State, cmd: &Command, d1: f64) -> (Inputs, (f64, f64)) {
-        let (l, r) = rotor_positions(&self.model.params, &x.q);
+        self.plant_inputs_trig(x, cmd, d1, x.q[2].sin_cos())
+    }
+
+    /// [`Self::plant_inputs`] with `sin_cos(q5)` already known.
+    #[inline]
+    fn plant_inputs_trig(
+        &self,
+        x: &State,
+        cmd: &Command,
+        d1: f64,
+        t5: (f64, f64),
+    ) -> (Inputs, (f64, f64)) {
+        let (l, r) = rotor_positions_trig(&self.model.params, &x.q, t5);
         let tl = self.tau.tau(l);
         let tr = self.tau.tau(r);
         let (f3, t2) = block::apply(cmd.f3, cmd.t2, tl, tr, d1);

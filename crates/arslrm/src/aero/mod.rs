@@ -228,8 +228,11 @@ impl SceneTau {
         if lo >= hi {
             return None;
         }
-        let h1 = e.height_at(lo);
-        let h2 = e.height_at(hi);
+        let (h1, h2) = if e.a[1] == e.b[1] {
+            (e.a[1], e.a[1])
+        } else {
+            (e.height_at(lo), e.height_at(hi))
+        };
         let d = if below {
             if h1.min(h2) >= p[1] {
                 return None;
@@ -241,9 +244,21 @@ impl SceneTau {
             }
             h1.min(h2) - p[1]
         };
+        // Coverage from the clipped span in rotor radii; a span clipped at the
+        // rotor's edge is exactly ±1, so a fully covered rotor needs no asin.
+        let ua = if e.a[0] > p[0] - r {
+            (e.a[0] - p[0]) / r
+        } else {
+            -1.0
+        };
+        let ub = if e.b[0] < p[0] + r {
+            (e.b[0] - p[0]) / r
+        } else {
+            1.0
+        };
         Some(Surface {
             d,
-            f: models::coverage(p[0], r, lo, hi),
+            f: (models::disk_fraction_below(ub) - models::disk_fraction_below(ua)).max(0.0),
             id,
         })
     }

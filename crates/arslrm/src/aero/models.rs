@@ -26,10 +26,12 @@ pub fn tau_ground(z: f64, r: f64) -> f64 {
 /// `f64::INFINITY`.
 #[inline]
 pub fn tau_ceiling(z: f64, r: f64, k1: f64, k2_m: f64) -> f64 {
-    let x = r / (z + k2_m);
-    let den = 1.0 - x * x / k1;
-    if z + k2_m > 0.0 && den > 0.0 {
-        1.0 / den
+    // 1 / (1 - (1/k1)(R/(z+k2))²) = k1 (z+k2)² / (k1 (z+k2)² - R²): one division.
+    let zk = z + k2_m;
+    let a = k1 * zk * zk;
+    let den = a - r * r;
+    if zk > 0.0 && den > 0.0 {
+        a / den
     } else {
         f64::INFINITY
     }
