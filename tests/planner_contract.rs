@@ -50,15 +50,22 @@ fn every_planner_solves_and_is_reproducible() {
 }
 
 #[test]
-fn same_seed_same_tree_at_one_and_two_threads() {
+fn same_seed_same_tree_at_one_two_and_four_threads() {
     let scn = small();
     for kind in [PlannerKind::Da, PlannerKind::Ada] {
         let (_, a) = in_pool(1, || plan_scenario(&scn, kind, &Hooks::default()).unwrap());
-        let (_, b) = in_pool(2, || plan_scenario(&scn, kind, &Hooks::default()).unwrap());
-        assert_eq!(a.tree_edges, b.tree_edges, "{kind:?}: trees differ");
-        assert_eq!(a.waypoints, b.waypoints);
-        assert_eq!(a.cost.to_bits(), b.cost.to_bits());
-        assert_eq!(a.validated_end, b.validated_end);
+        for threads in [2, 4] {
+            let (_, b) = in_pool(threads, || {
+                plan_scenario(&scn, kind, &Hooks::default()).unwrap()
+            });
+            assert_eq!(
+                a.tree_edges, b.tree_edges,
+                "{kind:?}: trees differ at {threads} threads"
+            );
+            assert_eq!(a.waypoints, b.waypoints);
+            assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+            assert_eq!(a.validated_end, b.validated_end);
+        }
     }
 }
 

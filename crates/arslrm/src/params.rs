@@ -393,6 +393,9 @@ pub struct PlannerConfig {
     pub resolution: f64,
     /// Shortcut attempts on the solution path after the search (0 = none); default 200.
     pub shortcut_attempts: usize,
+    /// Samples drawn, validated in parallel and inserted per round; default 32.
+    /// The tree depends on it, not on the thread count.
+    pub batch: usize,
 }
 
 impl Default for PlannerConfig {
@@ -414,6 +417,7 @@ impl Default for PlannerConfig {
             rewire_subtree_max: 64,
             resolution: 0.02,
             shortcut_attempts: 200,
+            batch: 32,
         }
     }
 }
@@ -436,6 +440,9 @@ impl PlannerConfig {
                     self.seed
                 ),
             ));
+        }
+        if self.batch == 0 || self.batch > 1024 {
+            return Err(("batch", format!("must be in [1, 1024], got {}", self.batch)));
         }
         if self.shortcut_attempts > 1_000_000 {
             return Err((

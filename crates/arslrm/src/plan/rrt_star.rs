@@ -7,15 +7,22 @@
 //!   periodic, so queries are repeated at `q7 ± 2π`. NEAR takes the
 //!   `k = k_rrt ln n` nearest nodes (k-nearest RRT*).
 //! * STEER: at most `step_xz` of UAV motion and `step_arm` of arm rotation.
-//! * ADD: near nodes sorted by the cost through them; validated in that order
-//!   (in parallel batches) until the first valid one, which becomes the parent.
-//! * REWIRE: near nodes that get cheaper through the new node. With a
+//! * Samples are processed in batches of `batch` (default 32): drawn in RNG
+//!   order, then NEAREST/STEER/NEAR and the parent search run in parallel
+//!   against the tree as it was before the batch, and the new nodes are
+//!   inserted in sample order (batch RRT*: samples of one batch do not see
+//!   each other).
+//! * ADD: near nodes sorted by the cost through them; the first valid one in
+//!   that order becomes the parent (idle threads may check later candidates
+//!   speculatively; the choice is the same).
+//! * REWIRE: near nodes that get cheaper through a new node. With a
 //!   path-dependent validator the whole subtree's flight changes, so the new
-//!   edge *and every edge and goal hover below it* are re-simulated; a rewire
-//!   whose subtree is larger than `rewire_subtree_max`, or any of whose
-//!   re-simulations fails, is refused. Candidates are validated in parallel
-//!   and applied in a fixed order, so the tree does not depend on the thread
-//!   count.
+//!   edge *and every edge and goal hover below it* are re-simulated (siblings
+//!   in parallel); a rewire whose subtree is larger than `rewire_subtree_max`,
+//!   or any of whose re-simulations fails, is refused, and so is one that an
+//!   earlier rewire of the same batch made stale. Candidates are validated in
+//!   parallel and applied in a fixed order.
+//! * The tree depends on the seed and `batch`, never on the thread count.
 //! * TRAJECTORY: the cheapest node whose end effector is within the goal
 //!   tolerance and whose inspection hover (`sim.hold_s`) was validated.
 
@@ -221,6 +228,27 @@ impl Rng {
 /// `(node, new seg, new data, new goal hold)` for one re-validated node.
 type NodeUpdate<D> = (usize, Segment, D, Option<D>);
 
+/// One sample of a batch: the steered configuration, its near nodes and the
+/// parent candidates sorted by the cost through them.
+struct Job {
+    q: [f64; 3],
+    near: Vec<usize>,
+    cands: Vec<(f64, usize, Segment, EdgeCost)>,
+}
+
+/// A sample's chosen parent: `(parent, edge, price, data, goal hover)`.
+type Added<D> = (usize, Segment, EdgeCost, D, Option<D>);
+
+fn ancestors_of<D>(nodes: &[Node<D>], i: usize) -> Vec<usize> {
+    let mut a = Vec::new();
+    let mut j = nodes[i].parent;
+    while j != NO_PARENT {
+        a.push(j);
+        j = nodes[j].parent;
+    }
+    a
+}
+
 /// A candidate rewire, validated: new edge and re-simulated subtree.
 struct RewirePlan<D> {
     node: usize,
@@ -268,7 +296,7 @@ pub fn search<V: EdgeValidator>(
     let mut history = Vec::new();
     let mut rewires = 0u64;
     let mut refused = 0u64;
-    let batch = rayon::current_num_threads().max(1);
+    let batch = cfg.batch.max(1);
     let mut stop = StopReason::Iterations;
     let mut it = 0;
     // The root itself may already be a solution.
@@ -283,112 +311,133 @@ pub fn search<V: EdgeValidator>(
             stop = StopReason::TimeLimit;
             break;
         }
-        it += 1;
-        if let Some(p) = hooks.progress {
-            if it % 16 == 0 {
-                p(&Progress {
-                    iteration: it,
-                    iterations: cfg.iterations,
-                    nodes: nodes.len(),
-                    best_cost: best.map_or(f64::INFINITY, |b| nodes[b].cost),
-                });
-            }
-        }
-        // SAMPLE
-        let q_rand = sample(space, cfg, &mut rng);
-        // NEAREST, STEER
-        let nearest = index.k_nearest(&nodes, &q_rand, 1)[0];
-        let q_new = steer(&nodes[nearest].q, &q_rand, cfg);
-        if !state_valid(space, &q_new) {
-            continue;
-        }
-        // NEAR
-        let n = nodes.len() as f64;
-        let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
-        let mut near = index.k_nearest(&nodes, &q_new, k);
-        if !near.contains(&nearest) {
-            near.push(nearest);
-        }
-        // ADD: candidates by cost through them.
-        let mut cands: Vec<(f64, usize, Segment, EdgeCost)> = near
-            .iter()
-            .map(|&p| {
-                let (seg, ec) = edge_from(space, &nodes[p], &q_new);
-                (nodes[p].cost + ec.total, p, seg, ec)
+        // SAMPLE, NEAREST, STEER, NEAR for a batch of samples, in RNG order,
+        // against the tree as it is before the batch.
+        let draws: Vec<[f64; 3]> = (0..batch.min(cfg.iterations - it))
+            .map(|_| sample(space, cfg, &mut rng))
+            .collect();
+        it += draws.len();
+        let jobs: Vec<Job> = draws
+            .par_iter()
+            .filter_map(|q_rand| {
+                let nearest = index.k_nearest(&nodes, q_rand, 1)[0];
+                let q_new = steer(&nodes[nearest].q, q_rand, cfg);
+                if !state_valid(space, &q_new) {
+                    return None;
+                }
+                let n = nodes.len() as f64;
+                let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
+                let mut near = index.k_nearest(&nodes, &q_new, k);
+                if !near.contains(&nearest) {
+                    near.push(nearest);
+                }
+                let mut cands: Vec<(f64, usize, Segment, EdgeCost)> = near
+                    .iter()
+                    .map(|&p| {
+                        let (seg, ec) = edge_from(space, &nodes[p], &q_new);
+                        (nodes[p].cost + ec.total, p, seg, ec)
+                    })
+                    .collect();
+                cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                Some(Job {
+                    q: q_new,
+                    near,
+                    cands,
+                })
             })
             .collect();
-        cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut chosen: Option<(usize, Segment, EdgeCost, V::Data)> = None;
-        let step = if V::PATH_DEPENDENT { batch } else { 1 };
-        for chunk in cands.chunks(step) {
-            let results: Vec<Option<V::Data>> = chunk
-                .par_iter()
-                .map(|(_, p, seg, _)| {
+        if let Some(p) = hooks.progress {
+            p(&Progress {
+                iteration: it,
+                iterations: cfg.iterations,
+                nodes: nodes.len(),
+                best_cost: best.map_or(f64::INFINITY, |b| nodes[b].cost),
+            });
+        }
+        // ADD, in parallel over the batch: each sample takes the cheapest
+        // valid parent (candidates validated in cost order), and a sample in
+        // the goal region also gets its inspection hover validated.
+        let added: Vec<Option<Added<V::Data>>> = jobs
+            .par_iter()
+            .map(|job| {
+                // The first valid candidate in cost order; idle threads may
+                // check later ones speculatively, the choice is the same.
+                let (p, seg, ec, d) = job.cands.par_iter().find_map_first(|(_, p, seg, ec)| {
                     validations.fetch_add(1, Ordering::Relaxed);
                     v.check_edge(&nodes[*p].data, seg)
-                })
-                .collect();
-            if let Some((c, d)) = chunk
-                .iter()
-                .zip(results)
-                .find_map(|(c, r)| r.map(|d| (c, d)))
-            {
-                chosen = Some((c.1, c.2, c.3, d));
-                break;
+                        .map(|d| (*p, *seg, *ec, d))
+                })?;
+                let hold = if ee_in_goal(space, &job.q) {
+                    validations.fetch_add(1, Ordering::Relaxed);
+                    v.check_hold(&d, &seg, space.hold_steps)
+                } else {
+                    None
+                };
+                Some((p, seg, ec, d, hold))
+            })
+            .collect();
+        // Insert in sample order.
+        let mut fresh: Vec<(usize, Vec<usize>)> = Vec::new();
+        for (job, a) in jobs.into_iter().zip(added) {
+            let Some((parent, seg, ec, data, hold)) = a else {
+                continue;
+            };
+            let new = nodes.len();
+            let is_goal = hold.is_some();
+            nodes.push(Node {
+                q: job.q,
+                parent,
+                seg,
+                edge: ec,
+                cost: nodes[parent].cost + ec.total,
+                data,
+                children: Vec::new(),
+                goal_hold: hold,
+            });
+            nodes[parent].children.push(new);
+            index.insert(&job.q, new);
+            if is_goal {
+                goals.push(new);
             }
+            fresh.push((new, job.near));
         }
-        let Some((parent, seg, ec, data)) = chosen else {
-            continue;
-        };
-        let new = nodes.len();
-        nodes.push(Node {
-            q: q_new,
-            parent,
-            seg,
-            edge: ec,
-            cost: nodes[parent].cost + ec.total,
-            data,
-            children: Vec::new(),
-            goal_hold: None,
-        });
-        nodes[parent].children.push(new);
-        index.insert(&q_new, new);
-        try_goal(space, v, &mut nodes, new, &validations, &mut goals);
-
-        // REWIRE
-        let ancestors = {
-            let mut a = Vec::new();
-            let mut i = parent;
-            while i != NO_PARENT {
-                a.push(i);
-                i = nodes[i].parent;
-            }
-            a
-        };
-        let rewire_cands: Vec<(usize, Segment, EdgeCost)> = near
-            .iter()
-            .filter(|&&p| p != parent && !ancestors.contains(&p))
-            .filter_map(|&p| {
-                let (seg, ec) = edge_from(space, &nodes[new], &nodes[p].q);
-                (nodes[new].cost + ec.total < nodes[p].cost - 1e-9).then_some((p, seg, ec))
+        // REWIRE: candidates of every new node, validated in parallel on the
+        // tree after the insertions, applied in a fixed order.
+        let rewire_cands: Vec<(usize, usize, Segment, EdgeCost)> = fresh
+            .par_iter()
+            .flat_map_iter(|(new, near)| {
+                let new = *new;
+                let ancestors = ancestors_of(&nodes, new);
+                let nodes = &nodes;
+                near.iter().filter_map(move |&p| {
+                    if p == nodes[new].parent || ancestors.contains(&p) {
+                        return None;
+                    }
+                    let (seg, ec) = edge_from(space, &nodes[new], &nodes[p].q);
+                    (nodes[new].cost + ec.total < nodes[p].cost - 1e-9).then_some((new, p, seg, ec))
+                })
             })
             .collect();
         if !rewire_cands.is_empty() {
             let plans: Vec<Option<RewirePlan<V::Data>>> = rewire_cands
                 .par_iter()
-                .map(|&(p, seg, ec)| {
+                .map(|&(new, p, seg, ec)| {
                     plan_rewire(space, cfg, v, &nodes, new, p, seg, ec, &validations)
                 })
                 .collect();
             let mut touched: Vec<usize> = Vec::new();
-            for plan in plans {
+            for ((new, ..), plan) in rewire_cands.iter().zip(plans) {
                 let Some(plan) = plan else {
                     refused += 1;
                     continue;
                 };
-                let new_cost = nodes[new].cost + plan.edge.total;
-                if new_cost >= nodes[plan.node].cost - 1e-9
-                    || plan.updates.iter().any(|u| touched.contains(&u.0))
+                let new = *new;
+                let stale = V::PATH_DEPENDENT
+                    && (touched.contains(&new)
+                        || plan.updates.iter().any(|u| touched.contains(&u.0)));
+                if stale
+                    || nodes[new].cost + plan.edge.total >= nodes[plan.node].cost - 1e-9
+                    || ancestors_of(&nodes, new).contains(&plan.node)
                 {
                     refused += 1;
                     continue;
@@ -574,40 +623,53 @@ fn plan_rewire<V: EdgeValidator>(
             updates: Vec::new(),
         });
     }
-    // Breadth-first order: every parent is re-simulated before its children.
-    let order = subtree(nodes, p, cfg.rewire_subtree_max.max(1))?;
-    let mut updates: Vec<NodeUpdate<V::Data>> = Vec::with_capacity(order.len());
-    for (j, &i) in order.iter().enumerate() {
-        let (s, parent_data) = if j == 0 {
-            (seg, &nodes[new].data)
-        } else {
-            let par = nodes[i].parent;
-            let pu = updates.iter().find(|u| u.0 == par)?;
-            let old = nodes[i].seg;
-            (
-                Segment {
-                    k0: pu.1.k_end(),
-                    ..old
-                },
-                &pu.2,
-            )
-        };
-        validations.fetch_add(1, Ordering::Relaxed);
-        let d = v.check_edge(parent_data, &s)?;
-        let hold = if nodes[i].goal_hold.is_some() {
-            validations.fetch_add(1, Ordering::Relaxed);
-            Some(v.check_hold(&d, &s, space.hold_steps)?)
-        } else {
-            None
-        };
-        updates.push((i, s, d, hold));
-    }
+    // Refuse a subtree larger than the cap before simulating anything.
+    subtree(nodes, p, cfg.rewire_subtree_max.max(1))?;
+    let updates = resimulate(space, v, nodes, p, seg, &nodes[new].data, validations)?;
     Some(RewirePlan {
         node: p,
         seg,
         edge: ec,
         updates,
     })
+}
+
+/// Re-simulates node `i` on its new edge `seg` from `parent_data`, then its
+/// children (in parallel: each depends only on its own parent), with goal
+/// hovers; `None` as soon as any flight fails. Parents come before children
+/// in the result, siblings in tree order.
+fn resimulate<V: EdgeValidator>(
+    space: &SearchSpace<'_>,
+    v: &V,
+    nodes: &[Node<V::Data>],
+    i: usize,
+    seg: Segment,
+    parent_data: &V::Data,
+    validations: &AtomicU64,
+) -> Option<Vec<NodeUpdate<V::Data>>> {
+    validations.fetch_add(1, Ordering::Relaxed);
+    let d = v.check_edge(parent_data, &seg)?;
+    let hold = if nodes[i].goal_hold.is_some() {
+        validations.fetch_add(1, Ordering::Relaxed);
+        Some(v.check_hold(&d, &seg, space.hold_steps)?)
+    } else {
+        None
+    };
+    let below: Vec<Vec<NodeUpdate<V::Data>>> = nodes[i]
+        .children
+        .par_iter()
+        .map(|&c| {
+            let s = Segment {
+                k0: seg.k_end(),
+                ..nodes[c].seg
+            };
+            resimulate(space, v, nodes, c, s, &d, validations)
+        })
+        .collect::<Option<Vec<_>>>()?;
+    let mut out = Vec::with_capacity(1 + below.iter().map(Vec::len).sum::<usize>());
+    out.push((i, seg, d, hold));
+    out.extend(below.into_iter().flatten());
+    Some(out)
 }
 
 fn apply_rewire<D: Clone>(
