@@ -80,6 +80,30 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// The paper's validation: plan with every planner over many seeds and
+    /// execute each plan with aerodynamics; writes campaign.json and campaign.csv.
+    Campaign {
+        /// Scenario file (a bare name is also looked up in scenarios/).
+        file: PathBuf,
+        /// Seeds per planner (seeds first-seed .. first-seed + runs - 1).
+        #[arg(long, default_value_t = 10)]
+        runs: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        first_seed: u64,
+        /// Planners to run.
+        #[arg(long, value_enum, value_delimiter = ',', default_values = ["mp-arm", "da", "ada"])]
+        planners: Vec<Planner>,
+        /// Worker threads for edge validation (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output directory (default: out/<scenario>-campaign/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Fly a saved plan.json again (with aerodynamics unless --no-aero).
     Simulate {
         /// A plan.json written by `arslrm plan`.
@@ -277,6 +301,129 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "wrote {}/{{plan.json, flight.csv, plan.svg}}",
                 out.display()
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Campaign {
+            file,
+            runs,
+            first_seed,
+            planners,
+            threads,
+            out,
+            quiet,
+        } => {
+            let scn = load(&file)?;
+            if runs == 0 || runs > 100_000 {
+                bail!("--runs must be in [1, 100000], got {runs}");
+            }
+            if first_seed
+                .checked_add(runs)
+                .is_none_or(|e| e > i64::MAX as u64)
+            {
+                bail!("--first-seed + --runs must stay below 2^63");
+            }
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-campaign", scn.name)));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads.unwrap_or(0))
+                .build()
+                .context("cannot start the worker threads")?;
+            let cancel = cancel_flag();
+            let kinds: Vec<PlannerKind> = planners.into_iter().map(Into::into).collect();
+            let bar = if quiet {
+                ProgressBar::hidden()
+            } else {
+                let b = ProgressBar::new(runs * kinds.len() as u64);
+                b.set_style(
+                    ProgressStyle::with_template(
+                        "{spinner} campaign [{bar:30}] {pos}/{len} runs · {msg} · {elapsed}",
+                    )
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+                );
+                b
+            };
+            let mut all = Vec::new();
+            for &kind in &kinds {
+                for seed in first_seed..first_seed + runs {
+                    bar.set_message(format!("{} seed {seed}", kind.name()));
+                    let r = pool
+                        .install(|| {
+                            arslrm::plan::campaign::run_one(&scn, kind, seed, Some(&cancel))
+                        })
+                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    if cancel.load(Ordering::SeqCst) {
+                        bail!("interrupted after {} runs: nothing written", all.len());
+                    }
+                    all.push(r);
+                    bar.inc(1);
+                }
+            }
+            bar.finish_and_clear();
+            println!(
+                "{} · {} runs per planner · seeds {}..{} · executed with aerodynamics",
+                scn.name,
+                runs,
+                first_seed,
+                first_seed + runs - 1
+            );
+            println!(
+                "{:<11} {:>7} {:>15} {:>12} {:>13} {:>14} {:>14}",
+                "planner",
+                "solved",
+                "collision-free",
+                "median cost",
+                "median plan s",
+                "median UAV m",
+                "median arm rad"
+            );
+            let fmt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |v| format!("{v:.p$}"));
+            let mut aggs = Vec::new();
+            for &kind in &kinds {
+                let a = arslrm::plan::campaign::aggregate(kind, &all);
+                println!(
+                    "{:<11} {:>7} {:>15} {:>12} {:>13} {:>14} {:>14}",
+                    a.planner,
+                    format!("{}/{}", a.solved, a.runs),
+                    format!("{}/{}", a.collision_free, a.solved),
+                    fmt(a.median_cost, 2),
+                    fmt(a.median_planning_time_s, 2),
+                    fmt(a.median_uav_path_length, 2),
+                    fmt(a.median_arm_angular_displacement, 2)
+                );
+                aggs.push(a);
+            }
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("cannot create {}", out.display()))?;
+            let doc = serde_json::json!({
+                "scenario": scn.name, "runs": all, "aggregates": aggs,
+                "scenario_toml": scn.to_toml_string(),
+            });
+            write_atomic(
+                &out.join("campaign.json"),
+                serde_json::to_string_pretty(&doc)?.as_bytes(),
+            )?;
+            let mut csv = String::from("planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement\n");
+            let o = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+            for r in &all {
+                csv.push_str(&format!(
+                    "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                    r.planner,
+                    r.seed,
+                    r.solved,
+                    o(r.cost),
+                    r.planning_time_s,
+                    r.nodes,
+                    r.collided.map_or(String::new(), |c| c.to_string()),
+                    o(r.violation_t),
+                    o(r.min_clearance),
+                    o(r.end_effector_error),
+                    o(r.uav_path_length),
+                    o(r.arm_angular_displacement)
+                ));
+            }
+            write_atomic(&out.join("campaign.csv"), csv.as_bytes())?;
+            println!("wrote {}/{{campaign.json, campaign.csv}}", out.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Simulate { plan, no_aero, out } => {

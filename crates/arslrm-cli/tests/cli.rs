@@ -165,3 +165,35 @@ fn simulate_rejects_a_bad_plan_file() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("scenario_toml"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn campaign_runs_every_planner_and_writes_a_summary() {
+    let dir = tmp("campaign");
+    let out = bin()
+        .args([
+            "campaign",
+            data("planner_small.toml").to_str().unwrap(),
+            "--runs",
+            "2",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for p in ["mp-arm ", "mp-arm-da", "mp-arm-ada"] {
+        assert!(stdout.contains(p), "{p} missing from {stdout}");
+    }
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("campaign.json")).unwrap()).unwrap();
+    assert_eq!(doc["runs"].as_array().unwrap().len(), 6);
+    let csv = std::fs::read_to_string(dir.join("campaign.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 7);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -8,6 +8,7 @@
 //! | MP-ARM-DA | closed-loop simulation, no aerodynamics, root to candidate |
 //! | MP-ARM-ADA | closed-loop simulation with the aerodynamic block, root to candidate |
 
+pub mod campaign;
 pub mod cost;
 pub mod edge;
 pub mod execute;
