@@ -213,8 +213,8 @@ pub fn render_svg(
     let mut s = String::new();
     s.push_str(&format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{:.0}\" viewBox=\"0 0 {width:.1} {:.1}\" font-family=\"sans-serif\">\n",
-        height + 40.0,
-        height + 40.0
+        height + 48.0,
+        height + 48.0
     ));
     s.push_str("<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
     // Obstacles, with the safety margin drawn as a dashed offset outline.
@@ -332,22 +332,26 @@ pub fn render_svg(
             ));
         }
     }
-    let summary = match exec {
+    let head = format!("{}: {} seed {} — cost {:.1}", scn.name, plan.planner.name(), plan.seed, plan.cost);
+    let line2 = match exec {
         Some(e) => format!(
-            "{} seed {} — cost {:.1} — executed with aerodynamics: {} — min clearance {:.3} m — end-effector error {:.3} m",
-            plan.planner.name(),
-            plan.seed,
-            plan.cost,
-            if e.collided { "COLLISION" } else { "collision-free" },
+            "executed with aerodynamics: {} — min clearance {:.3} m — end-effector error {:.3} m",
+            match (e.violation, e.divergence) {
+                (Some(v), _) => format!("COLLISION at t = {:.2} s", v.t),
+                (None, Some((t, _))) => format!("DIVERGED at t = {t:.2} s"),
+                _ => "collision-free".to_string(),
+            },
             e.min_clearance,
             e.end_effector_error
         ),
-        None => format!("{} seed {} — no solution", plan.planner.name(), plan.seed),
+        None => "not executed".to_string(),
     };
     s.push_str(&format!(
-        "<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n",
-        height + 25.0,
-        xml(&format!("{}: {summary}", scn.name))
+        "<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n",
+        height + 20.0,
+        xml(&head),
+        height + 38.0,
+        xml(&line2)
     ));
     s.push_str("</svg>\n");
     s
