@@ -332,7 +332,13 @@ pub fn render_svg(
             ));
         }
     }
-    let head = format!("{}: {} seed {} — cost {:.1}", scn.name, plan.planner.name(), plan.seed, plan.cost);
+    let head = format!(
+        "{}: {} seed {} — cost {:.1}",
+        scn.name,
+        plan.planner.name(),
+        plan.seed,
+        plan.cost
+    );
     let line2 = match exec {
         Some(e) => format!(
             "executed with aerodynamics: {} — min clearance {:.3} m — end-effector error {:.3} m",
