@@ -35,7 +35,7 @@ use arslrm::plan::cost::CostModel;
 use arslrm::plan::rrt_star::Hooks;
 use arslrm::plan::{PlanStatus, PlannerKind};
 use arslrm::scenario::{Scenario, ScenarioError as CoreScenarioError};
-use arslrm::sim::{Outcome, PathReference, ReferenceSource, Segment, Trace};
+use arslrm::sim::{Outcome, PathReference, Segment, Trace};
 use arslrm::world::World;
 
 pyo3::create_exception!(
@@ -1312,19 +1312,11 @@ fn plan<'py>(
     if let Some(r) = d.get_item("reference")? {
         let r = r.downcast_into::<PyDict>()?;
         let (t, cols) = guarded(|| {
-            let rf = &result.reference;
-            let n = (result.k_end + 1) as usize;
-            let mut t = Vec::with_capacity(n);
-            let mut cols: [Vec<f64>; 4] = Default::default();
-            for k in 0..=result.k_end {
-                let s = rf.at(k);
-                t.push(k as f64 * rf.dt);
-                cols[0].push(s.q[0]);
-                cols[1].push(s.q[1]);
-                cols[2].push(0.0);
-                cols[3].push(s.q[2]);
-            }
-            Ok((t, cols))
+            Ok(arslrm::report::reference_columns(
+                &result.reference,
+                result.k_end,
+                1,
+            ))
         })?;
         r.set_item("t", PyArray1::from_vec(py, t))?;
         for (name, c) in ref_cols[1..].iter().zip(cols) {

@@ -25,9 +25,10 @@ pub enum ReportError {
     Scenario(#[from] crate::scenario::ScenarioError),
 }
 
-/// Samples the reference at every step `0..=k_end`, with pitch from the inversion's
-/// zero (the planner leaves pitch to the controller).
-fn reference_columns(r: &PathReference, k_end: u64, every: u64) -> Value {
+/// The reference sampled at every `every`-th step of `0..=k_end`: time and
+/// `(q1, q3, q5, q7)` columns, with `q5 = 0` (the planner leaves pitch to the
+/// controller).
+pub fn reference_columns(r: &PathReference, k_end: u64, every: u64) -> (Vec<f64>, [Vec<f64>; 4]) {
     let mut t = Vec::new();
     let mut cols: [Vec<f64>; 4] = Default::default();
     let mut k = 0;
@@ -38,9 +39,9 @@ fn reference_columns(r: &PathReference, k_end: u64, every: u64) -> Value {
         cols[1].push(s.q[1]);
         cols[2].push(0.0);
         cols[3].push(s.q[2]);
-        k += every;
+        k += every.max(1);
     }
-    json!({ "t": t, "q1": cols[0], "q3": cols[1], "q5": cols[2], "q7": cols[3] })
+    (t, cols)
 }
 
 /// The `plan.json` document.
@@ -63,7 +64,8 @@ pub fn plan_json(scn: &Scenario, plan: &PlanResult, exec: Option<&Execution>) ->
         "cost_history": plan.history,
         "waypoints": plan.waypoints,
     });
-    let mut reference = reference_columns(&plan.reference, plan.k_end, 1);
+    let (t, [q1, q3, q5, q7]) = reference_columns(&plan.reference, plan.k_end, 1);
+    let mut reference = json!({ "t": t, "q1": q1, "q3": q3, "q5": q5, "q7": q7 });
     reference["segments"] = json!(plan.reference.segments);
     reference["dt"] = json!(plan.reference.dt);
     reference["k_end"] = json!(plan.k_end);

@@ -409,16 +409,25 @@ impl<'a, T: TauField> Simulator<'a, T> {
             + (x.u[2] + x.u[3]).abs() * p.l_b
     }
 
-    /// Exact check of a state; returns `(clearance, obstacle, limit slack)`.
+    /// Exact footprint check of the current state: renews the clearance
+    /// budget and the minimum clearance; returns the clearance and, when the
+    /// state violates the margin or the limits, the violation.
     #[inline]
-    fn exact_check(&self, x: &State) -> (f64, Option<usize>, f64) {
-        let fp = Footprint::new(&self.model.params, &x.q);
-        let chk = self.scene.check(&fp);
-        (
-            chk.clearance.distance,
-            chk.clearance.obstacle,
-            chk.limit_slack,
-        )
+    fn exact_update(&self, s: &mut SimState, margin: f64) -> (f64, Option<Violation>) {
+        let chk = self
+            .scene
+            .check(&Footprint::new(&self.model.params, &s.x.q));
+        let c = chk.clearance.distance;
+        s.min_clearance = s.min_clearance.min(c);
+        s.budget = (c - margin).min(chk.limit_slack);
+        let violation = (s.budget < 0.0).then(|| Violation {
+            t: self.time(s),
+            q: s.x.q,
+            clearance: c,
+            obstacle: chk.clearance.obstacle,
+            out_of_limits: chk.limit_slack < 0.0,
+        });
+        (c, violation)
     }
 
     /// Flies from `s` until step `k_end` (or the first violation), following
@@ -456,22 +465,14 @@ impl<'a, T: TauField> Simulator<'a, T> {
             let need_exact = recording || s.budget < 0.0;
             let mut clearance = f64::NAN;
             if need_exact {
-                let (c, ob, slack) = self.exact_check(&s.x);
+                let (c, violation) = self.exact_update(s, margin);
                 clearance = c;
-                s.min_clearance = s.min_clearance.min(c);
-                s.budget = (c - margin).min(slack);
-                if s.budget < 0.0 {
+                if let Some(v) = violation {
                     if let Some(tr) = trace.as_deref_mut() {
                         let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
                         tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, c);
                     }
-                    return Outcome::Collision(Violation {
-                        t: self.time(s),
-                        q: s.x.q,
-                        clearance: c,
-                        obstacle: ob,
-                        out_of_limits: slack < 0.0,
-                    });
+                    return Outcome::Collision(v);
                 }
             }
             let t5 = s.x.q[2].sin_cos();
@@ -509,19 +510,11 @@ impl<'a, T: TauField> Simulator<'a, T> {
         // check schedule depends only on the states, never on where a run was
         // split, so a flight continued from a stored state is bit-identical.
         if let Some(tr) = trace {
-            let (c, ob, slack) = self.exact_check(&s.x);
-            s.min_clearance = s.min_clearance.min(c);
-            s.budget = (c - margin).min(slack);
+            let (c, violation) = self.exact_update(s, margin);
             let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
             tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, c);
-            if s.budget < 0.0 {
-                return Outcome::Collision(Violation {
-                    t: self.time(s),
-                    q: s.x.q,
-                    clearance: c,
-                    obstacle: ob,
-                    out_of_limits: slack < 0.0,
-                });
+            if let Some(v) = violation {
+                return Outcome::Collision(v);
             }
         }
         Outcome::Completed
