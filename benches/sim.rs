@@ -61,6 +61,24 @@ fn bench_sim(c: &mut Criterion) {
             (o, s)
         })
     });
+    let every_step = arslrm::sim::Simulator::new(
+        &world.model,
+        &world.controller,
+        &world.scene,
+        &world.tau,
+        arslrm::params::SimConfig {
+            aero_every_step: true,
+            ..world.sim
+        },
+    )
+    .expect("simulator");
+    g.bench_function("aero_every_step", |b| {
+        b.iter(|| {
+            let mut s = black_box(start);
+            let o = every_step.run(&mut s, black_box(&reference), k_end, None, None);
+            (o, s)
+        })
+    });
     g.bench_function("aero_trace", |b| {
         b.iter(|| {
             let mut s = black_box(start);

@@ -323,6 +323,11 @@ pub struct SimConfig {
     pub hold_s: f64,
     /// A speed above this is a divergence \[m/s or rad/s\]; default 50.
     pub max_speed: f64,
+    /// Evaluate the aerodynamic block (eq. 10-12) at every integration step;
+    /// by default it is evaluated with each controller sample and held with
+    /// the command it modifies (τ moves by < 0.2 % over one 5 ms period at
+    /// 1 m/s, 0.3 m under a deck). Default false.
+    pub aero_every_step: bool,
 }
 
 impl Default for SimConfig {
@@ -331,6 +336,7 @@ impl Default for SimConfig {
             dt: 0.001,
             hold_s: 3.0,
             max_speed: 50.0,
+            aero_every_step: false,
         }
     }
 }

@@ -3,10 +3,11 @@
 //!
 //! * The plant (eq. 3-5) is integrated with step `dt`; the controller is
 //!   sampled every `period / dt` steps and its command held (zero-order hold).
-//! * Each step, τ is read at both rotor centres (eq. 11) and the command is
-//!   passed through the aerodynamic block (eq. 10, 12); the resulting
-//!   `(F3, T2, T7)` act unchanged over the step. So a recorded row holds the
-//!   state at `t` and exactly the forces that act over `[t, t + dt)`.
+//! * With each controller sample, τ is read at both rotor centres (eq. 11)
+//!   and the command is passed through the aerodynamic block (eq. 10, 12);
+//!   the resulting `(F3, T2, T7)` are held with the command (or renewed every
+//!   step with `sim.aero_every_step`). A recorded row holds the state at `t`
+//!   and exactly the forces that act over `[t, t + dt)`.
 //! * Collisions: an exact footprint check (parry2d) gives a clearance budget;
 //!   each step spends `dt · v_max`, where `v_max` bounds the speed of every
 //!   footprint point, and a new exact check is made when it runs out. No
@@ -135,6 +136,10 @@ pub struct SimState {
     pub ctrl: ControllerState,
     /// Command held since the last controller sample.
     pub cmd: Command,
+    /// Forces the plant receives (the command through the aerodynamic block), held likewise.
+    pub inp: Inputs,
+    /// τ at the left and right rotors when `inp` was computed.
+    pub tau: (f64, f64),
     /// Clearance budget left before the next exact check \[m\] (< 0: check now).
     pub budget: f64,
     /// Smallest clearance seen by exact checks so far \[m\].
@@ -151,6 +156,8 @@ impl SimState {
             x: State { q, u: [0.0; 4] },
             ctrl: controller.hover_state(&q),
             cmd: Command::default(),
+            inp: Inputs::default(),
+            tau: (1.0, 1.0),
             budget: -1.0,
             min_clearance: f64::INFINITY,
         }
@@ -450,7 +457,8 @@ impl<'a, T: TauField> Simulator<'a, T> {
         let mut to_tick = (self.ctrl_every - s.k % self.ctrl_every) % self.ctrl_every;
         let mut v_now = self.speed_bound(&s.x);
         while s.k < k_end {
-            if to_tick == 0 {
+            let ticked = to_tick == 0;
+            if ticked {
                 to_tick = self.ctrl_every;
                 if let Some(c) = cancel {
                     if s.k % (self.ctrl_every * 64) == 0 && c.load(Ordering::Relaxed) {
@@ -469,19 +477,20 @@ impl<'a, T: TauField> Simulator<'a, T> {
                 clearance = c;
                 if let Some(v) = violation {
                     if let Some(tr) = trace.as_deref_mut() {
-                        let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
-                        tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, c);
+                        tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
                     }
                     return Outcome::Collision(v);
                 }
             }
             let t5 = s.x.q[2].sin_cos();
-            let (inp, tau) = self.plant_inputs_trig(&s.x, &s.cmd, d1, t5);
+            if ticked || self.cfg.aero_every_step {
+                (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, d1, t5);
+            }
             if let Some(tr) = trace.as_deref_mut() {
-                tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, clearance);
+                tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
             }
             let v0 = v_now;
-            s.x = self.model.rk4_step_trig(&s.x, &inp, dt, t5);
+            s.x = self.model.rk4_step_trig(&s.x, &s.inp, dt, t5);
             s.k += 1;
             to_tick -= 1;
             let v1 = self.speed_bound(&s.x);
@@ -511,8 +520,7 @@ impl<'a, T: TauField> Simulator<'a, T> {
         // split, so a flight continued from a stored state is bit-identical.
         if let Some(tr) = trace {
             let (c, violation) = self.exact_update(s, margin);
-            let (inp, tau) = self.plant_inputs(&s.x, &s.cmd, d1);
-            tr.push(self.time(s), &s.x, &s.cmd, &inp, tau, c);
+            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
             if let Some(v) = violation {
                 return Outcome::Collision(v);
             }
@@ -520,15 +528,10 @@ impl<'a, T: TauField> Simulator<'a, T> {
         Outcome::Completed
     }
 
-    /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`.
+    /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`,
+    /// with `sin_cos(q5)` of the state already known.
     #[inline]
-    fn plant_inputs(&self, x: &State, cmd: &Command, d1: f64) -> (Inputs, (f64, f64)) {
-        self.plant_inputs_trig(x, cmd, d1, x.q[2].sin_cos())
-    }
-
-    /// [`Self::plant_inputs`] with `sin_cos(q5)` already known.
-    #[inline]
-    fn plant_inputs_trig(
+    fn aero_block(
         &self,
         x: &State,
         cmd: &Command,
@@ -731,6 +734,52 @@ mod tests {
         sim.run(&mut b, &r, 1500, None, None);
         sim.run(&mut b, &r, 4000, None, None);
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn holding_tau_with_the_command_matches_evaluating_it_every_step() {
+        // A pass under a ceiling, through its edge: the held aerodynamic block
+        // and the per-step one give the same flight to well under a millimetre.
+        let m = Model::new(VehicleParams::default());
+        let c = Controller::new(&m, ControllerConfig::default());
+        let scene = Scene::new(
+            Limits {
+                x: [-10.0, 10.0],
+                z: [0.0, 10.0],
+            },
+            vec![crate::scene::Obstacle {
+                name: "deck".into(),
+                polygon: vec![[-10.0, 6.0], [0.0, 6.0], [0.0, 7.0], [-10.0, 7.0]],
+            }],
+            0.1,
+        )
+        .unwrap();
+        let tau = crate::aero::SceneTau::new(&scene, &crate::params::AeroConfig::default(), 0.19);
+        let r = PathReference {
+            dt: 1e-3,
+            segments: vec![Segment {
+                k0: 0,
+                n: 6000,
+                from: [3.0, 5.3, 0.0],
+                delta: [-5.0, 0.0, 0.0],
+            }],
+        };
+        let mut ends = Vec::new();
+        for every in [false, true] {
+            let cfg = SimConfig {
+                aero_every_step: every,
+                ..SimConfig::default()
+            };
+            let sim = Simulator::new(&m, &c, &scene, &tau, cfg).unwrap();
+            let mut st = sim.hover_start(3.0, 5.3, 0.0);
+            assert!(sim.run(&mut st, &r, 8000, None, None).is_completed());
+            ends.push(st.x.q);
+        }
+        for i in 0..4 {
+            assert!((ends[0][i] - ends[1][i]).abs() < 2e-4, "{ends:?}");
+        }
+        // The deck really acted: the UAV was pulled up on entering.
+        assert!(ends[0][1] > 5.3 + 1e-3, "{ends:?}");
     }
 
     #[test]
