@@ -42,6 +42,7 @@ fn bad_files_fail_cleanly_with_field_and_line() {
         ("bad_start_collision.toml", "start"),
         ("bad_goal_far.toml", "goal.point"),
         ("bad_dt_rate.toml", "controller.rate_hz"),
+        ("bad_huge_map.toml", "aero.map_resolution"),
     ];
     for (file, needle) in cases {
         for cmd in ["check", "plan"] {

@@ -50,6 +50,9 @@ use crate::geometry::{Footprint, P2};
 use crate::params::{AeroConfig, ControllerConfig, PlannerConfig, SimConfig, VehicleParams};
 use crate::scene::{normalise_polygon, Limits, Obstacle, Scene, SceneError};
 
+/// Largest τ-map a scenario may ask for (nodes); 8 bytes each.
+pub const MAX_MAP_NODES: f64 = 16e6;
+
 /// Start configuration: the UAV hovers level (pitch `q5 = 0`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -515,6 +518,22 @@ fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, ScenarioError> 
     // Limits and margin.
     check_interval(src, "limits.x", raw.limits.x, "min < max")?;
     check_interval(src, "limits.z", raw.limits.z, "min < max")?;
+    // The τ-map covers the limits: keep it to a sane size (memory and build time).
+    let h = raw.aero.map_resolution;
+    let nodes = ((raw.limits.x[1] - raw.limits.x[0]) / h + 2.0)
+        * ((raw.limits.z[1] - raw.limits.z[0]) / h + 2.0);
+    if nodes > MAX_MAP_NODES {
+        return Err(src.invalid(
+            "aero.map_resolution",
+            format!(
+                "the τ-map over limits {:?} × {:?} at {h} m would have {nodes:.3e} nodes (at most {}): \
+                 coarsen aero.map_resolution or shrink the limits",
+                raw.limits.x,
+                raw.limits.z,
+                MAX_MAP_NODES as u64
+            ),
+        ));
+    }
     if raw.safety_margin < 0.0 {
         return Err(src.invalid(
             "safety_margin",
