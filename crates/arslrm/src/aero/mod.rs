@@ -244,21 +244,9 @@ impl SceneTau {
             }
             h1.min(h2) - p[1]
         };
-        // Coverage from the clipped span in rotor radii; a span clipped at the
-        // rotor's edge is exactly ±1, so a fully covered rotor needs no asin.
-        let ua = if e.a[0] > p[0] - r {
-            (e.a[0] - p[0]) / r
-        } else {
-            -1.0
-        };
-        let ub = if e.b[0] < p[0] + r {
-            (e.b[0] - p[0]) / r
-        } else {
-            1.0
-        };
         Some(Surface {
             d,
-            f: (models::disk_fraction_below(ub) - models::disk_fraction_below(ua)).max(0.0),
+            f: models::coverage(p[0], r, e.a[0], e.b[0]),
             id,
         })
     }

@@ -64,8 +64,13 @@ pub fn disk_fraction_below(u: f64) -> f64 {
 /// projection falls on the interval `[a, b]`: how much of the rotor a
 /// surface spanning `[a, b]` covers.
 #[inline]
+///
+/// An end beyond the rotor's edge counts as exactly ±1 rotor radius, so a
+/// fully covered rotor needs no `asin`.
 pub fn coverage(x: f64, r: f64, a: f64, b: f64) -> f64 {
-    (disk_fraction_below((b - x) / r) - disk_fraction_below((a - x) / r)).max(0.0)
+    let ua = if a > x - r { (a - x) / r } else { -1.0 };
+    let ub = if b < x + r { (b - x) / r } else { 1.0 };
+    (disk_fraction_below(ub) - disk_fraction_below(ua)).max(0.0)
 }
 
 #[cfg(test)]
