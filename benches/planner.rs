@@ -11,16 +11,16 @@
 
 mod common;
 
-use arslrm::plan::rrt_star::Hooks;
-use arslrm::plan::{plan_scenario, PlanStatus, PlannerKind};
-use arslrm::scenario::Scenario;
+use arslrm::{Hooks, PlanRequest, PlanStatus, PlannerKind, Scenario};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode};
 use std::hint::black_box;
 use std::time::Duration;
 
 /// Plans `scn` with `kind`; returns the status and tree size (kept alive).
 fn plan_once(scn: &Scenario, kind: PlannerKind) -> (PlanStatus, usize) {
-    let (_, r) = plan_scenario(black_box(scn), kind, &Hooks::default()).expect("plan");
+    let mut req = PlanRequest::new(black_box(scn).clone(), kind);
+    req.execute = false;
+    let r = req.run(&Hooks::default()).expect("plan").plan;
     (r.status, r.nodes)
 }
 

@@ -3,9 +3,11 @@
 //! eq. (3)-(5), control law, integrators — is linearised numerically about a
 //! still hover and its eigenvalues are compared with the design.
 
-use arslrm::control::{wrap_angle, Controller, ControllerState, Reference};
+use arslrm::angles::wrap_angle;
+use arslrm::control::{Controller, ControllerState};
 use arslrm::dynamics::{Inputs, Model, State};
 use arslrm::params::{ControllerConfig, VehicleParams};
+use arslrm::trajectory::Reference;
 use nalgebra::DMatrix;
 
 fn closed_loop(m: &Model, c: &Controller, r: &Reference, x: &[f64; 12]) -> [f64; 12] {

@@ -2,9 +2,7 @@
 //! subsystem moves. The goal can be reached by rotating the arm alone or by
 //! flying the UAV alone (or a mix); p1 ≫ p2 must favour the arm, p2 ≫ p1 the UAV.
 
-use arslrm::plan::rrt_star::Hooks;
-use arslrm::plan::{plan_scenario, PlannerKind};
-use arslrm::scenario::Scenario;
+use arslrm::{Hooks, PlanRequest, PlannerKind, Scenario};
 
 const SCENE: &str = r#"
 name = "open"
@@ -31,7 +29,9 @@ fn run(p1: f64, p2: f64) -> (f64, f64) {
     let mut scn = Scenario::from_toml_str(SCENE, "open").unwrap();
     scn.planner.p1 = p1;
     scn.planner.p2 = p2;
-    let (_, r) = plan_scenario(&scn, PlannerKind::MpArm, &Hooks::default()).unwrap();
+    let mut req = PlanRequest::new(scn, PlannerKind::MpArm);
+    req.execute = false;
+    let r = req.run(&Hooks::default()).unwrap().plan;
     let w = &r.waypoints;
     let uav: f64 = w
         .windows(2)
@@ -39,7 +39,7 @@ fn run(p1: f64, p2: f64) -> (f64, f64) {
         .sum();
     let arm: f64 = w
         .windows(2)
-        .map(|p| arslrm::control::wrap_angle(p[1][2] - p[0][2]).abs())
+        .map(|p| arslrm::angles::wrap_angle(p[1][2] - p[0][2]).abs())
         .sum();
     (uav, arm)
 }

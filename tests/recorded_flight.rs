@@ -6,9 +6,7 @@
 //! footprint.
 
 use arslrm::geometry::Footprint;
-use arslrm::plan::rrt_star::Hooks;
-use arslrm::plan::{execute::execute, plan_scenario, PlannerKind};
-use arslrm::scenario::Scenario;
+use arslrm::{Hooks, PlanRequest, PlannerKind, Scenario};
 
 fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
     for c in 0..4 {
@@ -76,8 +74,10 @@ fn executed_bridge_flight_obeys_the_equations_of_motion() {
     ))
     .unwrap();
     scn.planner.iterations = 600;
-    let (world, plan) = plan_scenario(&scn, PlannerKind::MpArm, &Hooks::default()).unwrap();
-    let exec = execute(&world, &plan, scn.goal.point, true, None).unwrap();
+    let run = PlanRequest::new(scn.clone(), PlannerKind::MpArm)
+        .run(&Hooks::default())
+        .unwrap();
+    let (world, exec) = (&run.world, run.execution.as_ref().unwrap());
     let tr = &exec.flight.trace;
     assert!(tr.len() > 1000);
     let dt = scn.sim.dt;

@@ -46,7 +46,7 @@ fn minimal_file_loads_and_round_trips() {
     assert_eq!(s.scene.obstacles.len(), 1);
     assert_eq!(s.scene.obstacles[0].name, "deck");
     assert_eq!(s.scene.safety_margin, 0.2);
-    assert_eq!(s.start_q(), [-3.0, 2.0, 0.0, std::f64::consts::FRAC_PI_2]);
+    assert_eq!(s.start.q(), [-3.0, 2.0, 0.0, std::f64::consts::FRAC_PI_2]);
     assert_eq!(s.goal.point, [2.0, 4.5]);
     assert_eq!(s.vehicle, Default::default());
     assert_eq!(s.aero, Default::default());

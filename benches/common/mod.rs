@@ -7,7 +7,7 @@
 use arslrm::dynamics::{Inputs, State};
 use arslrm::geometry::{rotor_positions, Footprint, P2};
 use arslrm::scenario::Scenario;
-use arslrm::sim::{PathReference, Segment};
+use arslrm::trajectory::{PathReference, Segment};
 use arslrm::world::World;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -105,7 +105,7 @@ pub(crate) fn random_rotor_points(world: &World, n: usize, seed: u64) -> Vec<P2>
 /// 0.8 s minimum-jerk move of (+0.3 m, -0.1 m, -0.3 rad) over the deck (the
 /// rotors stay about 1.1 m above it, in its ground effect).
 pub(crate) fn hover_and_move(world: &World) -> PathReference {
-    let from = world.start;
+    let from = world.start.config();
     PathReference {
         dt: world.sim.dt,
         segments: vec![

@@ -15,18 +15,20 @@
 //! **Gains by pole assignment.** With the inversion each loop's error obeys
 //! `e''' + kd e'' + kp e' + ki e = 0`; for poles `-p1, -p2, -p3`:
 //! `kd = p1+p2+p3`, `kp = p1p2+p1p3+p2p3`, `ki = p1p2p3`. Defaults
-//! (rad/s): x {0.8, 1.2, 1.6}, z {1.0, 1.5, 2.0}, pitch {8, 10, 12},
-//! arm {3, 4, 5}. The z loop's stiffness is `m kp = 5.35·6.5 ≈ 35 N/m`,
-//! representative of heavy multirotors with arms (model notes).
+//! ([`ControllerConfig::default`], rad/s): x {0.6, 0.8, 1.0}, z {0.8, 1.0, 1.2},
+//! pitch {8, 10, 12}, arm {3, 4, 5}. The z loop's stiffness is
+//! `m kp = 5.35 · 2.96 ≈ 15.8 N/m`, inside the 5-50 N/m of heavy multirotors
+//! with arms (model notes); the test `default_altitude_stiffness` checks it.
 //!
 //! **Limits and anti-windup.** Per-side thrust in `[0, f_side_max]` (lift
 //! has priority over torque), `|T7| ≤ t7_max`, `|q5*| ≤ pitch_max`; an
 //! integrator is frozen while its actuator is saturated in the direction its
 //! error pushes (conditional integration).
 
+use crate::angles::wrap_angle;
 use crate::dynamics::{Model, State};
 use crate::params::ControllerConfig;
-use std::f64::consts::{PI, TAU};
+use crate::trajectory::Reference;
 
 /// PID gains of one loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,28 +50,6 @@ impl Gains {
             ki: p[0] * p[1] * p[2],
         }
     }
-}
-
-/// Wraps an angle to `(-π, π]`.
-#[inline]
-pub fn wrap_angle(a: f64) -> f64 {
-    let w = a - TAU * ((a + PI) / TAU).floor();
-    if w <= -PI {
-        w + TAU
-    } else {
-        w
-    }
-}
-
-/// A reference sample for `(q1, q3, q7)`: positions, velocities, accelerations.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Reference {
-    /// `(x, z, q7)` \[m, m, rad\].
-    pub q: [f64; 3],
-    /// Their time derivatives.
-    pub v: [f64; 3],
-    /// Their second time derivatives.
-    pub a: [f64; 3],
 }
 
 /// What the controller commands (out of aerodynamic effect, after saturation).
@@ -251,16 +231,12 @@ mod tests {
     use crate::params::VehicleParams;
 
     #[test]
-    fn wrap_is_in_range_and_idempotent() {
-        for k in -2000..2000 {
-            let a = k as f64 * 0.01;
-            let w = wrap_angle(a);
-            assert!(w > -PI && w <= PI);
-            assert!(((a - w) / TAU - ((a - w) / TAU).round()).abs() < 1e-9);
-            assert_eq!(wrap_angle(w), w);
-        }
-        assert_eq!(wrap_angle(PI), PI);
-        assert_eq!(wrap_angle(-PI), PI);
+    fn default_altitude_stiffness() {
+        let m = Model::new(VehicleParams::default());
+        let c = Controller::new(&m, ControllerConfig::default());
+        // (s+0.8)(s+1)(s+1.2): kp = 0.8 + 0.96 + 1.2 = 2.96 s⁻².
+        assert!((c.gz.kp - 2.96).abs() < 1e-12);
+        assert!((m.total_mass() * c.gz.kp - 15.836).abs() < 1e-9);
     }
 
     #[test]

@@ -14,19 +14,38 @@
 //! | closed-loop simulation (Fig. 13b) | [`sim`] |
 //! | section 5, scenarios | [`scene`], [`scenario`], [`world`] |
 //! | section 4, Algorithm 1, MP-ARM / -DA / -ADA; section 6, execution | [`plan`] |
+//! | min-jerk reference trajectories | [`trajectory`] |
+//! | the jobs: plan → execute → document, replay, campaigns | [`pipeline`], [`report`] |
 //!
 //! Units are SI (m, kg, s, rad, N, N m) unless a name says otherwise. Frames:
 //! x horizontal (right), z vertical (up); `q = (q1, q3, q5, q7)` = UAV centre
 //! of mass x, z, UAV pitch, arm joint angle relative to the UAV.
 
 pub mod aero;
+pub mod angles;
 pub mod control;
 pub mod dynamics;
+pub mod error;
 pub mod geometry;
 pub mod params;
+pub mod pipeline;
 pub mod plan;
 pub mod report;
 pub mod scenario;
 pub mod scene;
 pub mod sim;
+pub mod trajectory;
 pub mod world;
+
+pub use error::FieldError;
+pub use pipeline::{
+    Aggregate, Campaign, CampaignHooks, CampaignRequest, Error, FlightRequest, OutputSet,
+    PlanRequest, PlanRun, ReplayRequest, RunSummary, Stats,
+};
+pub use plan::{
+    CostSample, Divergence, Execution, Hooks, PlanError, PlanResult, PlanStatus, PlannerKind,
+    Progress, StopReason, UnknownPlanner, ViolationReport,
+};
+pub use report::{DocumentError, PlanDocument};
+pub use scenario::{Goal, Scenario, ScenarioError, Start};
+pub use world::{Flight, World};

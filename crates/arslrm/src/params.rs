@@ -5,6 +5,7 @@
 //! 2.3), the simulator and the planner (section 4). Every struct rejects
 //! unknown fields when read from a scenario file, so a typo is an error.
 
+use crate::error::{in_range, FieldError};
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the ARS-LRM (Table 1). SI units throughout.
@@ -77,8 +78,8 @@ impl VehicleParams {
         0.5 * self.w.hypot(self.h)
     }
 
-    /// Checks physical consistency; returns `(field, message)` for the first problem.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks physical consistency; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
         let positive = [
             ("m_a", self.m_a),
             ("i_a", self.i_a),
@@ -97,29 +98,32 @@ impl VehicleParams {
         ];
         for (name, v) in positive.iter().chain(non_negative.iter()) {
             if !v.is_finite() {
-                return Err((name, format!("must be a finite number, got {v}")));
+                return Err(FieldError::new(
+                    name.to_string(),
+                    format!("must be a finite number, got {v}"),
+                ));
             }
         }
         for (name, v) in positive {
             if v <= 0.0 {
-                return Err((name, format!("must be > 0, got {v}")));
+                return Err(FieldError::new(name, format!("must be > 0, got {v}")));
             }
         }
         for (name, v) in non_negative {
             if v < 0.0 {
-                return Err((name, format!("must be >= 0, got {v}")));
+                return Err(FieldError::new(name, format!("must be >= 0, got {v}")));
             }
         }
         if !(0.0..=1.0).contains(&self.lambda_b) {
-            return Err((
+            return Err(FieldError::new(
                 "lambda_b",
                 format!("must be in [0, 1], got {}", self.lambda_b),
             ));
         }
         if self.d1 <= 0.0 {
-            return Err((
+            return Err(FieldError::new(
                 "d1",
-                "must be > 0: the pitch torque is d1 (F_L - F_R)".into(),
+                "must be > 0: the pitch torque is d1 (F_L - F_R)",
             ));
         }
         Ok(())
@@ -189,22 +193,22 @@ impl AeroConfig {
         self.k2 * self.k2_unit.metres()
     }
 
-    /// Checks the configuration; returns `(field, message)` for the first problem.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks the configuration; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
         if !(self.k1.is_finite() && self.k1 > 0.0) {
-            return Err((
+            return Err(FieldError::new(
                 "k1",
                 format!("must be a finite number > 0, got {}", self.k1),
             ));
         }
         if !(self.k2.is_finite() && self.k2 >= 0.0) {
-            return Err((
+            return Err(FieldError::new(
                 "k2",
                 format!("must be a finite number >= 0, got {}", self.k2),
             ));
         }
         if !(self.tau_max.is_finite() && self.tau_max > 1.0) {
-            return Err((
+            return Err(FieldError::new(
                 "tau_max",
                 format!("must be a finite number > 1, got {}", self.tau_max),
             ));
@@ -213,7 +217,7 @@ impl AeroConfig {
             && self.map_resolution >= 0.005
             && self.map_resolution <= 1.0)
         {
-            return Err((
+            return Err(FieldError::new(
                 "map_resolution",
                 format!("must be in [0.005, 1] m, got {}", self.map_resolution),
             ));
@@ -264,10 +268,10 @@ impl Default for ControllerConfig {
 }
 
 impl ControllerConfig {
-    /// Checks the configuration; returns `(field, message)` for the first problem.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks the configuration; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 10_000.0) {
-            return Err((
+            return Err(FieldError::new(
                 "rate_hz",
                 format!("must be in (0, 10000] Hz, got {}", self.rate_hz),
             ));
@@ -279,8 +283,8 @@ impl ControllerConfig {
             ("poles_arm", self.poles_arm),
         ] {
             if poles.iter().any(|p| !(p.is_finite() && *p > 0.0)) {
-                return Err((
-                    name,
+                return Err(FieldError::new(
+                    name.to_string(),
                     format!(
                         "poles are decay rates and must be finite and > 0 rad/s, got {poles:?}"
                     ),
@@ -288,13 +292,13 @@ impl ControllerConfig {
             }
         }
         if !(self.f_side_max.is_finite() && self.f_side_max > 0.0) {
-            return Err((
+            return Err(FieldError::new(
                 "f_side_max",
                 format!("must be a finite number > 0 N, got {}", self.f_side_max),
             ));
         }
         if !(self.t7_max.is_finite() && self.t7_max > 0.0) {
-            return Err((
+            return Err(FieldError::new(
                 "t7_max",
                 format!("must be a finite number > 0 N m, got {}", self.t7_max),
             ));
@@ -303,7 +307,7 @@ impl ControllerConfig {
             && self.pitch_max > 0.0
             && self.pitch_max < std::f64::consts::FRAC_PI_2)
         {
-            return Err((
+            return Err(FieldError::new(
                 "pitch_max",
                 format!("must be in (0, pi/2) rad, got {}", self.pitch_max),
             ));
@@ -342,25 +346,46 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
-    /// Checks the configuration; returns `(field, message)` for the first problem.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks the configuration; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.002) {
-            return Err(("dt", format!("must be in (0, 0.002] s, got {}", self.dt)));
+            return Err(FieldError::new(
+                "dt",
+                format!("must be in (0, 0.002] s, got {}", self.dt),
+            ));
         }
         if !(self.hold_s.is_finite() && (0.0..=120.0).contains(&self.hold_s)) {
-            return Err((
+            return Err(FieldError::new(
                 "hold_s",
                 format!("must be in [0, 120] s, got {}", self.hold_s),
             ));
         }
         if !(self.max_speed.is_finite() && self.max_speed > 0.0) {
-            return Err((
+            return Err(FieldError::new(
                 "max_speed",
                 format!("must be a finite number > 0, got {}", self.max_speed),
             ));
         }
         Ok(())
     }
+}
+
+/// Integration steps per controller period: `1 / rate_hz` must be a whole
+/// number `n ≥ 1` of `sim.dt` steps (the controller samples and holds).
+pub fn controller_steps(ctrl: &ControllerConfig, sim: &SimConfig) -> Result<u64, FieldError> {
+    let period = 1.0 / ctrl.rate_hz;
+    let steps = period / sim.dt;
+    let whole = steps.round();
+    if whole < 1.0 || !whole.is_finite() || (steps - whole).abs() > 1e-9 * steps {
+        return Err(FieldError::new(
+            "controller.rate_hz",
+            format!(
+                "the controller period 1/{} Hz = {period} s is not a whole number of sim.dt = {} s steps ({steps})",
+                ctrl.rate_hz, sim.dt
+            ),
+        ));
+    }
+    Ok(whole as u64)
 }
 
 /// Planner configuration (section 4, Algorithm 1).
@@ -429,16 +454,16 @@ impl Default for PlannerConfig {
 }
 
 impl PlannerConfig {
-    /// Checks the configuration; returns `(field, message)` for the first problem.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks the configuration; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
         if self.iterations == 0 || self.iterations > 10_000_000 {
-            return Err((
+            return Err(FieldError::new(
                 "iterations",
                 format!("must be in [1, 10000000], got {}", self.iterations),
             ));
         }
         if self.seed > i64::MAX as u64 {
-            return Err((
+            return Err(FieldError::new(
                 "seed",
                 format!(
                     "must be at most {} (TOML integers are 64-bit signed), got {}",
@@ -448,10 +473,13 @@ impl PlannerConfig {
             ));
         }
         if self.batch == 0 || self.batch > 1024 {
-            return Err(("batch", format!("must be in [1, 1024], got {}", self.batch)));
+            return Err(FieldError::new(
+                "batch",
+                format!("must be in [1, 1024], got {}", self.batch),
+            ));
         }
         if self.shortcut_attempts > 1_000_000 {
-            return Err((
+            return Err(FieldError::new(
                 "shortcut_attempts",
                 format!("must be at most 1000000, got {}", self.shortcut_attempts),
             ));
@@ -471,12 +499,13 @@ impl PlannerConfig {
             ("resolution", self.resolution, 1e-4, 1.0),
         ];
         for (name, v, lo, hi) in checks {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err((name, format!("must be in [{lo}, {hi}], got {v}")));
-            }
+            in_range(name, v, lo, hi)?;
         }
         if self.p1 + self.p2 + self.p_time <= 0.0 {
-            return Err(("p1", "p1, p2 and p_time cannot all be zero".into()));
+            return Err(FieldError::new(
+                "p1",
+                "p1, p2 and p_time cannot all be zero",
+            ));
         }
         Ok(())
     }
@@ -505,17 +534,17 @@ mod tests {
             m_a: f64::NAN,
             ..Default::default()
         };
-        assert_eq!(p.validate().unwrap_err().0, "m_a");
+        assert_eq!(p.validate().unwrap_err().field, "m_a");
         let p = VehicleParams {
             lambda_b: 1.5,
             ..Default::default()
         };
-        assert_eq!(p.validate().unwrap_err().0, "lambda_b");
+        assert_eq!(p.validate().unwrap_err().field, "lambda_b");
         let s = SimConfig {
             dt: 0.01,
             ..Default::default()
         };
-        assert_eq!(s.validate().unwrap_err().0, "dt");
+        assert_eq!(s.validate().unwrap_err().field, "dt");
     }
 
     #[test]

@@ -6,34 +6,15 @@
 //! clearance is below the safety margin or any part of the footprint leaves
 //! the operational limits (section 5, Fig. 14b).
 
+use crate::error::FieldError;
 use crate::geometry::{Footprint, P2};
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query;
 use parry2d_f64::shape::{ConvexPolygon, Cuboid, Segment};
 
-/// Errors in the description of a scene.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SceneError {
-    /// A polygon is unusable (too few points, non-finite, self-intersecting, zero area).
-    #[error("obstacle {index} ({name}): {message}")]
-    Polygon {
-        /// Index of the obstacle in the scene.
-        index: usize,
-        /// Its name.
-        name: String,
-        /// What is wrong.
-        message: String,
-    },
-    /// The operational limits are empty, inverted or not finite.
-    #[error("limits: {0}")]
-    Limits(String),
-    /// The safety margin is negative or not finite.
-    #[error("safety_margin: {0}")]
-    Margin(String),
-}
-
 /// Axis-aligned operational limits \[m\] (solid red line of Fig. 14b).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Limits {
     /// `[x_min, x_max]` \[m\].
     pub x: [f64; 2],
@@ -42,18 +23,10 @@ pub struct Limits {
 }
 
 impl Limits {
-    /// Checks that both intervals are finite and non-empty.
-    pub fn validate(&self) -> Result<(), SceneError> {
+    /// Checks that both intervals are finite and non-empty (fields `x`, `z`).
+    pub fn validate(&self) -> Result<(), FieldError> {
         for (n, r) in [("x", self.x), ("z", self.z)] {
-            if !(r[0].is_finite() && r[1].is_finite()) {
-                return Err(SceneError::Limits(format!("{n} must be finite, got {r:?}")));
-            }
-            if r[0] >= r[1] {
-                return Err(SceneError::Limits(format!(
-                    "{n} = [{}, {}] is empty or inverted (need min < max)",
-                    r[0], r[1]
-                )));
-            }
+            check_interval(n, r, "min < max")?;
         }
         Ok(())
     }
@@ -152,27 +125,45 @@ pub struct Scene {
 }
 
 impl Scene {
-    /// Builds a scene, validating and decomposing every polygon.
+    /// Builds a scene, validating the limits (`limits.x`, `limits.z`), the
+    /// margin (`safety_margin`), the obstacles' names and polygons
+    /// (`obstacles[i].name`, `obstacles[i].polygon`) and decomposing every
+    /// polygon into convex pieces.
     pub fn new(
         limits: Limits,
         obstacles: Vec<Obstacle>,
         safety_margin: f64,
-    ) -> Result<Self, SceneError> {
-        limits.validate()?;
+    ) -> Result<Self, FieldError> {
+        limits.validate().map_err(|e| e.within("limits"))?;
         if !(safety_margin.is_finite() && safety_margin >= 0.0) {
-            return Err(SceneError::Margin(format!(
-                "must be a finite number >= 0 m, got {safety_margin}"
-            )));
+            return Err(FieldError::new(
+                "safety_margin",
+                format!("must be a finite number >= 0 m, got {safety_margin}"),
+            ));
+        }
+        for (i, ob) in obstacles.iter().enumerate() {
+            if ob.name.trim().is_empty() {
+                return Err(FieldError::new(
+                    format!("obstacles[{i}].name"),
+                    "must not be empty",
+                ));
+            }
+            if let Some(j) = obstacles[..i].iter().position(|o| o.name == ob.name) {
+                return Err(FieldError::new(
+                    format!("obstacles[{i}].name"),
+                    format!(
+                        "duplicate obstacle name `{}` (also obstacles[{j}])",
+                        ob.name
+                    ),
+                ));
+            }
         }
         let mut parts = Vec::new();
         let mut floors = Vec::new();
         let mut ceilings = Vec::new();
         for (index, ob) in obstacles.iter().enumerate() {
-            let err = |message: String| SceneError::Polygon {
-                index,
-                name: ob.name.clone(),
-                message,
-            };
+            let err =
+                |message: String| FieldError::new(format!("obstacles[{index}].polygon"), message);
             let poly = normalise_polygon(&ob.polygon).map_err(err)?;
             for tri in convex_decomposition(&poly) {
                 let pts: Vec<Point<f64>> = tri.iter().map(|p| Point::new(p[0], p[1])).collect();
@@ -337,6 +328,24 @@ fn segments_cross(p1: P2, p2: P2, q1: P2, q2: P2) -> bool {
             && p[1] <= a[1].max(b[1])
     };
     on(q1, q2, p1, d1) || on(q1, q2, p2, d2) || on(p1, p2, q1, d3) || on(p1, p2, q2, d4)
+}
+
+/// Checks that an interval `[lo, hi]` is finite and non-empty; `need` says
+/// what is required (e.g. `min < max`).
+pub fn check_interval(field: &str, r: [f64; 2], need: &str) -> Result<(), FieldError> {
+    if !(r[0].is_finite() && r[1].is_finite()) {
+        return Err(FieldError::new(
+            field,
+            format!("must be finite, got [{}, {}]", r[0], r[1]),
+        ));
+    }
+    if r[0] >= r[1] {
+        return Err(FieldError::new(
+            field,
+            format!("[{}, {}] is empty or inverted (need {need})", r[0], r[1]),
+        ));
+    }
+    Ok(())
 }
 
 /// Validates a simple polygon and returns it counter-clockwise, without a

@@ -5,9 +5,10 @@ use crate::aero::{NoAero, SceneTau, TauField};
 use crate::control::Controller;
 use crate::dynamics::Model;
 use crate::params::{AeroConfig, SimConfig};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Start};
 use crate::scene::Scene;
-use crate::sim::{Outcome, ReferenceSource, SimError, SimState, Simulator, Trace};
+use crate::sim::{Outcome, SimError, SimState, Simulator, Trace};
+use crate::trajectory::ReferenceSource;
 use std::sync::atomic::AtomicBool;
 
 /// Everything a flight needs, built once from a scenario and shared by threads.
@@ -23,8 +24,8 @@ pub struct World {
     pub tau: TauMap,
     /// Simulator settings.
     pub sim: SimConfig,
-    /// Start `(q1, q3, q7)`.
-    pub start: [f64; 3],
+    /// Start pose (hovering level).
+    pub start: Start,
 }
 
 /// A recorded flight.
@@ -47,7 +48,7 @@ impl World {
             scn.scene.clone(),
             &scn.aero,
             scn.sim,
-            [scn.start.q1, scn.start.q3, scn.start.q7],
+            scn.start,
         )
     }
 
@@ -58,7 +59,7 @@ impl World {
         scene: Scene,
         aero: &AeroConfig,
         sim: SimConfig,
-        start: [f64; 3],
+        start: Start,
     ) -> Result<Self, SimError> {
         let exact = SceneTau::new(&scene, aero, model.params.r);
         let l = scene.limits;
@@ -83,12 +84,12 @@ impl World {
 
     /// The steady hover at the start configuration.
     pub fn start_state(&self) -> SimState {
-        SimState::hover(
-            &self.controller,
-            self.start[0],
-            self.start[1],
-            self.start[2],
-        )
+        self.hover_state(&self.start)
+    }
+
+    /// The steady hover at `start`, at step 0.
+    pub fn hover_state(&self, start: &Start) -> SimState {
+        SimState::hover(&self.controller, start.q1, start.q3, start.q7)
     }
 
     /// Flies `reference` from the start until step `k_end`, recording every
@@ -100,8 +101,20 @@ impl World {
         aero: bool,
         cancel: Option<&AtomicBool>,
     ) -> Result<Flight, SimError> {
-        let mut state = self.start_state();
-        let mut trace = Trace::default();
+        self.fly_from(&self.start, reference, k_end, aero, cancel)
+    }
+
+    /// [`World::fly`] from another start pose (same scene and vehicle).
+    pub fn fly_from<R: ReferenceSource>(
+        &self,
+        start: &Start,
+        reference: &R,
+        k_end: u64,
+        aero: bool,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Flight, SimError> {
+        let mut state = self.hover_state(start);
+        let mut trace = Trace::with_capacity(k_end.min(1 << 18) as usize + 1);
         let outcome = if aero {
             self.simulator(&self.tau)?
                 .run(&mut state, reference, k_end, Some(&mut trace), cancel)

@@ -19,26 +19,26 @@
 //! their duration is the least that keeps the UAV under `v_max` and the arm
 //! under `w_max` (at least 0.5 s), rounded up to whole controller periods.
 
-use crate::control::wrap_angle;
 use crate::dynamics::Model;
 use crate::params::PlannerConfig;
+use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
 
 /// Priced pieces of one edge.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct EdgeCost {
+pub(crate) struct EdgeCost {
     /// UAV motion energy \[J\].
-    pub e_uav: f64,
+    pub(crate) e_uav: f64,
     /// Arm motion energy \[J\].
-    pub e_arm: f64,
+    pub(crate) e_arm: f64,
     /// Duration \[s\].
-    pub time: f64,
+    pub(crate) time: f64,
     /// `p1 e_uav + p2 e_arm + p_time time`.
-    pub total: f64,
+    pub(crate) total: f64,
 }
 
 /// Edge timing and pricing.
 #[derive(Clone, Copy, Debug)]
-pub struct CostModel {
+pub(crate) struct CostModel {
     p1: f64,
     p2: f64,
     p_time: f64,
@@ -57,7 +57,7 @@ const MIN_EDGE_S: f64 = 0.5;
 
 impl CostModel {
     /// Cost model for a vehicle, planner weights and simulator timing.
-    pub fn new(model: &Model, cfg: &PlannerConfig, dt: f64, ctrl_every: u64) -> Self {
+    pub(crate) fn new(model: &Model, cfg: &PlannerConfig, dt: f64, ctrl_every: u64) -> Self {
         Self {
             p1: cfg.p1,
             p2: cfg.p2,
@@ -73,16 +73,10 @@ impl CostModel {
         }
     }
 
-    /// `(Δx, Δz, Δq7)` from `a` to `b`, the arm the short way round.
-    #[inline]
-    pub fn delta(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
-        [b[0] - a[0], b[1] - a[1], wrap_angle(b[2] - a[2])]
-    }
-
     /// Duration of an edge with displacement `delta`, in steps.
-    pub fn steps(&self, delta: &[f64; 3]) -> u64 {
-        let t = (1.875 * delta[0].hypot(delta[1]) / self.v_max)
-            .max(1.875 * delta[2].abs() / self.w_max)
+    pub(crate) fn steps(&self, delta: &[f64; 3]) -> u64 {
+        let t = (MIN_JERK_PEAK * delta[0].hypot(delta[1]) / self.v_max)
+            .max(MIN_JERK_PEAK * delta[2].abs() / self.w_max)
             .max(MIN_EDGE_S);
         let period = self.ctrl_every as f64 * self.dt;
         let periods = (t / period - 1e-9).ceil().max(1.0) as u64;
@@ -90,16 +84,14 @@ impl CostModel {
     }
 
     /// Prices an edge starting at arm angle `q7` with displacement `delta` over `n` steps.
-    pub fn price(&self, q7: f64, delta: &[f64; 3], n: u64) -> EdgeCost {
+    pub(crate) fn price(&self, q7: f64, delta: &[f64; 3], n: u64) -> EdgeCost {
         let tt = n as f64 * self.dt;
         let mut e_uav = 0.0;
         let mut e_arm = 0.0;
         for i in 0..QUAD {
             let s = (i as f64 + 0.5) / QUAD as f64;
-            let s2 = s * s;
-            let sig = s2 * s * (10.0 - 15.0 * s + 6.0 * s2);
-            let dsig = 30.0 * s2 * (1.0 - 2.0 * s + s2) / tt;
-            let ddsig = 60.0 * s * (1.0 - 3.0 * s + 2.0 * s2) / (tt * tt);
+            let (sig, ds, dds) = min_jerk(s);
+            let (dsig, ddsig) = (ds / tt, dds / (tt * tt));
             let (vx, vz) = (delta[0] * dsig, delta[1] * dsig);
             let (ax, az) = (delta[0] * ddsig, delta[1] * ddsig);
             let p_uav = self.m * (ax * vx + (az + self.g) * vz);

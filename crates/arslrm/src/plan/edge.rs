@@ -17,10 +17,11 @@ use crate::aero::TauField;
 use crate::geometry::Footprint;
 use crate::params::VehicleParams;
 use crate::scene::Scene;
-use crate::sim::{Segment, SegmentRef, SimState, Simulator};
+use crate::sim::{SimState, Simulator};
+use crate::trajectory::{Segment, SegmentRef};
 
 /// Decides whether tree edges are valid, and what a node remembers.
-pub trait EdgeValidator: Sync {
+pub(crate) trait EdgeValidator: Sync {
     /// What each node keeps (the simulator state for closed-loop validators).
     type Data: Clone + Send + Sync + std::fmt::Debug;
     /// True when a node's data depends on its path (rewires must re-validate).
@@ -35,13 +36,13 @@ pub trait EdgeValidator: Sync {
 
 /// MP-ARM: geometric interpolation of the footprint along an edge.
 #[derive(Clone, Copy, Debug)]
-pub struct Geometric<'a> {
+pub(crate) struct Geometric<'a> {
     /// Vehicle geometry.
-    pub params: &'a VehicleParams,
+    pub(crate) params: &'a VehicleParams,
     /// Scene to check against.
-    pub scene: &'a Scene,
+    pub(crate) scene: &'a Scene,
     /// Largest displacement of any footprint point between two checks \[m\].
-    pub resolution: f64,
+    pub(crate) resolution: f64,
 }
 
 impl EdgeValidator for Geometric<'_> {
@@ -76,9 +77,9 @@ impl EdgeValidator for Geometric<'_> {
 /// MP-ARM-DA / MP-ARM-ADA: closed-loop simulation of the edge from the
 /// parent's simulator state; `T` is the τ field of the simulated world.
 #[derive(Clone, Copy, Debug)]
-pub struct ClosedLoop<'a, T: TauField> {
+pub(crate) struct ClosedLoop<'a, T: TauField> {
     /// The simulator (model, controller, scene, τ field).
-    pub sim: Simulator<'a, T>,
+    pub(crate) sim: Simulator<'a, T>,
 }
 
 impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {

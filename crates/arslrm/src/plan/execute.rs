@@ -2,24 +2,67 @@
 //! system in a world — by default the one *with* aerodynamic effects, the
 //! truth whatever the planner knew — and the flight is measured.
 
-use super::PlanResult;
 use crate::geometry::end_effector;
-use crate::sim::{Outcome, PathReference, ReferenceSource, SimError, Violation};
+use crate::scene::Scene;
+use crate::sim::{DivergenceReason, Outcome, SimError, Violation};
+use crate::trajectory::{PathReference, ReferenceSource};
 use crate::world::{Flight, World};
 use std::sync::atomic::AtomicBool;
 
-/// Measurements of an executed plan.
+/// The first violation of a flight, with the obstacle named.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ViolationReport {
+    /// Time \[s\].
+    pub t: f64,
+    /// Configuration `(q1, q3, q5, q7)` at that time.
+    pub q: [f64; 4],
+    /// Exact clearance at that time \[m\].
+    pub clearance: f64,
+    /// Name of the nearest obstacle.
+    pub obstacle: Option<String>,
+    /// True when the footprint left the operational limits.
+    pub out_of_limits: bool,
+}
+
+impl ViolationReport {
+    /// The report of a simulator violation in `scene`.
+    pub fn new(v: &Violation, scene: &Scene) -> Self {
+        Self {
+            t: v.t,
+            q: v.q,
+            clearance: v.clearance,
+            obstacle: v
+                .obstacle
+                .and_then(|i| scene.obstacles.get(i))
+                .map(|o| o.name.clone()),
+            out_of_limits: v.out_of_limits,
+        }
+    }
+}
+
+/// When and why a flight diverged.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Divergence {
+    /// Time \[s\].
+    pub t: f64,
+    /// Which check failed.
+    pub reason: DivergenceReason,
+}
+
+/// Measurements of an executed plan (or any recorded flight).
 #[derive(Clone, Debug)]
 pub struct Execution {
     /// The recorded flight.
     pub flight: Flight,
-    /// True when the flight violated the safety margin or the limits.
+    /// True when the flight aerodynamics were on (the world with aerodynamic effects).
+    pub aero: bool,
+    /// True when the flight violated the safety margin or the limits, or diverged.
     pub collided: bool,
     /// First violation (time, place, nearest obstacle).
-    pub violation: Option<Violation>,
-    /// Set when the flight diverged: `(time, reason)`.
-    pub divergence: Option<(f64, &'static str)>,
-    /// Smallest exact clearance along the flight \[m\].
+    pub violation: Option<ViolationReport>,
+    /// Set when the flight diverged.
+    pub divergence: Option<Divergence>,
+    /// Smallest exact clearance along the flight \[m\] (infinite with no obstacle).
     pub min_clearance: f64,
     /// Distance from the end effector to the goal point at the end \[m\].
     pub end_effector_error: f64,
@@ -39,24 +82,76 @@ pub struct Execution {
     pub duration: f64,
 }
 
-/// Flies `plan` in `world` (`aero`: with aerodynamic effects) and measures it.
-pub fn execute(
+impl Execution {
+    /// How the flight ended, in one line (`collision-free`, `COLLISION at …`,
+    /// `DIVERGED at …`): the one rendering every report uses.
+    pub fn verdict(&self) -> String {
+        match (&self.violation, &self.divergence) {
+            (Some(v), _) => format!(
+                "COLLISION at t = {:.2} s, UAV at ({:.2}, {:.2}), clearance {:.3} m{}{}",
+                v.t,
+                v.q[0],
+                v.q[1],
+                v.clearance,
+                v.obstacle
+                    .as_ref()
+                    .map(|o| format!(" to `{o}`"))
+                    .unwrap_or_default(),
+                if v.out_of_limits {
+                    " (outside the limits)"
+                } else {
+                    ""
+                }
+            ),
+            (None, Some(d)) => format!("DIVERGED at t = {:.2} s ({})", d.t, d.reason),
+            _ => "collision-free".into(),
+        }
+    }
+
+    /// Which world it was flown in, in words.
+    pub fn world_name(&self) -> &'static str {
+        if self.aero {
+            "with aerodynamics"
+        } else {
+            "without aerodynamics"
+        }
+    }
+
+    /// The measurements in one line.
+    pub fn metrics_line(&self) -> String {
+        format!(
+            "min clearance {:.3} m · end-effector error {:.3} m · tracking rms {:.3} m · UAV path {:.2} m · arm rotation {:.2} rad · {:.1} s",
+            self.min_clearance,
+            self.end_effector_error,
+            self.tracking_rms,
+            self.uav_path_length,
+            self.arm_angular_displacement,
+            self.duration
+        )
+    }
+}
+
+/// Flies `reference` from the world's start until `k_end` (`aero`: with
+/// aerodynamic effects) and measures the flight against the goal point.
+pub(crate) fn execute(
     world: &World,
-    plan: &PlanResult,
+    reference: &PathReference,
+    k_end: u64,
     goal_point: [f64; 2],
     aero: bool,
     cancel: Option<&AtomicBool>,
 ) -> Result<Execution, SimError> {
-    let flight = world.fly(&plan.reference, plan.k_end, aero, cancel)?;
-    Ok(measure(world, &plan.reference, goal_point, flight))
+    let flight = world.fly(reference, k_end, aero, cancel)?;
+    Ok(measure(world, reference, goal_point, flight, aero))
 }
 
 /// Measures a recorded flight that followed `reference`.
-pub fn measure(
+pub(crate) fn measure<R: ReferenceSource>(
     world: &World,
-    reference: &PathReference,
+    reference: &R,
     goal_point: [f64; 2],
     flight: Flight,
+    aero: bool,
 ) -> Execution {
     let tr = &flight.trace;
     let dt = world.sim.dt;
@@ -83,11 +178,12 @@ pub fn measure(
     let last = flight.state.x.q;
     let ee = end_effector(&world.model.params, &last);
     let (violation, divergence) = match flight.outcome {
-        Outcome::Collision(v) => (Some(v), None),
-        Outcome::Divergence { t, reason } => (None, Some((t, reason))),
+        Outcome::Collision(v) => (Some(ViolationReport::new(&v, &world.scene)), None),
+        Outcome::Divergence { t, reason } => (None, Some(Divergence { t, reason })),
         _ => (None, None),
     };
     Execution {
+        aero,
         collided: violation.is_some() || divergence.is_some(),
         violation,
         divergence,

@@ -8,24 +8,40 @@
 //! | MP-ARM-DA | closed-loop simulation, no aerodynamics, root to candidate |
 //! | MP-ARM-ADA | closed-loop simulation with the aerodynamic block, root to candidate |
 
-pub mod campaign;
-pub mod cost;
-pub mod edge;
-pub mod execute;
-pub mod rrt_star;
-pub mod simplify;
+pub(crate) mod cost;
+pub(crate) mod edge;
+pub(crate) mod execute;
+pub(crate) mod rrt_star;
+mod simplify;
+#[cfg(test)]
+mod tests;
+
+pub use execute::{Divergence, Execution, ViolationReport};
+pub use rrt_star::{CostSample, Hooks, Progress, StopReason};
 
 use crate::aero::NoAero;
+use crate::error::FieldError;
 use crate::geometry::Footprint;
 use crate::params::PlannerConfig;
-use crate::scenario::Scenario;
-use crate::sim::{PathReference, SimError, SimState};
+use crate::scenario::Goal;
+use crate::sim::{SimError, SimState};
+use crate::trajectory::PathReference;
 use crate::world::World;
 use edge::{ClosedLoop, EdgeValidator, Geometric};
-use rrt_star::{search, CostSample, GoalRegion, Hooks, SearchSpace, StopReason, Tree};
+use rrt_star::{search, SearchSpace, Tree};
 
-/// Which planner.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+/// Which planner: one RRT* with three strengths of edge validation.
+///
+/// ```
+/// use arslrm::PlannerKind;
+/// let k: PlannerKind = "ada".parse().unwrap();
+/// assert_eq!(k, PlannerKind::Ada);
+/// assert_eq!(k.name(), "mp-arm-ada");
+/// assert!("foo".parse::<PlannerKind>().is_err());
+/// ```
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum PlannerKind {
     /// MP-ARM: geometric edges.
     #[serde(rename = "mp-arm")]
@@ -39,7 +55,11 @@ pub enum PlannerKind {
 }
 
 impl PlannerKind {
-    /// The paper's name.
+    /// Every planner strength, weakest first.
+    pub const ALL: [PlannerKind; 3] = [PlannerKind::MpArm, PlannerKind::Da, PlannerKind::Ada];
+
+    /// The paper's name in lower case (`mp-arm`, `mp-arm-da`, `mp-arm-ada`):
+    /// what `plan.json`, reports and output directories use.
     pub fn name(self) -> &'static str {
         match self {
             PlannerKind::MpArm => "mp-arm",
@@ -47,8 +67,58 @@ impl PlannerKind {
             PlannerKind::Ada => "mp-arm-ada",
         }
     }
-    /// All three.
-    pub const ALL: [PlannerKind; 3] = [PlannerKind::MpArm, PlannerKind::Da, PlannerKind::Ada];
+
+    /// The short name the CLI and Python take (`mp-arm`, `da`, `ada`).
+    pub fn short_name(self) -> &'static str {
+        match self {
+            PlannerKind::MpArm => "mp-arm",
+            PlannerKind::Da => "da",
+            PlannerKind::Ada => "ada",
+        }
+    }
+
+    /// What validates its edges, in a few words.
+    pub fn description(self) -> &'static str {
+        match self {
+            PlannerKind::MpArm => "geometric edge checks",
+            PlannerKind::Da => "closed-loop edge checks, no aerodynamics",
+            PlannerKind::Ada => "closed-loop edge checks with aerodynamics",
+        }
+    }
+
+    /// Colours of its (planned, executed) paths, after the paper's figures:
+    /// blue MP-ARM, green MP-ARM-DA, orange MP-ARM-ADA.
+    pub fn colours(self) -> (&'static str, &'static str) {
+        match self {
+            PlannerKind::MpArm => ("#8fb8e8", "#1f4e9c"),
+            PlannerKind::Da => ("#9fd8a0", "#1e7b34"),
+            PlannerKind::Ada => ("#f6c08a", "#c25e00"),
+        }
+    }
+}
+
+impl std::fmt::Display for PlannerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A planner name that is not one of [`PlannerKind::ALL`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown planner `{0}`: expected mp-arm, da (mp-arm-da) or ada (mp-arm-ada)")]
+pub struct UnknownPlanner(pub String);
+
+impl std::str::FromStr for PlannerKind {
+    type Err = UnknownPlanner;
+
+    /// The short or the full name, in any case (`_` for `-` too).
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let k = s.trim().to_ascii_lowercase().replace('_', "-");
+        PlannerKind::ALL
+            .into_iter()
+            .find(|p| k == p.name() || k == p.short_name() || k == p.name().replace('-', ""))
+            .ok_or_else(|| UnknownPlanner(s.to_string()))
+    }
 }
 
 /// Errors that stop planning before it starts.
@@ -60,13 +130,13 @@ pub enum PlanError {
     /// Simulator assembly failed.
     #[error(transparent)]
     Sim(#[from] SimError),
-    /// Bad planner configuration.
-    #[error("planner.{0}: {1}")]
-    Config(&'static str, String),
+    /// Bad planner configuration (the field is `planner.…`).
+    #[error(transparent)]
+    Config(#[from] FieldError),
 }
 
 /// How a planning run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PlanStatus {
     /// A path reaching the goal region was found.
@@ -125,18 +195,18 @@ pub struct PlanResult {
 /// Plans in `world` towards `goal` with `cfg` and planner `kind`.
 pub fn plan(
     world: &World,
-    goal: GoalRegion,
+    goal: Goal,
     cfg: &PlannerConfig,
     kind: PlannerKind,
     hooks: &Hooks<'_>,
 ) -> Result<PlanResult, PlanError> {
-    cfg.validate().map_err(|(f, m)| PlanError::Config(f, m))?;
-    let start = world.start;
+    cfg.validate().map_err(|e| e.within("planner"))?;
+    let start = world.start.config();
     let params = &world.model.params;
-    if world.scene.is_collision(&Footprint::new(
-        params,
-        &[start[0], start[1], 0.0, start[2]],
-    )) {
+    if world
+        .scene
+        .is_collision(&Footprint::new(params, &world.start.q()))
+    {
         return Err(PlanError::InvalidStart);
     }
     let probe = world.simulator(&NoAero)?;
@@ -176,21 +246,6 @@ pub fn plan(
         time_s: t0.elapsed().as_secs_f64(),
         ..result
     })
-}
-
-/// Plans a scenario with its own `[planner]` table, overriding the planner kind.
-pub fn plan_scenario(
-    scn: &Scenario,
-    kind: PlannerKind,
-    hooks: &Hooks<'_>,
-) -> Result<(World, PlanResult), PlanError> {
-    let world = World::new(scn)?;
-    let goal = GoalRegion {
-        point: scn.goal.point,
-        tolerance: scn.goal.tolerance,
-    };
-    let r = plan(&world, goal, &scn.planner, kind, hooks)?;
-    Ok((world, r))
 }
 
 fn finish<V: EdgeValidator>(

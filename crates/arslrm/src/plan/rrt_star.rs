@@ -28,11 +28,12 @@
 
 use super::cost::{CostModel, EdgeCost};
 use super::edge::EdgeValidator;
-use crate::control::wrap_angle;
+use crate::angles::wrap_angle;
 use crate::geometry::{end_effector, Footprint};
 use crate::params::{PlannerConfig, VehicleParams};
+use crate::scenario::Goal;
 use crate::scene::Scene;
-use crate::sim::Segment;
+use crate::trajectory::{delta as edge_delta, Segment};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use rayon::prelude::*;
@@ -46,34 +47,34 @@ const NO_PARENT: usize = usize::MAX;
 
 /// A tree node.
 #[derive(Clone, Debug)]
-pub struct Node<D> {
+pub(crate) struct Node<D> {
     /// Configuration `(x, z, q7)`, `q7` in `(-π, π]`.
-    pub q: [f64; 3],
+    pub(crate) q: [f64; 3],
     /// Parent index (`usize::MAX` for the root).
-    pub parent: usize,
+    pub(crate) parent: usize,
     /// Edge from the parent (its `k0` is the parent's arrival step).
-    pub seg: Segment,
+    pub(crate) seg: Segment,
     /// Price of that edge.
-    pub edge: EdgeCost,
+    pub(crate) edge: EdgeCost,
     /// Cost from the root.
-    pub cost: f64,
+    pub(crate) cost: f64,
     /// Validator data at arrival (simulator state for closed-loop validators).
-    pub data: D,
+    pub(crate) data: D,
     /// Children indices.
-    pub children: Vec<usize>,
+    pub(crate) children: Vec<usize>,
     /// Validator data at the end of the goal hover, for goal nodes.
-    pub goal_hold: Option<D>,
+    pub(crate) goal_hold: Option<D>,
 }
 
 impl<D> Node<D> {
     /// Arrival step.
-    pub fn arrival(&self) -> u64 {
+    pub(crate) fn arrival(&self) -> u64 {
         self.seg.k_end()
     }
 }
 
 /// Best cost found so far, over time (anytime behaviour).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CostSample {
     /// Iteration at which it was found.
     pub iteration: usize,
@@ -96,27 +97,18 @@ pub struct Progress {
     pub best_cost: f64,
 }
 
-/// The goal: the end effector within `tolerance` of `point`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalRegion {
-    /// Viewing point `[x, z]` \[m\].
-    pub point: [f64; 2],
-    /// Tolerance \[m\].
-    pub tolerance: f64,
-}
-
 /// Everything the tree search needs besides the validator.
-pub struct SearchSpace<'a> {
+pub(crate) struct SearchSpace<'a> {
     /// Vehicle (geometry of the footprint and the arm).
-    pub params: &'a VehicleParams,
+    pub(crate) params: &'a VehicleParams,
     /// Scene (state validity).
-    pub scene: &'a Scene,
+    pub(crate) scene: &'a Scene,
     /// Edge timing and pricing.
-    pub cost: CostModel,
+    pub(crate) cost: CostModel,
     /// Goal region.
-    pub goal: GoalRegion,
+    pub(crate) goal: Goal,
     /// Steps of the inspection hover validated at a goal.
-    pub hold_steps: u64,
+    pub(crate) hold_steps: u64,
 }
 
 /// Termination and observation hooks.
@@ -129,7 +121,7 @@ pub struct Hooks<'a> {
 }
 
 /// Why the search stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// The iteration budget was used.
@@ -142,28 +134,28 @@ pub enum StopReason {
 
 /// The finished tree.
 #[derive(Clone, Debug)]
-pub struct Tree<D> {
+pub(crate) struct Tree<D> {
     /// All nodes; index 0 is the root.
-    pub nodes: Vec<Node<D>>,
+    pub(crate) nodes: Vec<Node<D>>,
     /// Best goal node.
-    pub best: Option<usize>,
+    pub(crate) best: Option<usize>,
     /// Iterations done.
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// Best cost over time.
-    pub history: Vec<CostSample>,
+    pub(crate) history: Vec<CostSample>,
     /// Why it stopped.
-    pub stop: StopReason,
+    pub(crate) stop: StopReason,
     /// Edge validations run (edges, rewire re-simulations and goal hovers).
-    pub validations: u64,
+    pub(crate) validations: u64,
     /// Rewires applied.
-    pub rewires: u64,
+    pub(crate) rewires: u64,
     /// Rewires refused (subtree too large or re-validation failed).
-    pub rewires_refused: u64,
+    pub(crate) rewires_refused: u64,
 }
 
 impl<D> Tree<D> {
     /// Node indices from the root to `i`.
-    pub fn path_to(&self, mut i: usize) -> Vec<usize> {
+    pub(crate) fn path_to(&self, mut i: usize) -> Vec<usize> {
         let mut p = vec![i];
         while self.nodes[i].parent != NO_PARENT {
             i = self.nodes[i].parent;
@@ -259,7 +251,7 @@ struct RewirePlan<D> {
 }
 
 /// Runs RRT* from `root` with validator `v`.
-pub fn search<V: EdgeValidator>(
+pub(crate) fn search<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     cfg: &PlannerConfig,
     v: &V,
@@ -493,7 +485,7 @@ pub(crate) fn edge_between(
     k0: u64,
     to: &[f64; 3],
 ) -> (Segment, EdgeCost) {
-    let delta = CostModel::delta(from, to);
+    let delta = edge_delta(from, to);
     let n = space.cost.steps(&delta);
     let seg = Segment {
         k0,
@@ -505,8 +497,9 @@ pub(crate) fn edge_between(
 }
 
 fn ee_in_goal(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
-    let e = end_effector(space.params, &[q[0], q[1], 0.0, q[2]]);
-    (e[0] - space.goal.point[0]).hypot(e[1] - space.goal.point[1]) <= space.goal.tolerance
+    space
+        .goal
+        .reached_by(end_effector(space.params, &[q[0], q[1], 0.0, q[2]]))
 }
 
 fn try_goal<V: EdgeValidator>(
@@ -570,7 +563,7 @@ fn sample(space: &SearchSpace<'_>, cfg: &PlannerConfig, rng: &mut Rng) -> [f64; 
 }
 
 fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64; 3] {
-    let d = CostModel::delta(from, to);
+    let d = edge_delta(from, to);
     let lxz = d[0].hypot(d[1]);
     let mut s: f64 = 1.0;
     if lxz > cfg.step_xz {

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 const BATCH: usize = 4;
 
 /// A path through the tree: root first, each node with its incoming edge.
-pub type Path<D> = Vec<Node<D>>;
+pub(crate) type Path<D> = Vec<Node<D>>;
 
 /// A validated changed path and the state at the end of its goal hover.
 type Checked<D> = Option<(Path<D>, D)>;
@@ -34,7 +34,7 @@ type Checked<D> = Option<(Path<D>, D)>;
 /// A move is kept when it lowers the cost and the same validator accepts the
 /// changed path. Returns the new path, its hover end state and the number of
 /// moves applied.
-pub fn shortcut<V: EdgeValidator>(
+pub(crate) fn shortcut<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     v: &V,
     mut path: Path<V::Data>,
@@ -59,13 +59,13 @@ pub fn shortcut<V: EdgeValidator>(
                     let i = 1 + (rng.0.next_u64() % (m as u64 - 1).max(1)) as usize;
                     let lam = if rng.unit() < 0.5 { 0.5 } else { 0.25 };
                     let (a, b, c) = (path[i - 1].q, path[i].q, path[i + 1].q);
-                    let d_ab = super::cost::CostModel::delta(&b, &a);
-                    let d_cb = super::cost::CostModel::delta(&b, &c);
+                    let d_ab = crate::trajectory::delta(&b, &a);
+                    let d_cb = crate::trajectory::delta(&b, &c);
                     let mut q = [0.0; 3];
                     for k in 0..3 {
                         q[k] = b[k] + lam * 0.5 * (d_ab[k] + d_cb[k]);
                     }
-                    q[2] = crate::control::wrap_angle(q[2]);
+                    q[2] = crate::angles::wrap_angle(q[2]);
                     let mut qs = vec![q];
                     qs.extend(path[i + 1..].iter().map(|n| n.q));
                     (i - 1, qs)
@@ -126,7 +126,7 @@ fn try_path<V: EdgeValidator>(
 fn node<D>(
     q: [f64; 3],
     parent: usize,
-    seg: crate::sim::Segment,
+    seg: crate::trajectory::Segment,
     edge: EdgeCost,
     cost: f64,
     data: D,

@@ -1,0 +1,59 @@
+//! The error every configuration check returns: which field, and what is
+//! wrong with it. The scenario reader attaches the file and line.
+
+/// A field with a bad value: `field` is a dotted path (`planner.iterations`,
+/// `obstacles[1].polygon`), `message` says what is wrong and what is allowed.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct FieldError {
+    /// Dotted path of the field.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl FieldError {
+    /// An error on `field`.
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// The same error with its field placed inside `table` (`m_a` → `vehicle.m_a`).
+    pub fn within(mut self, table: &str) -> Self {
+        self.field = if self.field.is_empty() {
+            table.to_string()
+        } else {
+            format!("{table}.{}", self.field)
+        };
+        self
+    }
+}
+
+/// Checks that `value` is finite and in `[lo, hi]`.
+pub(crate) fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            format!("must be in [{lo}, {hi}], got {value}"),
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn display_and_nesting() {
+        let e = FieldError::new("m_a", "must be > 0, got -1").within("vehicle");
+        assert_eq!(e.field, "vehicle.m_a");
+        assert_eq!(e.to_string(), "vehicle.m_a: must be > 0, got -1");
+        assert!(in_range("x", f64::NAN, 0.0, 1.0).is_err());
+        assert!(in_range("x", 1.0, 0.0, 1.0).is_ok());
+    }
+}

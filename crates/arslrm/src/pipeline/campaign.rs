@@ -1,0 +1,399 @@
+//! Campaigns (section 6): many seeded plans per planner, each executed in the
+//! world with aerodynamics, summarised the way the paper reports them (how
+//! many executions were collision-free; Fig. 22's statistics). The unit of
+//! work is [`CampaignRequest::run_one`], a plain function of (planner, seed):
+//! what a process pool or a cluster maps.
+
+use super::{with_threads, Error, OutputSet, PlanRequest};
+use crate::error::FieldError;
+use crate::plan::{Hooks, PlannerKind};
+use crate::scenario::Scenario;
+use std::fmt::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Most runs per planner a campaign may ask for.
+pub const MAX_RUNS: u64 = 100_000;
+
+/// One planned and executed run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RunSummary {
+    /// Planner.
+    pub planner: PlannerKind,
+    /// Seed.
+    pub seed: u64,
+    /// A path was found.
+    pub solved: bool,
+    /// Its cost `CF` (None without a solution).
+    pub cost: Option<f64>,
+    /// Planning time \[s\].
+    pub planning_time_s: f64,
+    /// Tree size.
+    pub nodes: usize,
+    /// The execution with aerodynamics violated the margin or the limits (None without a solution).
+    pub collided: Option<bool>,
+    /// Time of the first violation or divergence \[s\].
+    pub violation_t: Option<f64>,
+    /// Minimum clearance of the execution \[m\].
+    pub min_clearance: Option<f64>,
+    /// End-effector distance to the goal at the end \[m\].
+    pub end_effector_error: Option<f64>,
+    /// UAV path length \[m\].
+    pub uav_path_length: Option<f64>,
+    /// Arm angular displacement \[rad\].
+    pub arm_angular_displacement: Option<f64>,
+    /// UAV energy of the plan \[J\].
+    pub e_uav: Option<f64>,
+    /// Arm energy of the plan \[J\].
+    pub e_arm: Option<f64>,
+}
+
+impl RunSummary {
+    /// The CSV header of [`RunSummary::csv_row`].
+    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm";
+
+    /// One CSV row (empty cells for missing values).
+    pub fn csv_row(&self) -> String {
+        let o = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            self.planner.name(),
+            self.seed,
+            self.solved,
+            o(self.cost),
+            self.planning_time_s,
+            self.nodes,
+            self.collided.map_or(String::new(), |c| c.to_string()),
+            o(self.violation_t),
+            o(self.min_clearance),
+            o(self.end_effector_error),
+            o(self.uav_path_length),
+            o(self.arm_angular_displacement),
+            o(self.e_uav),
+            o(self.e_arm),
+        )
+    }
+}
+
+/// Median, quartiles and range of a sample (Fig. 22's box plots).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Stats {
+    /// Sample size.
+    pub n: usize,
+    /// Smallest value.
+    pub min: f64,
+    /// First quartile (linear interpolation between order statistics).
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Stats {
+    /// Statistics of the finite values of `v` (None when there are none).
+    pub fn of(v: impl IntoIterator<Item = f64>) -> Option<Stats> {
+        let mut v: Vec<f64> = v.into_iter().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| {
+            let h = p * (v.len() - 1) as f64;
+            let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+            v[lo] + (h - lo as f64) * (v[hi] - v[lo])
+        };
+        Some(Stats {
+            n: v.len(),
+            min: v[0],
+            q1: q(0.25),
+            median: q(0.5),
+            q3: q(0.75),
+            max: v[v.len() - 1],
+        })
+    }
+}
+
+/// Per-planner aggregate of a campaign.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Aggregate {
+    /// Planner.
+    pub planner: PlannerKind,
+    /// Runs.
+    pub runs: usize,
+    /// Runs that found a path.
+    pub solved: usize,
+    /// Solved runs whose execution with aerodynamics was collision-free.
+    pub collision_free: usize,
+    /// Cost of the solved runs.
+    pub cost: Option<Stats>,
+    /// Planning time \[s\] of every run.
+    pub planning_time_s: Option<Stats>,
+    /// UAV path length \[m\] (Fig. 22; of a crashing run, up to the crash).
+    pub uav_path_length: Option<Stats>,
+    /// Arm angular displacement \[rad\] (Fig. 22).
+    pub arm_angular_displacement: Option<Stats>,
+    /// UAV energy of the plans \[J\].
+    pub e_uav: Option<Stats>,
+    /// Arm energy of the plans \[J\].
+    pub e_arm: Option<Stats>,
+}
+
+impl Aggregate {
+    /// Aggregates the runs of `planner` among `runs`.
+    pub fn of(planner: PlannerKind, runs: &[RunSummary]) -> Aggregate {
+        let mine: Vec<&RunSummary> = runs.iter().filter(|r| r.planner == planner).collect();
+        let solved: Vec<&&RunSummary> = mine.iter().filter(|r| r.solved).collect();
+        let of = |f: fn(&RunSummary) -> Option<f64>| Stats::of(solved.iter().filter_map(|r| f(r)));
+        Aggregate {
+            planner,
+            runs: mine.len(),
+            solved: solved.len(),
+            collision_free: solved.iter().filter(|r| r.collided == Some(false)).count(),
+            cost: of(|r| r.cost),
+            planning_time_s: Stats::of(mine.iter().map(|r| r.planning_time_s)),
+            uav_path_length: of(|r| r.uav_path_length),
+            arm_angular_displacement: of(|r| r.arm_angular_displacement),
+            e_uav: of(|r| r.e_uav),
+            e_arm: of(|r| r.e_arm),
+        }
+    }
+}
+
+/// Called after each run with `(runs done, runs in all, the run)`.
+pub type OnRun<'a> = &'a (dyn Fn(usize, usize, &RunSummary) + Sync);
+
+/// Observation and termination of a campaign.
+#[derive(Default)]
+pub struct CampaignHooks<'a> {
+    /// Stop as soon as this becomes true.
+    pub cancel: Option<&'a AtomicBool>,
+    /// Called after each run with `(runs done, runs in all, the run)`.
+    pub on_run: Option<OnRun<'a>>,
+}
+
+/// The paper's validation: every planner over seeds `first_seed ..
+/// first_seed + runs`, each plan executed with aerodynamics.
+#[derive(Clone, Debug)]
+pub struct CampaignRequest {
+    /// The problem (its `[planner]` table, but the seed, applies to every run).
+    pub scenario: Scenario,
+    /// Planners, in table order (each once).
+    pub planners: Vec<PlannerKind>,
+    /// Seeds per planner.
+    pub runs: u64,
+    /// First seed.
+    pub first_seed: u64,
+    /// Worker threads (0: all cores; `None`: the calling thread's pool).
+    pub threads: Option<usize>,
+}
+
+impl CampaignRequest {
+    /// Checks runs, seeds and planners; errors name the option.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |f: &str, m: String| Err(Error::Request(FieldError::new(f, m)));
+        if self.runs == 0 || self.runs > MAX_RUNS {
+            return bad(
+                "runs",
+                format!("must be in [1, {MAX_RUNS}], got {}", self.runs),
+            );
+        }
+        if self
+            .first_seed
+            .checked_add(self.runs)
+            .is_none_or(|e| e > i64::MAX as u64)
+        {
+            return bad(
+                "first_seed",
+                "first_seed + runs must stay below 2^63".into(),
+            );
+        }
+        if self.planners.is_empty() {
+            return bad("planners", "name at least one planner".into());
+        }
+        for (i, p) in self.planners.iter().enumerate() {
+            if self.planners[..i].contains(p) {
+                return bad("planners", format!("{} is listed twice", p.name()));
+            }
+        }
+        Ok(())
+    }
+
+    /// Plans with `planner` and `seed`, executes the plan with aerodynamics
+    /// and summarises both (on the calling thread's pool).
+    pub fn run_one(
+        &self,
+        planner: PlannerKind,
+        seed: u64,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<RunSummary, Error> {
+        let mut req = PlanRequest::new(self.scenario.clone(), planner);
+        req.seed = Some(seed);
+        let hooks = Hooks {
+            cancel,
+            progress: None,
+        };
+        let run = req.run(&hooks)?;
+        let r = &run.plan;
+        let e = run.execution.as_ref();
+        Ok(RunSummary {
+            planner,
+            seed,
+            solved: run.solved(),
+            cost: run.solved().then_some(r.cost),
+            planning_time_s: r.time_s,
+            nodes: r.nodes,
+            collided: e.map(|e| e.collided),
+            violation_t: e.and_then(|e| {
+                e.violation
+                    .as_ref()
+                    .map(|v| v.t)
+                    .or(e.divergence.map(|d| d.t))
+            }),
+            min_clearance: e.map(|e| e.min_clearance).filter(|c| c.is_finite()),
+            end_effector_error: e.map(|e| e.end_effector_error),
+            uav_path_length: e.map(|e| e.uav_path_length),
+            arm_angular_displacement: e.map(|e| e.arm_angular_displacement),
+            e_uav: run.solved().then_some(r.e_uav),
+            e_arm: run.solved().then_some(r.e_arm),
+        })
+    }
+
+    /// Runs the whole campaign, planner by planner, seed by seed.
+    pub fn run(&self, hooks: &CampaignHooks<'_>) -> Result<Campaign, Error> {
+        self.validate()?;
+        let total = self.planners.len() * self.runs as usize;
+        let (runs, _) = with_threads(self.threads, || -> Result<Vec<RunSummary>, Error> {
+            let mut all = Vec::with_capacity(total);
+            for &kind in &self.planners {
+                for seed in self.first_seed..self.first_seed + self.runs {
+                    let r = self.run_one(kind, seed, hooks.cancel)?;
+                    if hooks.cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
+                        return Err(Error::Cancelled(format!("after {} runs", all.len())));
+                    }
+                    all.push(r);
+                    if let Some(f) = hooks.on_run {
+                        f(all.len(), total, &all[all.len() - 1]);
+                    }
+                }
+            }
+            Ok(all)
+        })?;
+        let runs = runs?;
+        let aggregates = self
+            .planners
+            .iter()
+            .map(|&k| Aggregate::of(k, &runs))
+            .collect();
+        Ok(Campaign {
+            scenario: self.scenario.clone(),
+            first_seed: self.first_seed,
+            runs_per_planner: self.runs,
+            runs,
+            aggregates,
+        })
+    }
+}
+
+/// A finished campaign.
+#[derive(Clone, Debug)]
+pub struct Campaign {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// First seed.
+    pub first_seed: u64,
+    /// Seeds per planner.
+    pub runs_per_planner: u64,
+    /// Every run, planner by planner.
+    pub runs: Vec<RunSummary>,
+    /// One aggregate per planner.
+    pub aggregates: Vec<Aggregate>,
+}
+
+impl Campaign {
+    /// The table `campaign` prints.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "{} · {} runs per planner · seeds {}..{} · executed with aerodynamics\n",
+            self.scenario.name,
+            self.runs_per_planner,
+            self.first_seed,
+            self.first_seed + self.runs_per_planner - 1
+        );
+        let _ = writeln!(
+            s,
+            "{:<11} {:>7} {:>15} {:>12} {:>13} {:>14} {:>14}",
+            "planner",
+            "solved",
+            "collision-free",
+            "median cost",
+            "median plan s",
+            "median UAV m",
+            "median arm rad"
+        );
+        let med = |x: &Option<Stats>| x.map_or("-".to_string(), |v| format!("{:.2}", v.median));
+        for a in &self.aggregates {
+            let _ = writeln!(
+                s,
+                "{:<11} {:>7} {:>15} {:>12} {:>13} {:>14} {:>14}",
+                a.planner.name(),
+                format!("{}/{}", a.solved, a.runs),
+                format!("{}/{}", a.collision_free, a.solved),
+                med(&a.cost),
+                med(&a.planning_time_s),
+                med(&a.uav_path_length),
+                med(&a.arm_angular_displacement)
+            );
+        }
+        s
+    }
+
+    /// `campaign.json`: every run, the aggregates and the resolved scenario.
+    pub fn to_json(&self) -> String {
+        let doc = serde_json::json!({
+            "scenario": self.scenario.name,
+            "first_seed": self.first_seed,
+            "runs_per_planner": self.runs_per_planner,
+            "runs": self.runs,
+            "aggregates": self.aggregates,
+            "scenario_toml": self.scenario.to_toml_string(),
+        });
+        serde_json::to_string_pretty(&doc).expect("a campaign serialises to JSON")
+    }
+
+    /// `campaign.csv`: one row per run.
+    pub fn to_csv(&self) -> String {
+        let mut s = format!("{}\n", RunSummary::CSV_HEADER);
+        for r in &self.runs {
+            s.push_str(&r.csv_row());
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The files `arslrm campaign` writes.
+    pub fn files(&self) -> OutputSet {
+        let mut out = OutputSet::default();
+        out.add("campaign.json", self.to_json());
+        out.add("campaign.csv", self.to_csv());
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_are_order_statistics() {
+        assert_eq!(Stats::of([]), None);
+        assert_eq!(Stats::of([f64::NAN]), None);
+        let s = Stats::of([3.0, 1.0, 2.0]).unwrap();
+        assert_eq!((s.min, s.median, s.max, s.n), (1.0, 2.0, 3.0, 3));
+        let s = Stats::of([4.0, 1.0, 2.0, 3.0]).unwrap();
+        assert_eq!(s.median, 2.5);
+        // Quartiles by linear interpolation (numpy's default): 1.75 and 3.25.
+        assert_eq!((s.q1, s.q3), (1.75, 3.25));
+    }
+}

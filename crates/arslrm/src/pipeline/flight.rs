@@ -1,0 +1,215 @@
+//! Flying without planning: a saved plan again ([`ReplayRequest`], the CLI's
+//! `simulate`) or a list of waypoints ([`FlightRequest`], Python's `fly`).
+
+use super::Error;
+use crate::error::FieldError;
+use crate::plan::cost::CostModel;
+use crate::plan::execute::{execute, measure};
+use crate::plan::Execution;
+use crate::report::PlanDocument;
+use crate::scenario::{Scenario, Start};
+use crate::trajectory::{PathReference, Segment};
+use crate::world::World;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Longest flight a [`FlightRequest`] may ask for \[s of simulated time\]
+/// (a recorded step takes ~150 B).
+pub const MAX_FLIGHT_S: f64 = 600.0;
+
+/// Fly a saved plan again, in the world with or without aerodynamics.
+#[derive(Clone, Debug)]
+pub struct ReplayRequest {
+    /// The saved plan.
+    pub document: PlanDocument,
+    /// Its scenario (from `scenario_toml`).
+    pub scenario: Scenario,
+    /// Fly with aerodynamic effects.
+    pub aero: bool,
+}
+
+impl ReplayRequest {
+    /// Reads a `plan.json` file and its embedded scenario.
+    pub fn load(path: &Path, aero: bool) -> Result<Self, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::from_json(&text, &path.display().to_string(), aero)
+    }
+
+    /// Reads a `plan.json` text; `origin` names it in errors.
+    pub fn from_json(text: &str, origin: &str, aero: bool) -> Result<Self, Error> {
+        let document = PlanDocument::from_json(text, origin)?;
+        let scenario = document.scenario(origin)?;
+        Ok(Self {
+            document,
+            scenario,
+            aero,
+        })
+    }
+
+    /// The name of the flight file `simulate` writes next to the plan.
+    pub fn file_name(&self) -> &'static str {
+        if self.aero {
+            "flight-replay.csv"
+        } else {
+            "flight-no-aero.csv"
+        }
+    }
+
+    /// Flies the plan's reference from the scenario's start and measures it.
+    pub fn run(&self, cancel: Option<&AtomicBool>) -> Result<Execution, Error> {
+        let world = World::new(&self.scenario)?;
+        let r = &self.document.reference;
+        let e = execute(
+            &world,
+            &r.path(),
+            r.k_end,
+            self.scenario.goal.point,
+            self.aero,
+            cancel,
+        )?;
+        if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
+            return Err(Error::Cancelled("during the flight".into()));
+        }
+        Ok(e)
+    }
+}
+
+/// Fly through waypoints `(q1, q3, q7)`, starting in a hover at the first,
+/// each move a rest-to-rest minimum-jerk segment (the arm turns literally
+/// from one angle to the next, no wrapping), then hold the last.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlightRequest {
+    /// Waypoints, the first is the start.
+    pub waypoints: Vec<[f64; 3]>,
+    /// Duration of each move \[s\] (rounded up to whole controller periods);
+    /// `None`: timed like the planner's edges (`planner.v_max`, `w_max`).
+    pub durations: Option<Vec<f64>>,
+    /// Fly with aerodynamic effects.
+    pub aero: bool,
+    /// Hover at the end \[s\] (default `sim.hold_s`).
+    pub hold_s: Option<f64>,
+}
+
+impl FlightRequest {
+    /// Checks the waypoints, durations and hover; errors name the field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.waypoints.is_empty() {
+            return Err(FieldError::new(
+                "waypoints",
+                "must hold at least one (q1, q3, q7)",
+            ));
+        }
+        for (i, w) in self.waypoints.iter().enumerate() {
+            if let Some(j) = w.iter().position(|x| !x.is_finite()) {
+                return Err(FieldError::new(
+                    format!("waypoints[{i}][{j}]"),
+                    format!("must be a finite number, got {}", w[j]),
+                ));
+            }
+        }
+        if let Some(d) = &self.durations {
+            let moves = self.waypoints.len() - 1;
+            if d.len() != moves {
+                return Err(FieldError::new(
+                    "durations",
+                    format!(
+                        "must have one entry per move (len(waypoints) - 1 = {moves}), got {}",
+                        d.len()
+                    ),
+                ));
+            }
+            for (i, x) in d.iter().enumerate() {
+                if !(x.is_finite() && *x > 0.0 && *x <= MAX_FLIGHT_S) {
+                    return Err(FieldError::new(
+                        format!("durations[{i}]"),
+                        format!("must be in (0, {MAX_FLIGHT_S}] s, got {x}"),
+                    ));
+                }
+            }
+        }
+        if let Some(h) = self.hold_s {
+            if !(h.is_finite() && (0.0..=MAX_FLIGHT_S).contains(&h)) {
+                return Err(FieldError::new(
+                    "hold_s",
+                    format!("must be in [0, {MAX_FLIGHT_S}] s, got {h}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The reference through the waypoints and the last step to fly.
+    pub fn reference(&self, scn: &Scenario, world: &World) -> Result<(PathReference, u64), Error> {
+        self.validate().map_err(Error::Request)?;
+        let dt = world.sim.dt;
+        let ctrl_every = crate::params::controller_steps(&scn.controller, &scn.sim)
+            .map_err(crate::sim::SimError::from)?;
+        let cost = CostModel::new(&world.model, &scn.planner, dt, ctrl_every);
+        let wps = &self.waypoints;
+        let mut segments = Vec::with_capacity(wps.len());
+        let mut k = 0u64;
+        for (i, pair) in wps.windows(2).enumerate() {
+            let (a, b) = (pair[0], pair[1]);
+            let delta = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let n = match &self.durations {
+                Some(d) => {
+                    let steps = (d[i] / dt).round().max(1.0) as u64;
+                    steps.div_ceil(ctrl_every).max(1) * ctrl_every
+                }
+                None => cost.steps(&delta),
+            };
+            segments.push(Segment {
+                k0: k,
+                n,
+                from: a,
+                delta,
+            });
+            k += n;
+        }
+        if segments.is_empty() {
+            // A hover: one still segment (the reference holds its end).
+            segments.push(Segment {
+                k0: 0,
+                n: ctrl_every,
+                from: wps[0],
+                delta: [0.0; 3],
+            });
+        }
+        let hold = self.hold_s.unwrap_or(scn.sim.hold_s);
+        let k_end = k + (hold / dt).round() as u64;
+        let total = k_end as f64 * dt;
+        if total > MAX_FLIGHT_S {
+            return Err(Error::Request(FieldError::new(
+                "durations",
+                format!("the flight would last {total} s, more than the {MAX_FLIGHT_S} s allowed"),
+            )));
+        }
+        Ok((PathReference { dt, segments }, k_end))
+    }
+
+    /// Flies the waypoints in `world` (built from `scn`) and measures the
+    /// flight against the scenario's goal.
+    pub fn run(
+        &self,
+        scn: &Scenario,
+        world: &World,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Execution, Error> {
+        let (reference, k_end) = self.reference(scn, world)?;
+        let start = Start::from_config(self.waypoints[0]);
+        let flight = world.fly_from(&start, &reference, k_end, self.aero, cancel)?;
+        if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
+            return Err(Error::Cancelled("during the flight".into()));
+        }
+        Ok(measure(
+            world,
+            &reference,
+            scn.goal.point,
+            flight,
+            self.aero,
+        ))
+    }
+}

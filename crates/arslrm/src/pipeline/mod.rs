@@ -1,0 +1,307 @@
+//! The jobs the front ends run, whole: a request is validated once, run, and
+//! gives a result that knows how to document itself. The CLI and the Python
+//! module only parse arguments, show progress and print.
+//!
+//! | request | result | CLI |
+//! |---|---|---|
+//! | [`PlanRequest`] | [`PlanRun`]: plan, execution with aerodynamics, `plan.json` | `plan` |
+//! | [`ReplayRequest`] | [`Execution`] of a saved plan | `simulate` |
+//! | [`FlightRequest`] | [`Execution`] of waypoints | (Python `fly`) |
+//! | [`CampaignRequest`] | [`Campaign`]: every planner over many seeds | `campaign` |
+
+mod campaign;
+mod flight;
+mod output;
+
+pub use campaign::{
+    Aggregate, Campaign, CampaignHooks, CampaignRequest, OnRun, RunSummary, Stats, MAX_RUNS,
+};
+pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S};
+pub use output::OutputSet;
+
+use crate::error::FieldError;
+use crate::plan::execute::execute;
+use crate::plan::{plan, Execution, Hooks, PlanError, PlanResult, PlanStatus, PlannerKind};
+use crate::report::{svg, DocumentError, PlanDocument};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::sim::SimError;
+use crate::world::World;
+use std::sync::atomic::Ordering;
+
+/// Most worker threads a request may ask for.
+pub const MAX_THREADS: usize = 256;
+
+/// Everything that can stop a job.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The scenario file does not load.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A request's override or option is out of range.
+    #[error("{0}")]
+    Request(FieldError),
+    /// The planner refused to start.
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// The simulator could not be assembled.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A saved plan does not read.
+    #[error(transparent)]
+    Document(#[from] DocumentError),
+    /// Stopped by the cancel flag.
+    #[error("interrupted {0}")]
+    Cancelled(String),
+    /// Reading or writing a file failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// The path.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+    /// The worker threads could not be started.
+    #[error("cannot start the worker threads: {0}")]
+    Threads(String),
+}
+
+/// Runs `f` on a new pool of `threads` workers (0: all cores), or on the
+/// calling thread's pool (`None`: the global one, all cores, unless called
+/// inside another pool); returns its result and the thread count.
+pub(crate) fn with_threads<R: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> R + Send,
+) -> Result<(R, usize), Error> {
+    let Some(n) = threads else {
+        return Ok((f(), rayon::current_num_threads()));
+    };
+    if n > MAX_THREADS {
+        return Err(Error::Request(FieldError::new(
+            "threads",
+            format!("must be in [0, {MAX_THREADS}] (0 = all cores), got {n}"),
+        )));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .map_err(|e| Error::Threads(e.to_string()))?;
+    let used = pool.current_num_threads();
+    Ok((pool.install(f), used))
+}
+
+/// A planning job: a scenario, a planner strength, overrides of the
+/// scenario's `[planner]` table, and whether to execute the plan.
+///
+/// ```no_run
+/// use arslrm::{Hooks, PlanRequest, PlannerKind, Scenario};
+/// let scn = Scenario::load("scenarios/bridge.toml")?;
+/// let mut req = PlanRequest::new(scn, PlannerKind::Ada);
+/// req.seed = Some(7);
+/// let run = req.run(&Hooks::default())?;
+/// println!("{}", run.summary());
+/// std::fs::write("plan.json", run.document().to_json())?;
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Clone, Debug)]
+pub struct PlanRequest {
+    /// The problem.
+    pub scenario: Scenario,
+    /// Planner strength.
+    pub planner: PlannerKind,
+    /// Seed (default: `planner.seed` of the scenario).
+    pub seed: Option<u64>,
+    /// Iteration budget (default: `planner.iterations`).
+    pub iterations: Option<usize>,
+    /// Wall-clock limit \[s\] (default: `planner.time_limit_s`; a
+    /// time-limited run is not reproducible).
+    pub time_limit_s: Option<f64>,
+    /// Worker threads (0: all cores; `None`: the calling thread's pool). The
+    /// plan does not depend on it.
+    pub threads: Option<usize>,
+    /// Execute the plan in the world with aerodynamics (default true).
+    pub execute: bool,
+}
+
+impl PlanRequest {
+    /// Plans `scenario` with `planner`, the scenario's own settings, and executes the plan.
+    pub fn new(scenario: Scenario, planner: PlannerKind) -> Self {
+        Self {
+            scenario,
+            planner,
+            seed: None,
+            iterations: None,
+            time_limit_s: None,
+            threads: None,
+            execute: true,
+        }
+    }
+
+    /// The scenario with the overrides applied, validated: an error names
+    /// the `planner.…` field an override set.
+    pub fn resolved(&self) -> Result<Scenario, Error> {
+        let mut scn = self.scenario.clone();
+        if let Some(s) = self.seed {
+            scn.planner.seed = s;
+        }
+        if let Some(n) = self.iterations {
+            scn.planner.iterations = n;
+        }
+        if let Some(t) = self.time_limit_s {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::Request(FieldError::new(
+                    "planner.time_limit_s",
+                    format!("a time limit must be a positive number of seconds, got {t}"),
+                )));
+            }
+            scn.planner.time_limit_s = t;
+        }
+        scn.planner
+            .validate()
+            .map_err(|e| Error::Request(e.within("planner")))?;
+        Ok(scn)
+    }
+
+    /// Plans (on `threads` workers), then executes the plan when solved and
+    /// asked to. A cancelled run is an error: nothing half-done comes back.
+    pub fn run(&self, hooks: &Hooks<'_>) -> Result<PlanRun, Error> {
+        let scenario = self.resolved()?;
+        let world = World::new(&scenario)?;
+        let (planned, threads) = with_threads(self.threads, || {
+            plan(
+                &world,
+                scenario.goal,
+                &scenario.planner,
+                self.planner,
+                hooks,
+            )
+        })?;
+        let result = planned?;
+        let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::SeqCst));
+        if cancelled() {
+            return Err(Error::Cancelled(format!(
+                "after {} iterations",
+                result.iterations
+            )));
+        }
+        let execution = if self.execute && result.status == PlanStatus::Solved {
+            let e = execute(
+                &world,
+                &result.reference,
+                result.k_end,
+                scenario.goal.point,
+                true,
+                hooks.cancel,
+            )?;
+            if cancelled() {
+                return Err(Error::Cancelled("during execution".into()));
+            }
+            Some(e)
+        } else {
+            None
+        };
+        Ok(PlanRun {
+            scenario,
+            world,
+            plan: result,
+            execution,
+            threads,
+        })
+    }
+}
+
+/// A finished planning job.
+#[derive(Clone, Debug)]
+pub struct PlanRun {
+    /// The scenario as planned (overrides applied).
+    pub scenario: Scenario,
+    /// Its world (model, controller, scene, τ-map).
+    pub world: World,
+    /// The plan.
+    pub plan: PlanResult,
+    /// Its execution in the world with aerodynamics (solved and asked for).
+    pub execution: Option<Execution>,
+    /// Worker threads used.
+    pub threads: usize,
+}
+
+impl PlanRun {
+    /// True when a path was found.
+    pub fn solved(&self) -> bool {
+        self.plan.status == PlanStatus::Solved
+    }
+
+    /// The `plan.json` document.
+    pub fn document(&self) -> PlanDocument {
+        PlanDocument::new(&self.scenario, &self.plan, self.execution.as_ref())
+    }
+
+    /// `plan.svg`: scene, planned and executed paths, the vehicle at 0, i1…i4, f.
+    pub fn svg(&self) -> String {
+        svg::render_svg(
+            &self.world,
+            &self.scenario,
+            &self.plan,
+            self.execution.as_ref(),
+        )
+    }
+
+    /// The files `arslrm plan` writes: `plan.json`, `flight.csv` (when
+    /// executed) and `plan.svg`.
+    pub fn files(&self) -> OutputSet {
+        let mut out = OutputSet::default();
+        out.add("plan.json", self.document().to_json());
+        if let Some(e) = &self.execution {
+            out.add("flight.csv", e.flight.trace.to_csv());
+        }
+        out.add("plan.svg", self.svg());
+        out
+    }
+
+    /// The printed summary: a header, the planning line and, when executed,
+    /// the execution lines.
+    pub fn summary(&self) -> String {
+        let r = &self.plan;
+        let dash = |x: f64| {
+            if x.is_finite() {
+                format!("{x:.2}")
+            } else {
+                "-".into()
+            }
+        };
+        let mut s = format!(
+            "{} · {} · seed {} · {} thread(s)\n",
+            self.scenario.name,
+            r.planner.name(),
+            r.seed,
+            self.threads
+        );
+        s.push_str(&format!(
+            "planning: {} · cost {} (tree {}, {} shortcuts) · {} nodes · {} iterations · {:.2} s · {} validations · rewires {}/{} refused",
+            if self.solved() { "solved" } else { "NOT solved" },
+            dash(r.cost),
+            dash(r.cost_tree),
+            r.shortcuts,
+            r.nodes,
+            r.iterations,
+            r.time_s,
+            r.validations,
+            r.rewires.0,
+            r.rewires.1
+        ));
+        if let Some(e) = &self.execution {
+            s.push('\n');
+            s.push_str(&execution_summary(e));
+        }
+        s
+    }
+}
+
+/// Two lines on an execution: verdict, then measurements.
+pub fn execution_summary(e: &Execution) -> String {
+    format!(
+        "executed {}: {}\n  {}",
+        e.world_name(),
+        e.verdict(),
+        e.metrics_line()
+    )
+}

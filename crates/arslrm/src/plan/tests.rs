@@ -1,0 +1,65 @@
+//! The tree's contract, inside the crate (the tree is private): a
+//! closed-loop tree holds, at every node, exactly the flight a full
+//! re-simulation from the root gives, rewires included.
+
+use super::cost::CostModel;
+use super::edge::ClosedLoop;
+use super::rrt_star::{search, Hooks, SearchSpace};
+use crate::aero::NoAero;
+use crate::scenario::Scenario;
+use crate::trajectory::{PathReference, Segment};
+use crate::world::World;
+
+fn small() -> Scenario {
+    Scenario::from_toml_str(
+        include_str!("../../../../tests/data/planner_small.toml"),
+        "planner_small.toml",
+    )
+    .unwrap()
+}
+
+#[test]
+fn every_node_holds_the_flight_of_its_whole_path() {
+    let scn = small();
+    let world = World::new(&scn).unwrap();
+    let sim = world.simulator(&NoAero).unwrap();
+    let v = ClosedLoop { sim };
+    let mut cfg = scn.planner;
+    cfg.iterations = 250;
+    let space = SearchSpace {
+        params: &world.model.params,
+        scene: &world.scene,
+        cost: CostModel::new(&world.model, &cfg, world.sim.dt, sim.ctrl_every()),
+        goal: scn.goal,
+        hold_steps: 200,
+    };
+    let tree = search(
+        &space,
+        &cfg,
+        &v,
+        world.start.config(),
+        world.start_state(),
+        &Hooks::default(),
+    );
+    assert!(tree.rewires > 0, "rewires must be exercised");
+    assert!(tree.nodes.len() > 50);
+    for (i, node) in tree.nodes.iter().enumerate().skip(1) {
+        let path = tree.path_to(i);
+        let segments: Vec<Segment> = path.iter().skip(1).map(|&j| tree.nodes[j].seg).collect();
+        // Times are consistent along the path.
+        for w in segments.windows(2) {
+            assert_eq!(w[1].k0, w[0].k_end());
+        }
+        let reference = PathReference {
+            dt: world.sim.dt,
+            segments,
+        };
+        let mut s = world.start_state();
+        let out = sim.run(&mut s, &reference, node.arrival(), None, None);
+        assert!(out.is_completed(), "node {i}: {out:?}");
+        assert_eq!(
+            s, node.data,
+            "node {i}: stored state differs from a re-simulation from the root"
+        );
+    }
+}

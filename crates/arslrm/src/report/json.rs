@@ -1,0 +1,296 @@
+//! `plan.json`: the typed document of a planned (and executed) run — what the
+//! CLI writes, what Python's `Plan.to_json` gives and what `simulate` reads.
+
+use crate::plan::{CostSample, Divergence, Execution, PlanResult, PlanStatus, PlannerKind};
+use crate::plan::{StopReason, ViolationReport};
+use crate::scenario::Scenario;
+use crate::sim::Trace;
+use crate::trajectory::{PathReference, ReferenceSource, Segment};
+use serde::{Deserialize, Serialize};
+
+/// Version of the `plan.json` layout.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Longest reference a saved plan may ask to fly (steps; 28 h at 1 ms).
+pub const MAX_PLAN_STEPS: u64 = 100_000_000;
+
+/// Errors reading a saved plan.
+#[derive(Debug, thiserror::Error)]
+pub enum DocumentError {
+    /// Not JSON, or a field is missing, of the wrong type or inconsistent.
+    #[error("{origin}: {message}")]
+    Format {
+        /// Where the text came from (a file name).
+        origin: String,
+        /// What is wrong, naming the field.
+        message: String,
+    },
+    /// The embedded scenario does not load.
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
+}
+
+/// The `plan.json` document.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanDocument {
+    /// Layout version ([`SCHEMA_VERSION`]).
+    pub schema_version: u32,
+    /// Version of arslrm that wrote it.
+    pub arslrm_version: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Planner strength.
+    pub planner: PlannerKind,
+    /// Seed used.
+    pub seed: u64,
+    /// How planning went.
+    pub planning: PlanningDoc,
+    /// The reference: sampled columns and the exact validated segments.
+    pub reference: ReferenceDoc,
+    /// The execution in the world with aerodynamics (absent when not executed).
+    pub execution: Option<ExecutionDoc>,
+    /// The resolved scenario (every default written out), so the plan can be flown again.
+    pub scenario_toml: String,
+}
+
+/// The `planning` block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanningDoc {
+    /// A path reaching the goal was found.
+    pub solved: bool,
+    /// `solved` or `no_solution`.
+    pub status: PlanStatus,
+    /// Why the search stopped.
+    pub stop: StopReason,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Tree size.
+    pub nodes: usize,
+    /// Planning wall-clock time \[s\].
+    pub time_s: f64,
+    /// Cost `CF` of the chosen path (null without a solution).
+    pub cost: Option<f64>,
+    /// Cost of the tree's best path before simplification.
+    pub cost_tree: Option<f64>,
+    /// Simplifications applied.
+    pub shortcuts: usize,
+    /// UAV energy of the chosen path \[J\].
+    pub e_uav: f64,
+    /// Arm energy of the chosen path \[J\].
+    pub e_arm: f64,
+    /// Edge validations run.
+    pub validations: u64,
+    /// Rewires applied.
+    pub rewires: u64,
+    /// Rewires refused.
+    pub rewires_refused: u64,
+    /// Best cost over iterations and time.
+    pub cost_history: Vec<CostSample>,
+    /// Path nodes `(q1, q3, q7)`, root first.
+    pub waypoints: Vec<[f64; 3]>,
+}
+
+/// The `reference` block: columns `t q1 q3 q5 q7` at every step of
+/// `0..=k_end` (`q5 = 0`: the planner leaves pitch to the controller), and
+/// the segments that define them exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceDoc {
+    /// Time \[s\].
+    pub t: Vec<f64>,
+    /// UAV x \[m\].
+    pub q1: Vec<f64>,
+    /// UAV z \[m\].
+    pub q3: Vec<f64>,
+    /// Pitch (0) \[rad\].
+    pub q5: Vec<f64>,
+    /// Arm joint \[rad\].
+    pub q7: Vec<f64>,
+    /// The validated minimum-jerk segments.
+    pub segments: Vec<Segment>,
+    /// Integration step \[s\].
+    pub dt: f64,
+    /// Last step flown (end of the motion plus the inspection hover).
+    pub k_end: u64,
+}
+
+impl ReferenceDoc {
+    /// Samples `reference` at every step of `0..=k_end`.
+    pub fn new(reference: &PathReference, k_end: u64) -> Self {
+        let n = k_end as usize + 1;
+        let mut d = ReferenceDoc {
+            t: Vec::with_capacity(n),
+            q1: Vec::with_capacity(n),
+            q3: Vec::with_capacity(n),
+            q5: Vec::with_capacity(n),
+            q7: Vec::with_capacity(n),
+            segments: reference.segments.clone(),
+            dt: reference.dt,
+            k_end,
+        };
+        for k in 0..=k_end {
+            let s = reference.at(k);
+            d.t.push(k as f64 * reference.dt);
+            d.q1.push(s.q[0]);
+            d.q3.push(s.q[1]);
+            d.q5.push(0.0);
+            d.q7.push(s.q[2]);
+        }
+        d
+    }
+
+    /// The reference the segments define.
+    pub fn path(&self) -> PathReference {
+        PathReference {
+            dt: self.dt,
+            segments: self.segments.clone(),
+        }
+    }
+}
+
+/// The `execution` block: the recorded columns ([`Trace::COLUMNS`]) and the
+/// measurements.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ExecutionDoc {
+    /// The recorded flight, one array per column.
+    #[serde(flatten)]
+    pub trace: Trace,
+    /// The flight violated the margin or the limits, or diverged.
+    pub collided: bool,
+    /// Smallest exact clearance \[m\] (null with no obstacle).
+    pub min_clearance: Option<f64>,
+    /// End-effector distance to the goal point at the end \[m\].
+    pub end_effector_error: f64,
+    /// RMS UAV tracking error \[m\].
+    pub tracking_rms: f64,
+    /// Largest UAV tracking error \[m\].
+    pub tracking_max: f64,
+    /// Positive work of the lift \[J\].
+    pub energy_uav: f64,
+    /// Positive work of the arm torque \[J\].
+    pub energy_arm: f64,
+    /// UAV path length \[m\].
+    pub uav_path_length: f64,
+    /// Arm angular displacement \[rad\].
+    pub arm_angular_displacement: f64,
+    /// Flight duration \[s\].
+    pub duration: f64,
+    /// First violation.
+    pub first_violation: Option<ViolationReport>,
+    /// Divergence.
+    pub divergence: Option<Divergence>,
+}
+
+impl ExecutionDoc {
+    /// The block of an execution.
+    pub fn new(e: &Execution) -> Self {
+        Self {
+            trace: e.flight.trace.clone(),
+            collided: e.collided,
+            min_clearance: Some(e.min_clearance).filter(|c| c.is_finite()),
+            end_effector_error: e.end_effector_error,
+            tracking_rms: e.tracking_rms,
+            tracking_max: e.tracking_max,
+            energy_uav: e.energy_uav,
+            energy_arm: e.energy_arm,
+            uav_path_length: e.uav_path_length,
+            arm_angular_displacement: e.arm_angular_displacement,
+            duration: e.duration,
+            first_violation: e.violation.clone(),
+            divergence: e.divergence,
+        }
+    }
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl PlanDocument {
+    /// The document of a plan of `scn` and (when executed) its execution.
+    pub fn new(scn: &Scenario, plan: &PlanResult, exec: Option<&Execution>) -> Self {
+        Self {
+            schema_version: SCHEMA_VERSION,
+            arslrm_version: env!("CARGO_PKG_VERSION").to_string(),
+            scenario: scn.name.clone(),
+            planner: plan.planner,
+            seed: plan.seed,
+            planning: PlanningDoc {
+                solved: plan.status == PlanStatus::Solved,
+                status: plan.status,
+                stop: plan.stop,
+                iterations: plan.iterations,
+                nodes: plan.nodes,
+                time_s: plan.time_s,
+                cost: finite(plan.cost),
+                cost_tree: finite(plan.cost_tree),
+                shortcuts: plan.shortcuts,
+                e_uav: plan.e_uav,
+                e_arm: plan.e_arm,
+                validations: plan.validations,
+                rewires: plan.rewires.0,
+                rewires_refused: plan.rewires.1,
+                cost_history: plan.history.clone(),
+                waypoints: plan.waypoints.clone(),
+            },
+            reference: ReferenceDoc::new(&plan.reference, plan.k_end),
+            execution: exec.map(ExecutionDoc::new),
+            scenario_toml: scn.to_toml_string(),
+        }
+    }
+
+    /// The document as JSON text (what `plan.json` holds).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a plan document serialises to JSON")
+    }
+
+    /// Reads and checks a `plan.json` text; `origin` names it in errors.
+    pub fn from_json(text: &str, origin: &str) -> Result<Self, DocumentError> {
+        let format = |message: String| DocumentError::Format {
+            origin: origin.to_string(),
+            message,
+        };
+        let doc: PlanDocument =
+            serde_json::from_str(text).map_err(|e| format(format!("not a plan document: {e}")))?;
+        if doc.schema_version != SCHEMA_VERSION {
+            return Err(format(format!(
+                "schema_version = {} is not supported (this is version {SCHEMA_VERSION})",
+                doc.schema_version
+            )));
+        }
+        let r = &doc.reference;
+        for (i, s) in r.segments.iter().enumerate() {
+            let ok = s.n > 0
+                && s.from.iter().chain(s.delta.iter()).all(|x| x.is_finite())
+                && (i == 0 || s.k0 == r.segments[i - 1].k_end());
+            if !ok {
+                return Err(format(format!(
+                    "reference.segments[{i}] is malformed or not contiguous"
+                )));
+            }
+        }
+        let path = r.path();
+        if r.k_end > MAX_PLAN_STEPS || r.k_end < path.k_end() {
+            return Err(format(format!(
+                "reference.k_end = {} is out of range",
+                r.k_end
+            )));
+        }
+        Ok(doc)
+    }
+
+    /// The scenario embedded in the document, validated like a file.
+    pub fn scenario(&self, origin: &str) -> Result<Scenario, DocumentError> {
+        let scn =
+            Scenario::from_toml_str(&self.scenario_toml, &format!("{origin} (scenario_toml)"))?;
+        if self.reference.dt != scn.sim.dt {
+            return Err(DocumentError::Format {
+                origin: origin.to_string(),
+                message: format!(
+                    "reference.dt = {} differs from the scenario's sim.dt = {}",
+                    self.reference.dt, scn.sim.dt
+                ),
+            });
+        }
+        Ok(scn)
+    }
+}

@@ -1,0 +1,247 @@
+//! Scenario files (TOML): scene, start, goal and the optional configuration tables.
+//!
+//! A scenario file describes one planning problem (section 5 of the paper):
+//!
+//! ```toml
+//! name = "bridge"
+//! safety_margin = 0.2                 # m, a clearance below it is a collision
+//!
+//! [limits]                            # operational limits [m]
+//! x = [-6.0, 6.0]
+//! z = [0.0, 6.0]
+//!
+//! [[obstacles]]                       # zero or more
+//! name = "deck"
+//! rect = { x = [-6.0, 6.0], z = [5.0, 6.0] }   # sugar for a 4-point polygon
+//!
+//! [[obstacles]]
+//! name = "pillar"
+//! polygon = [[1.0, 0.0], [2.0, 0.0], [2.0, 5.0], [1.0, 5.0]]
+//!
+//! [start]                             # UAV centre (q1, q3) [m], arm joint q7 [rad]; pitch 0
+//! q1 = -4.0
+//! q3 = 2.0
+//! q7 = 1.5707963267948966
+//!
+//! [goal]                              # end-effector target [x, z] [m] and tolerance [m]
+//! point = [3.0, 4.6]
+//! tolerance = 0.05
+//!
+//! # Optional tables, read straight into the crate::params structs:
+//! # [vehicle], [aero], [controller], [sim], [planner]
+//! ```
+//!
+//! Unknown keys are errors everywhere. [`Scenario::from_toml_str`] first reads
+//! the syntax and the types ([`ScenarioError::Parse`], with line and column),
+//! then checks the meaning ([`ScenarioError::Invalid`], naming the field path,
+//! e.g. `obstacles[1].polygon`, and its line): non-finite numbers, the
+//! parameter tables' own checks, limits, margin, polygons and rectangles,
+//! obstacle names, the start pose (inside the limits and collision-free), the
+//! goal (tolerance, and some collision-free pitch-0 pose reaching it) and the
+//! controller period (a whole number of simulation steps).
+
+mod checks;
+mod raw;
+mod source;
+#[cfg(test)]
+mod tests;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use toml_edit::ImDocument;
+
+use crate::error::FieldError;
+use crate::params::{AeroConfig, ControllerConfig, PlannerConfig, SimConfig, VehicleParams};
+use crate::scene::Scene;
+use checks::build;
+use raw::RawScenario;
+use source::{parse_error, Source};
+
+/// Largest τ-map a scenario may ask for (nodes); 8 bytes each.
+pub const MAX_MAP_NODES: f64 = 16e6;
+
+/// Start configuration: the UAV hovers level (pitch `q5 = 0`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    /// UAV centre of mass x \[m\].
+    pub q1: f64,
+    /// UAV centre of mass z \[m\].
+    pub q3: f64,
+    /// Arm joint angle relative to the UAV \[rad\] (`π/2` hangs straight down).
+    pub q7: f64,
+}
+
+impl Start {
+    /// The start configuration `q = [q1, q3, 0 (pitch), q7]`.
+    pub fn q(&self) -> [f64; 4] {
+        [self.q1, self.q3, 0.0, self.q7]
+    }
+
+    /// The planner's configuration `(q1, q3, q7)`.
+    pub fn config(&self) -> [f64; 3] {
+        [self.q1, self.q3, self.q7]
+    }
+
+    /// A start at the planner's configuration `(q1, q3, q7)`.
+    pub fn from_config(c: [f64; 3]) -> Self {
+        Self {
+            q1: c[0],
+            q3: c[1],
+            q7: c[2],
+        }
+    }
+}
+
+/// Goal: a target for the end effector (the viewing point of the inspection).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Goal {
+    /// End-effector target `[x, z]` \[m\].
+    pub point: [f64; 2],
+    /// Distance from `point` within which the goal is reached \[m\] (> 0).
+    pub tolerance: f64,
+}
+
+impl Goal {
+    /// Checks the point is finite and the tolerance positive (fields `point`, `tolerance`).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if !self.point.iter().all(|v| v.is_finite()) {
+            return Err(FieldError::new(
+                "point",
+                format!("must be finite, got {:?}", self.point),
+            ));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(FieldError::new(
+                "tolerance",
+                format!("must be > 0 m, got {}", self.tolerance),
+            ));
+        }
+        Ok(())
+    }
+
+    /// True when the end-effector position `ee` is within the tolerance of the point.
+    #[inline]
+    pub fn reached_by(&self, ee: [f64; 2]) -> bool {
+        (ee[0] - self.point[0]).hypot(ee[1] - self.point[1]) <= self.tolerance
+    }
+}
+
+/// A validated planning problem with every default resolved.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Name used in reports.
+    pub name: String,
+    /// Obstacles, operational limits and safety margin.
+    pub scene: Scene,
+    /// Start configuration.
+    pub start: Start,
+    /// End-effector goal.
+    pub goal: Goal,
+    /// Physical parameters (`[vehicle]`, default Table 1).
+    pub vehicle: VehicleParams,
+    /// Aerodynamic model (`[aero]`).
+    pub aero: AeroConfig,
+    /// Controller (`[controller]`).
+    pub controller: ControllerConfig,
+    /// Simulator (`[sim]`).
+    pub sim: SimConfig,
+    /// Planner (`[planner]`).
+    pub planner: PlannerConfig,
+}
+
+/// Why a scenario file could not be loaded.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {message}")]
+    Io {
+        /// The path as given.
+        path: String,
+        /// The operating system's message.
+        message: String,
+    },
+    /// TOML syntax error, wrong type, unknown or missing key.
+    #[error("{origin}:{line}:{column}: {message}")]
+    Parse {
+        /// File name (or other origin) of the text.
+        origin: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column (characters).
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file is well-formed but describes an unusable scenario.
+    #[error("{origin}{}: {field}: {message}", .line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Invalid {
+        /// File name (or other origin) of the text.
+        origin: String,
+        /// Path of the offending field, e.g. `obstacles[1].polygon` or `vehicle.m_a`.
+        field: String,
+        /// 1-based line of the field (of its table header when the field is
+        /// not in the file), if known.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl ScenarioError {
+    /// Path of the offending field (semantic errors only).
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            ScenarioError::Invalid { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+
+    /// 1-based line of the error, when known.
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            ScenarioError::Io { .. } => None,
+            ScenarioError::Parse { line, .. } => Some(*line),
+            ScenarioError::Invalid { line, .. } => *line,
+        }
+    }
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file; messages name the path as given.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
+        let path = path.as_ref();
+        let origin = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+            path: origin.clone(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &origin)
+    }
+
+    /// Parses and validates a scenario from TOML text; `origin` (usually the
+    /// file name) prefixes the error messages.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
+        let doc = ImDocument::parse(text)
+            .map_err(|e| parse_error(text, origin, e.span(), e.message()))?;
+        let raw: RawScenario =
+            toml::from_str(text).map_err(|e| parse_error(text, origin, e.span(), e.message()))?;
+        let src = Source { text, doc, origin };
+        build(raw, &src)
+    }
+
+    /// The resolved scenario as TOML (every default written out, rectangles
+    /// as polygons); [`Scenario::from_toml_str`] reads it back to an equal scenario.
+    ///
+    /// # Panics
+    ///
+    /// If an integer field (`planner.seed`, `planner.iterations`, ...) was set
+    /// above `i64::MAX`, which TOML cannot represent.
+    pub fn to_toml_string(&self) -> String {
+        let body = toml::to_string(&RawScenario::from_scenario(self))
+            .expect("a scenario serialises to TOML");
+        format!("# Resolved scenario (all defaults filled in)\n{body}")
+    }
+}

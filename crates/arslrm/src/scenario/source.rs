@@ -1,0 +1,206 @@
+//! Where a field is in the file: spans from `toml_edit`, line and column,
+//! and the scan for NaN and infinities (which TOML allows).
+
+use std::ops::Range;
+
+use toml_edit::{ImDocument, Item, Table, Value};
+
+use super::ScenarioError;
+
+/// 1-based line and column (in characters) of a byte offset.
+pub(super) fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = before[line_start..].chars().count() + 1;
+    (line, column)
+}
+
+pub(super) fn parse_error(
+    text: &str,
+    origin: &str,
+    span: Option<Range<usize>>,
+    message: &str,
+) -> ScenarioError {
+    let (line, column) = span.map_or((1, 1), |s| line_column(text, s.start));
+    let message = message
+        .trim()
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ");
+    ScenarioError::Parse {
+        origin: origin.to_string(),
+        line,
+        column,
+        message,
+    }
+}
+
+/// The parsed text, for turning field paths into lines.
+pub(super) struct Source<'a> {
+    pub(super) text: &'a str,
+    pub(super) doc: ImDocument<&'a str>,
+    pub(super) origin: &'a str,
+}
+
+impl Source<'_> {
+    /// Span of the deepest element of `path` present in the file
+    /// (`a.b[2].c`: keys separated by dots, array indices in brackets).
+    fn span_of(&self, path: &str) -> Option<Range<usize>> {
+        let mut item: &Item = self.doc.as_item();
+        let mut best = None;
+        for piece in path.split('.') {
+            let (key, indices) = match piece.find('[') {
+                Some(i) => (&piece[..i], &piece[i..]),
+                None => (piece, ""),
+            };
+            let key_span = item
+                .as_table_like()
+                .and_then(|t| t.key(key))
+                .and_then(|k| k.span());
+            let Some(next) = item.get(key) else {
+                return best;
+            };
+            best = key_span.or_else(|| next.span()).or(best);
+            item = next;
+            for index in indices
+                .split(['[', ']'])
+                .filter(|s| !s.is_empty())
+                .filter_map(|s| s.parse::<usize>().ok())
+            {
+                let Some(next) = item.get(index) else {
+                    return best;
+                };
+                best = next.span().or(best);
+                item = next;
+            }
+        }
+        best
+    }
+
+    pub(super) fn line_of(&self, path: &str) -> Option<usize> {
+        self.span_of(path)
+            .map(|s| line_column(self.text, s.start).0)
+    }
+
+    pub(super) fn invalid(
+        &self,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ScenarioError {
+        let field = field.into();
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            line: self.line_of(&field),
+            field,
+            message: message.into(),
+        }
+    }
+
+    /// A configuration check's error, located at its field's line.
+    pub(super) fn field_error(&self, e: crate::error::FieldError) -> ScenarioError {
+        let line = self.line_of(&e.field);
+        self.with_line(e, line)
+    }
+
+    /// A configuration check's error at a given line.
+    pub(super) fn with_line(
+        &self,
+        e: crate::error::FieldError,
+        line: Option<usize>,
+    ) -> ScenarioError {
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            field: e.field,
+            line,
+            message: e.message,
+        }
+    }
+
+    pub(super) fn invalid_at(
+        &self,
+        field: impl Into<String>,
+        span: Option<Range<usize>>,
+        message: impl Into<String>,
+    ) -> ScenarioError {
+        let field = field.into();
+        let line = match span {
+            Some(s) => Some(line_column(self.text, s.start).0),
+            None => self.line_of(&field),
+        };
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            field,
+            line,
+            message: message.into(),
+        }
+    }
+}
+
+/// A non-finite float found in the document: field path, span, message.
+type NonFinite = (String, Option<Range<usize>>, String);
+
+fn join(path: &str, key: &str) -> String {
+    if path.is_empty() {
+        key.to_string()
+    } else {
+        format!("{path}.{key}")
+    }
+}
+
+pub(super) fn non_finite_in_table(table: &Table, path: &str) -> Option<NonFinite> {
+    table
+        .iter()
+        .find_map(|(key, item)| non_finite_in_item(item, &join(path, key)))
+}
+
+fn non_finite_in_item(item: &Item, path: &str) -> Option<NonFinite> {
+    match item {
+        Item::None => None,
+        Item::Table(t) => non_finite_in_table(t, path),
+        Item::ArrayOfTables(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, t)| non_finite_in_table(t, &format!("{path}[{i}]"))),
+        Item::Value(v) => non_finite_in_value(v, path, ""),
+    }
+}
+
+/// `element` locates a scalar inside (nested) inline arrays, e.g. `[2][0]`;
+/// arrays of inline tables extend the path instead.
+fn non_finite_in_value(value: &Value, path: &str, element: &str) -> Option<NonFinite> {
+    match value {
+        Value::Float(f) => {
+            let v = *f.value();
+            (!v.is_finite()).then(|| {
+                let what = if element.is_empty() {
+                    String::new()
+                } else {
+                    format!("element {element} ")
+                };
+                (
+                    path.to_string(),
+                    value.span(),
+                    format!("{what}must be a finite number, got {v}"),
+                )
+            })
+        }
+        Value::Array(a) => a.iter().enumerate().find_map(|(i, v)| {
+            if v.is_inline_table() {
+                non_finite_in_value(v, &format!("{path}[{i}]"), "")
+            } else {
+                non_finite_in_value(v, path, &format!("{element}[{i}]"))
+            }
+        }),
+        Value::InlineTable(t) => t
+            .iter()
+            .find_map(|(key, v)| non_finite_in_value(v, &join(path, key), "")),
+        _ => None,
+    }
+}

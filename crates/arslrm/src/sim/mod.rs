@@ -1,0 +1,237 @@
+//! The closed-loop simulator (Fig. 13b): controller → aerodynamic block →
+//! plant, integrated by fixed-step RK4.
+//!
+//! * The plant (eq. 3-5) is integrated with step `dt`; the controller is
+//!   sampled every `period / dt` steps and its command held (zero-order hold).
+//! * With each controller sample, τ is read at both rotor centres (eq. 11)
+//!   and the command is passed through the aerodynamic block (eq. 10, 12);
+//!   the resulting `(F3, T2, T7)` are held with the command (or renewed every
+//!   step with `sim.aero_every_step`). A recorded row holds the state at `t`
+//!   and exactly the forces that act over `[t, t + dt)`.
+//! * Collisions: an exact footprint check (parry2d) gives a clearance budget;
+//!   each step spends `dt · v_max`, where `v_max` bounds the speed of every
+//!   footprint point, and a new exact check is made when it runs out. No
+//!   state between checks can come closer than the margin unnoticed.
+//! * The whole state — plant, controller integrators, held command, step
+//!   counter, collision budget — is one `Copy` value ([`SimState`]), so a
+//!   flight can be stopped at a tree node and continued bit-for-bit.
+
+mod state;
+mod trace;
+
+pub use state::{DivergenceReason, Outcome, SimState, Violation};
+pub use trace::Trace;
+
+use crate::aero::{block, TauField};
+use crate::control::{Command, Controller};
+use crate::dynamics::{Inputs, Model, State};
+use crate::error::FieldError;
+use crate::geometry::{rotor_positions_trig, Footprint};
+use crate::params::{controller_steps, SimConfig};
+use crate::scene::Scene;
+use crate::trajectory::ReferenceSource;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The closed loop over one scene and τ field. Cheap to share between threads.
+#[derive(Clone, Copy, Debug)]
+pub struct Simulator<'a, T: TauField> {
+    /// Plant.
+    pub model: &'a Model,
+    /// Controller.
+    pub controller: &'a Controller,
+    /// Scene for collision checks.
+    pub scene: &'a Scene,
+    /// τ field (`NoAero` for the world without aerodynamics).
+    pub tau: &'a T,
+    /// Step and limits.
+    pub cfg: SimConfig,
+    ctrl_every: u64,
+    body_radius: f64,
+}
+
+/// Error building a simulator: a configuration field is out of range, or
+/// the controller period is not a whole number of steps.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// Bad simulator or controller configuration.
+    #[error(transparent)]
+    Config(#[from] FieldError),
+}
+
+impl<'a, T: TauField> Simulator<'a, T> {
+    /// Assembles a simulator; the controller period must be `n · dt`.
+    pub fn new(
+        model: &'a Model,
+        controller: &'a Controller,
+        scene: &'a Scene,
+        tau: &'a T,
+        cfg: SimConfig,
+    ) -> Result<Self, SimError> {
+        cfg.validate().map_err(|e| e.within("sim"))?;
+        let ctrl_every = controller_steps(&controller.cfg, &cfg)?;
+        Ok(Self {
+            model,
+            controller,
+            scene,
+            tau,
+            cfg,
+            ctrl_every,
+            body_radius: model.params.body_radius(),
+        })
+    }
+
+    /// Steps between controller samples.
+    pub fn ctrl_every(&self) -> u64 {
+        self.ctrl_every
+    }
+
+    /// Steady hover at `q = (q1, q3, 0, q7)`, at step 0.
+    pub fn hover_start(&self, q1: f64, q3: f64, q7: f64) -> SimState {
+        SimState::hover(self.controller, q1, q3, q7)
+    }
+
+    /// Time of a state \[s\].
+    pub fn time(&self, s: &SimState) -> f64 {
+        s.k as f64 * self.cfg.dt
+    }
+
+    #[inline]
+    fn speed_bound(&self, x: &State) -> f64 {
+        let p = &self.model.params;
+        (x.u[0] * x.u[0] + x.u[1] * x.u[1]).sqrt()
+            + x.u[2].abs() * self.body_radius
+            + (x.u[2] + x.u[3]).abs() * p.l_b
+    }
+
+    /// Exact footprint check of the current state: renews the clearance
+    /// budget and the minimum clearance; returns the clearance and, when the
+    /// state violates the margin or the limits, the violation.
+    #[inline]
+    fn exact_update(&self, s: &mut SimState, margin: f64) -> (f64, Option<Violation>) {
+        let chk = self
+            .scene
+            .check(&Footprint::new(&self.model.params, &s.x.q));
+        let c = chk.clearance.distance;
+        s.min_clearance = s.min_clearance.min(c);
+        s.budget = (c - margin).min(chk.limit_slack);
+        let violation = (s.budget < 0.0).then(|| Violation {
+            t: self.time(s),
+            q: s.x.q,
+            clearance: c,
+            obstacle: chk.clearance.obstacle,
+            out_of_limits: chk.limit_slack < 0.0,
+        });
+        (c, violation)
+    }
+
+    /// Flies from `s` until step `k_end` (or the first violation), following
+    /// `reference`. Records every step into `trace` when given (then every
+    /// step also gets an exact clearance). Allocation-free without a trace.
+    pub fn run<R: ReferenceSource>(
+        &self,
+        s: &mut SimState,
+        reference: &R,
+        k_end: u64,
+        mut trace: Option<&mut Trace>,
+        cancel: Option<&AtomicBool>,
+    ) -> Outcome {
+        let dt = self.cfg.dt;
+        let d1 = self.model.params.d1;
+        let margin = self.scene.safety_margin;
+        let recording = trace.is_some();
+        // Steps until the next controller sample (k ≡ 0 mod ctrl_every), kept
+        // as a countdown so the loop needs no division per step.
+        let mut to_tick = (self.ctrl_every - s.k % self.ctrl_every) % self.ctrl_every;
+        let mut v_now = self.speed_bound(&s.x);
+        while s.k < k_end {
+            let ticked = to_tick == 0;
+            if ticked {
+                to_tick = self.ctrl_every;
+                if let Some(c) = cancel {
+                    if s.k % (self.ctrl_every * 64) == 0 && c.load(Ordering::Relaxed) {
+                        return Outcome::Cancelled { t: self.time(s) };
+                    }
+                }
+                s.cmd = self
+                    .controller
+                    .update(&mut s.ctrl, &s.x, &reference.at(s.k));
+            }
+            // Collision monitor (before the step: the state at time k).
+            let need_exact = recording || s.budget < 0.0;
+            let mut clearance = f64::NAN;
+            if need_exact {
+                let (c, violation) = self.exact_update(s, margin);
+                clearance = c;
+                if let Some(v) = violation {
+                    if let Some(tr) = trace.as_deref_mut() {
+                        tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
+                    }
+                    return Outcome::Collision(v);
+                }
+            }
+            let t5 = s.x.q[2].sin_cos();
+            if ticked || self.cfg.aero_every_step {
+                (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, d1, t5);
+            }
+            if let Some(tr) = trace.as_deref_mut() {
+                tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
+            }
+            let v0 = v_now;
+            s.x = self.model.rk4_step_trig(&s.x, &s.inp, dt, t5);
+            s.k += 1;
+            to_tick -= 1;
+            let v1 = self.speed_bound(&s.x);
+            v_now = v1;
+            if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
+                return Outcome::Divergence {
+                    t: self.time(s),
+                    reason: if v1.is_nan() {
+                        DivergenceReason::StateNan
+                    } else {
+                        DivergenceReason::SpeedRunaway
+                    },
+                };
+            }
+            let fastest = s.x.u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if fastest > self.cfg.max_speed {
+                return Outcome::Divergence {
+                    t: self.time(s),
+                    reason: DivergenceReason::SpeedRunaway,
+                };
+            }
+            s.budget -= dt * v0.max(v1);
+        }
+        // The final state is covered by the budget (a lower bound on its slack);
+        // a recorded flight also gets its exact clearance in the last row. The
+        // check schedule depends only on the states, never on where a run was
+        // split, so a flight continued from a stored state is bit-identical.
+        if let Some(tr) = trace {
+            let (c, violation) = self.exact_update(s, margin);
+            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
+            if let Some(v) = violation {
+                return Outcome::Collision(v);
+            }
+        }
+        Outcome::Completed
+    }
+
+    /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`,
+    /// with `sin_cos(q5)` of the state already known.
+    #[inline]
+    fn aero_block(
+        &self,
+        x: &State,
+        cmd: &Command,
+        d1: f64,
+        t5: (f64, f64),
+    ) -> (Inputs, (f64, f64)) {
+        let (l, r) = rotor_positions_trig(&self.model.params, &x.q, t5);
+        let tl = self.tau.tau(l);
+        let tr = self.tau.tau(r);
+        let (f3, t2) = block::apply(cmd.f3, cmd.t2, tl, tr, d1);
+        (Inputs { f3, t2, t7: cmd.t7 }, (tl, tr))
+    }
+}
+
+#[cfg(test)]
+mod tests;
