@@ -4,7 +4,7 @@
 use crate::plan::{CostSample, Divergence, Execution, PlanResult, PlanStatus, PlannerKind};
 use crate::plan::{StopReason, ViolationReport};
 use crate::scenario::Scenario;
-use crate::sim::Trace;
+use crate::sim::{OutcomeKind, Trace};
 use crate::trajectory::{PathReference, ReferenceSource, Segment};
 use serde::{Deserialize, Serialize};
 
@@ -154,6 +154,8 @@ pub struct ExecutionDoc {
     /// The recorded flight, one array per column.
     #[serde(flatten)]
     pub trace: Trace,
+    /// How the flight ended: `completed`, `collision`, `divergence`.
+    pub outcome: OutcomeKind,
     /// The flight violated the margin or the limits, or diverged.
     pub collided: bool,
     /// Smallest exact clearance \[m\] (null with no obstacle).
@@ -185,6 +187,7 @@ impl ExecutionDoc {
     pub fn new(e: &Execution) -> Self {
         Self {
             trace: e.flight.trace.clone(),
+            outcome: e.flight.outcome.kind(),
             collided: e.collided,
             min_clearance: Some(e.min_clearance).filter(|c| c.is_finite()),
             end_effector_error: e.end_effector_error,

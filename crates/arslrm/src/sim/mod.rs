@@ -19,7 +19,7 @@
 mod state;
 mod trace;
 
-pub use state::{DivergenceReason, Outcome, SimState, Violation};
+pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
 
 use crate::aero::{block, TauField};

@@ -97,7 +97,31 @@ pub enum Outcome {
     },
 }
 
+/// How a flight ended, without the details (`plan.json`'s `execution.outcome`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OutcomeKind {
+    /// [`Outcome::Completed`].
+    Completed,
+    /// [`Outcome::Collision`].
+    Collision,
+    /// [`Outcome::Divergence`].
+    Divergence,
+    /// [`Outcome::Cancelled`].
+    Cancelled,
+}
+
 impl Outcome {
+    /// The kind of ending.
+    pub fn kind(&self) -> OutcomeKind {
+        match self {
+            Outcome::Completed => OutcomeKind::Completed,
+            Outcome::Collision(_) => OutcomeKind::Collision,
+            Outcome::Divergence { .. } => OutcomeKind::Divergence,
+            Outcome::Cancelled { .. } => OutcomeKind::Cancelled,
+        }
+    }
+
     /// True for [`Outcome::Completed`].
     pub fn is_completed(&self) -> bool {
         matches!(self, Outcome::Completed)
