@@ -8,14 +8,23 @@ Units are SI (m, kg, s, rad, N, N m). ``q = (q1, q3, q5, q7)`` is the UAV
 centre of mass x, z, the UAV pitch and the arm joint angle; waypoints and
 start poses are ``(q1, q3, q7)`` with the pitch left to the controller.
 
+:func:`plan` returns a :class:`Plan` (the ``plan.json`` document of the
+CLI, with numpy columns) and :func:`fly` a :class:`Flight`; both also allow
+dict-style access (``r["planning"]["solved"]``, ``f["q1"]``).
+
 Plotting helpers live in :mod:`arslrm_rs.plot` (needs matplotlib).
 """
 
 from ._core import (
+    PLANNER_COLOURS,
+    PLANNERS,
     TRACE_COLUMNS,
     ArslrmError,
+    DocumentError,
+    Flight,
     Model,
     Params,
+    Plan,
     PlanningError,
     Scenario,
     ScenarioError,
@@ -33,10 +42,15 @@ from ._core import (
 )
 
 __all__ = [
+    "PLANNER_COLOURS",
+    "PLANNERS",
     "TRACE_COLUMNS",
     "ArslrmError",
+    "DocumentError",
+    "Flight",
     "Model",
     "Params",
+    "Plan",
     "PlanningError",
     "Scenario",
     "ScenarioError",

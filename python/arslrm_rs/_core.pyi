@@ -1,15 +1,21 @@
 """Type stubs of the Rust extension module ``arslrm_rs._core``."""
 
 import os
-from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, TypedDict, Union
+from typing import Any, Dict, KeysView, List, Literal, Optional, Sequence, Tuple, TypedDict, Union
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 
-#: Column names of a recorded flight, in CSV order (``pitch_ref`` comes on top).
+#: Column names of a recorded flight, in CSV order (``Trace::COLUMNS`` of the core).
 TRACE_COLUMNS: Tuple[str, ...]
+
+#: Full names of the planner strengths, weakest first (``PlannerKind::ALL``).
+PLANNERS: Tuple[str, ...]
+
+#: (planned, executed) colours of each planner, after the paper's figures.
+PLANNER_COLOURS: Dict[str, Tuple[str, str]]
 
 FloatArray = npt.NDArray[np.float64]
 #: Anything numpy can read as a 1-D float array: list, tuple, ndarray.
@@ -37,12 +43,17 @@ class SimulationError(ArslrmError):
 class PlanningError(ArslrmError):
     """The planner refused to start (start pose in collision, bad configuration)."""
 
+class DocumentError(ArslrmError):
+    """A plan.json text does not read (not JSON, a missing or inconsistent field, another schema version)."""
+
 class Params:
     """Physical parameters of the vehicle (Table 1 of the paper), SI units.
 
     ``Params(**kwargs)`` starts from Table 1 and overrides the given fields;
     an unknown keyword is a TypeError, an invalid value (NaN, out of range) a
-    ValueError. Setting an attribute validates the same way.
+    ValueError naming the field. Setting an attribute validates the same way.
+    The fields are the core's ``VehicleParams`` (``to_dict()`` lists them; a
+    test keeps this stub's list equal to it).
     """
 
     m_a: float
@@ -58,23 +69,8 @@ class Params:
     r: float
     l_b: float
     g: float
-    def __init__(
-        self,
-        *,
-        m_a: float = 5.0,
-        i_a: float = 0.093,
-        m_b: float = 0.3,
-        lambda_b: float = 0.5,
-        i_b: float = 0.025,
-        m_e: float = 0.05,
-        w: float = 1.2,
-        h: float = 0.4,
-        d1: float = 0.41,
-        d3: float = 0.2,
-        r: float = 0.19,
-        l_b: float = 1.0,
-        g: float = 9.81,
-    ) -> None: ...
+    def __init__(self, **fields: float) -> None:
+        """Table 1 with the given fields replaced (any of the fields above)."""
     def total_mass(self) -> float:
         """m_a + m_b + m_e [kg]."""
     def xi1(self) -> float:
@@ -202,7 +198,7 @@ class Scenario:
     def is_collision(self, q: Vector) -> bool:
         """Footprint at q closer than the safety margin, or outside the limits."""
 
-Outcome = Literal["completed", "collision", "divergence", "cancelled"]
+Outcome = Literal["completed", "collision", "divergence"]
 
 class Violation(TypedDict):
     t: float
@@ -213,7 +209,72 @@ class Violation(TypedDict):
 
 class Divergence(TypedDict):
     t: float
-    reason: str
+    reason: Literal["state_nan", "speed_runaway"]
+
+class Flight:
+    """A recorded flight and its measurements (what :func:`fly` returns).
+
+    Every column of TRACE_COLUMNS is a float64 array attribute (``f.q1``) of
+    one length; the measurements are attributes too. ``f["q1"]``,
+    ``f.get(key)``, ``f.keys()`` and ``f.to_dict()`` give the same entries
+    dict-style (``"violation"`` and ``"first_violation"`` are the same).
+    """
+
+    t: FloatArray
+    q1: FloatArray
+    q3: FloatArray
+    q5: FloatArray
+    q7: FloatArray
+    u1: FloatArray
+    u3: FloatArray
+    u5: FloatArray
+    u7: FloatArray
+    f3_cmd: FloatArray
+    t2_cmd: FloatArray
+    t7: FloatArray
+    f3: FloatArray
+    t2: FloatArray
+    tau_left: FloatArray
+    tau_right: FloatArray
+    clearance: FloatArray
+    pitch_ref: FloatArray
+    end_effector_error: float
+    tracking_rms: float
+    tracking_max: float
+    energy_uav: float
+    energy_arm: float
+    uav_path_length: float
+    arm_angular_displacement: float
+    duration: float
+    first_violation: Optional[Violation]
+    @property
+    def outcome(self) -> Outcome: ...
+    @property
+    def violation(self) -> Optional[Violation]:
+        """The first violation (obstacle by name), or None."""
+    @property
+    def divergence(self) -> Optional[Divergence]: ...
+    @property
+    def collided(self) -> bool:
+        """The flight violated the margin or the limits, or diverged."""
+    @property
+    def min_clearance(self) -> Optional[float]:
+        """Smallest exact clearance [m] (None without obstacles)."""
+    @property
+    def verdict(self) -> str:
+        """``collision-free``, ``COLLISION at t = ...`` or ``DIVERGED at t = ...``."""
+    @property
+    def aero(self) -> bool:
+        """Flown with aerodynamic effects."""
+    @property
+    def measurements(self) -> Dict[str, Optional[float]]:
+        """end_effector_error, tracking_rms, tracking_max, energies, path, duration, min_clearance."""
+    def __getattr__(self, name: str) -> Any: ...
+    def __getitem__(self, key: str) -> Any: ...
+    def __contains__(self, key: object) -> bool: ...
+    def get(self, key: str, default: Any = None) -> Any: ...
+    def keys(self) -> KeysView[str]: ...
+    def to_dict(self) -> Dict[str, Any]: ...
 
 def fly(
     scenario: Scenario,
@@ -221,21 +282,81 @@ def fly(
     durations: Union[None, float, Sequence[float]] = None,
     aero: bool = True,
     hold_s: Optional[float] = None,
-) -> Dict[str, Any]:
+) -> Flight:
     """Flies min-jerk moves through waypoints (q1, q3, q7), from a level hover at the first.
 
     durations: seconds per move (one number for all, or len(waypoints) - 1
-    numbers); default: the planner's timing (1.875 * max(dist / v_max,
-    |dq7| / w_max), at least 0.5 s), rounded up to whole controller periods.
-    The arm moves literally from one q7 to the next (no wrapping).
-    hold_s: hover after the last move (default the scenario's sim.hold_s).
-
-    Returns every column of TRACE_COLUMNS plus "pitch_ref" as float64
-    arrays of equal length, "outcome" (str), "violation" (dict or None) and
-    "divergence" ({"t", "reason"} or None). Ctrl-C cancels (KeyboardInterrupt).
+    numbers, each in (0, 600]); default: the planner's timing (1.875 *
+    max(dist / v_max, |dq7| / w_max), at least 0.5 s), rounded up to whole
+    controller periods. The arm moves literally from one q7 to the next (no
+    wrapping). hold_s: hover after the last move (default the scenario's
+    sim.hold_s). A flight lasts at most 600 s. Bad input is a ValueError
+    naming the field (``durations[1]``, ``hold_s``). Flies in the scenario's
+    cached world; Ctrl-C cancels (KeyboardInterrupt).
     """
 
 PlannerName = Literal["mp-arm", "da", "ada", "mp-arm-da", "mp-arm-ada"]
+
+class Planning(TypedDict):
+    solved: bool
+    status: Literal["solved", "no_solution"]
+    stop: Literal["iterations", "time_limit", "cancelled"]
+    iterations: int
+    nodes: int
+    time_s: float
+    cost: Optional[float]
+    cost_tree: Optional[float]
+    shortcuts: int
+    e_uav: float
+    e_arm: float
+    validations: int
+    rewires: int
+    rewires_refused: int
+    cost_history: List[Dict[str, float]]
+    waypoints: List[List[float]]
+
+class Plan:
+    """A plan and its execution with aerodynamics: the CLI's ``plan.json``.
+
+    ``r["planning"]`` etc. give the same as the properties; ``to_json()`` is
+    the CLI's file byte for byte (apart from wall-clock times) for the same
+    scenario, planner and seed. Pickles through its JSON.
+    """
+
+    @staticmethod
+    def from_json(text: str, origin: str = "<string>") -> Plan:
+        """Reads a plan.json text; DocumentError (or ScenarioError for its scenario_toml)."""
+    def to_json(self) -> str: ...
+    @property
+    def planner(self) -> str:
+        """mp-arm, mp-arm-da or mp-arm-ada."""
+    @property
+    def seed(self) -> int: ...
+    @property
+    def scenario(self) -> str:
+        """The scenario's name."""
+    @property
+    def solved(self) -> bool: ...
+    @property
+    def cost(self) -> Optional[float]: ...
+    @property
+    def planning(self) -> Planning: ...
+    @property
+    def reference(self) -> Dict[str, Any]:
+        """t, q1, q3, q5, q7 (float64 arrays of k_end + 1 samples), segments, dt, k_end."""
+    @property
+    def execution(self) -> Optional[Dict[str, Any]]:
+        """None when not executed; else every TRACE_COLUMNS array, the measurements,
+        outcome, collided, min_clearance, first_violation and divergence."""
+    @property
+    def scenario_toml(self) -> str: ...
+    def replay(self, aero: bool = True) -> Flight:
+        """Flies the plan again in its embedded scenario (``arslrm simulate``)."""
+    def __getitem__(self, key: str) -> Any: ...
+    def __contains__(self, key: object) -> bool: ...
+    def get(self, key: str, default: Any = None) -> Any: ...
+    def keys(self) -> KeysView[str]: ...
+    def to_dict(self) -> Dict[str, Any]: ...
 
 def plan(
     scenario: Scenario,
@@ -245,13 +366,13 @@ def plan(
     time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     execute: bool = True,
-) -> Dict[str, Any]:
+) -> Plan:
     """Plans with MP-ARM / -DA / -ADA and, if solved and execute, flies the plan with aerodynamics.
 
-    Returns the plan.json document: "planning" (solved, status, cost, ...),
-    "reference" (t, q1, q3, q5, q7 as arrays, segments, dt, k_end) and
-    "execution" (None when not executed; else the flight columns as arrays,
-    "outcome", metrics, "first_violation"). Ctrl-C cancels (KeyboardInterrupt).
+    seed, iterations, time_limit override the scenario's [planner] table
+    (checked by the core: a ValueError names ``planner.<field>``); threads:
+    worker threads (0: all cores, None: the global pool; the plan does not
+    depend on it). Ctrl-C cancels (KeyboardInterrupt).
     """
 
 def _scenario_from_toml(text: str, origin: str) -> Scenario: ...

@@ -13,19 +13,14 @@ from typing import TYPE_CHECKING, Any, Dict, Mapping, Optional
 
 import numpy as np
 
+from ._core import PLANNER_COLOURS
+
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
 
-    from ._core import Scenario
+    from ._core import Flight, Plan, Scenario
 
-__all__ = ["plot_tau_map", "plot_plan", "plot_flight", "plot_obstacles"]
-
-#: (planned, executed) colours of each planner, after the paper's figures.
-PLANNER_COLOURS: Dict[str, tuple] = {
-    "mp-arm": ("#8fb8e8", "#1f4e9c"),
-    "mp-arm-da": ("#9fd8a0", "#1e7b34"),
-    "mp-arm-ada": ("#f6c08a", "#c25e00"),
-}
+__all__ = ["PLANNER_COLOURS", "plot_tau_map", "plot_plan", "plot_flight", "plot_obstacles"]
 
 
 def _axes(ax: Optional["Axes"]) -> "Axes":
@@ -117,9 +112,11 @@ def _end_effector_path(
 
 
 def plot_plan(
-    result: Mapping[str, Any], scenario: "Scenario", ax: Optional["Axes"] = None
+    result: "Plan | Mapping[str, Any]", scenario: "Scenario", ax: Optional["Axes"] = None
 ) -> Dict[str, Any]:
-    """A plan from :func:`arslrm_rs.plan` in its scene (Fig. 16-21).
+    """A plan in its scene (Fig. 16-21): a :class:`arslrm_rs.Plan` or a parsed ``plan.json``.
+
+    The colours are the core's (``arslrm_rs.PLANNER_COLOURS``).
 
     Planned paths (the reference; pitch 0) dashed and light, executed paths
     (the flight with aerodynamics, when the plan was executed) solid and dark,
@@ -169,15 +166,15 @@ def plot_plan(
 
 
 def plot_flight(
-    flight: Mapping[str, Any],
+    flight: "Flight | Mapping[str, Any]",
     ax: Optional["Axes"] = None,
     *,
     margin: Optional[float] = None,
 ) -> Dict[str, Any]:
     """Altitude z (q3) against time, with the clearance on a twin axis.
 
-    ``flight`` is a dict from :func:`arslrm_rs.fly` or the ``"execution"``
-    of a :func:`arslrm_rs.plan` result. ``margin`` (e.g.
+    ``flight`` is a :class:`arslrm_rs.Flight` from :func:`arslrm_rs.fly` or
+    the ``execution`` of a :class:`arslrm_rs.Plan`. ``margin`` (e.g.
     ``scenario.safety_margin``) draws the safety margin on the clearance axis.
     Returns ``{"z": Line2D, "clearance": Line2D, "clearance_ax": Axes,
     ["margin": Line2D]}``.

@@ -3,25 +3,34 @@ import pytest
 
 import arslrm_rs as ar
 
-COLUMNS = list(ar.TRACE_COLUMNS) + ["pitch_ref"]
+COLUMNS = list(ar.TRACE_COLUMNS)
 
 
 def test_trace_columns():
     assert ar.TRACE_COLUMNS == (
         "t", "q1", "q3", "q5", "q7", "u1", "u3", "u5", "u7", "f3_cmd", "t2_cmd", "t7",
-        "f3", "t2", "tau_left", "tau_right", "clearance",
+        "f3", "t2", "tau_left", "tau_right", "clearance", "pitch_ref",
     )
 
 
 def test_hover_at_the_start(bridge):
     f = ar.fly(bridge, [bridge.start], hold_s=2.0)
-    assert f["outcome"] == "completed"
-    assert f["violation"] is None and f["divergence"] is None
-    n = len(f["t"])
+    assert isinstance(f, ar.Flight)
+    assert f.outcome == f["outcome"] == "completed"
+    assert f.violation is None and f.divergence is None and f["violation"] is None
+    assert f.collided is False and f.verdict == "collision-free" and f.aero is True
+    n = len(f.t)
     assert n == 2001
     for c in COLUMNS:
         assert isinstance(f[c], np.ndarray) and f[c].dtype == np.float64
         assert len(f[c]) == n, c
+        assert getattr(f, c) is f[c]
+    m = f.measurements
+    assert m["duration"] == pytest.approx(2.0) == f.duration
+    assert f.min_clearance == pytest.approx(np.min(f.clearance))
+    assert m["tracking_max"] < 0.02 and m["uav_path_length"] < 0.02
+    assert set(m) | set(COLUMNS) | {"outcome", "collided", "violation", "first_violation",
+                                   "divergence"} == set(f.keys())
     assert f["t"][-1] == pytest.approx(2.0)
     q1, q3, q7 = bridge.start
     assert np.max(np.abs(f["q3"] - q3)) < 0.02
@@ -39,8 +48,10 @@ def test_hover_at_the_start(bridge):
 def test_fly_into_the_deck_is_a_collision(bridge):
     q1, q3, q7 = bridge.start
     f = ar.fly(bridge, [bridge.start, (q1, 8.5, q7)], durations=[3.0])
-    assert f["outcome"] == "collision"
-    v = f["violation"]
+    assert f.outcome == "collision" and f.collided is True
+    v = f.violation
+    assert v == f["first_violation"]
+    assert f.verdict.startswith("COLLISION at t = ") and "`deck`" in f.verdict
     assert v["obstacle"] == "deck"
     assert v["out_of_limits"] is False
     assert v["clearance"] < bridge.safety_margin
@@ -79,10 +90,16 @@ def test_moves_reach_their_waypoints(bridge):
         (dict(waypoints=[(1.5, 10.0)]), r"waypoints\[0\] must have length 3"),
         (dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0)], durations=[1.0, 2.0]), "durations"),
         (dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0)], durations=[-1.0]), r"durations\[0\]"),
+        (dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0), (3, 10, 0)], durations=[1.0, 0.0]),
+         r"^durations\[1\]: "),
+        (dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0)], durations=[700.0]), r"durations\[0\].*600"),
         (dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0)], durations=float("inf")), "durations"),
         (dict(waypoints=[(1.5, 10.0, 0.0)], hold_s=-1.0), "hold_s"),
         (dict(waypoints=[(1.5, 10.0, 0.0)], hold_s=float("nan")), "hold_s"),
         (dict(waypoints=[(1.5, 10.0, 0.0)], hold_s=1e6), "600"),
+        (dict(waypoints=[(1.5, 10.0, 0.0)], hold_s=1e17), r"^hold_s: .*600"),
+        (dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0)], durations=[400.0], hold_s=300.0),
+         "600 s allowed"),
     ],
 )
 def test_fly_rejects_bad_input(bridge, kwargs, match):
@@ -90,11 +107,25 @@ def test_fly_rejects_bad_input(bridge, kwargs, match):
         ar.fly(bridge, **kwargs)
 
 
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(waypoints="abc"),
+        dict(waypoints=3),
+        dict(waypoints=[(1.5, 10.0, 0.0), (2, 10, 0)], durations="1"),
+        dict(waypoints=[(1.5, 10.0, 0.0)], hold_s="1"),
+    ],
+)
+def test_fly_rejects_wrong_types(bridge, kwargs):
+    with pytest.raises(TypeError):
+        ar.fly(bridge, **kwargs)
+
+
 def test_start_in_collision_is_reported_not_raised(bridge):
     f = ar.fly(bridge, [(1.5, 9.2, 0.0)], hold_s=1.0)
-    assert f["outcome"] == "collision"
-    assert f["violation"]["t"] == 0.0
-    assert len(f["t"]) == 1
+    assert f.outcome == "collision"
+    assert f.violation["t"] == 0.0
+    assert len(f.t) == 1
 
 
 def test_flights_run_in_parallel_threads(bridge):

@@ -11,7 +11,7 @@ def test_exports_and_exception_tree():
     assert isinstance(ar.__version__, str) and ar.__version__
     for name in ar.__all__:
         assert hasattr(ar, name), name
-    for exc in (ar.ScenarioError, ar.SimulationError, ar.PlanningError):
+    for exc in (ar.ScenarioError, ar.SimulationError, ar.PlanningError, ar.DocumentError):
         assert issubclass(exc, ar.ArslrmError)
     assert issubclass(ar.ArslrmError, Exception)
     assert ar.ArslrmError.__module__ == "arslrm_rs._core"
@@ -27,10 +27,26 @@ def test_stub_names_match_the_module():
     public = [n for n in dir(core) if not n.startswith("__")]
     for name in public:
         assert (f"def {name}(" in stub) or (f"class {name}" in stub) or (f"{name}:" in stub), name
-    for cls in (ar.Params, ar.Model, ar.Scenario):
+    for cls in (ar.Params, ar.Model, ar.Scenario, ar.Flight, ar.Plan):
         for attr in dir(cls):
             if not attr.startswith("_"):
                 assert f"def {attr}(" in stub or f"    {attr}: " in stub, f"{cls.__name__}.{attr}"
+
+
+def test_stub_flight_attributes_match_a_flight(bridge):
+    from pathlib import Path
+    import re
+
+    stub = (Path(ar.__file__).parent / "_core.pyi").read_text()
+    block = stub.split("class Flight:", 1)[1].split("\ndef ", 1)[0]
+    declared = re.findall(r"^    (\w+): ", block, flags=re.M)
+    columns = [n for n in declared if n in ar.TRACE_COLUMNS]
+    assert columns == list(ar.TRACE_COLUMNS), "the stub lists every column, in order"
+    f = ar.fly(bridge, [bridge.start], hold_s=0.1)
+    properties = {n for n in dir(ar.Flight) if not n.startswith("_")}
+    assert set(declared) | properties >= set(f.keys()), "every entry of a Flight is in the stub"
+    for name in declared:
+        getattr(f, name)
 
 
 def test_plot_module_imports_without_touching_matplotlib():

@@ -1,5 +1,7 @@
 import copy
 import pickle
+import re
+from pathlib import Path
 
 import pytest
 
@@ -32,6 +34,25 @@ def test_kwargs_and_setters():
 def test_unknown_kwarg_is_a_type_error():
     with pytest.raises(TypeError, match="mass"):
         ar.Params(mass=3.0)
+    with pytest.raises(TypeError, match="m_a"):
+        ar.Params(m_a="heavy")
+    p = ar.Params()
+    with pytest.raises(AttributeError, match="mass"):
+        p.mass = 3.0
+    with pytest.raises(AttributeError, match="mass"):
+        p.mass
+    with pytest.raises(TypeError, match="m_a"):
+        p.m_a = "heavy"
+    assert p == ar.Params()
+
+
+def test_the_stub_lists_the_core_fields():
+    """The .pyi lists the fields for type checkers; the core's VehicleParams is the one list."""
+    stub = (Path(ar.__file__).parent / "_core.pyi").read_text()
+    block = stub.split("class Params:", 1)[1].split("\nclass ", 1)[0]
+    fields = re.findall(r"^    (\w+): float$", block, flags=re.M)
+    assert fields == list(ar.Params().to_dict().keys())
+    assert set(fields) <= set(dir(ar.Params()))
 
 
 @pytest.mark.parametrize(

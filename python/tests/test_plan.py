@@ -1,93 +1,140 @@
 import _thread
+import json
+import os
+import pickle
+import shutil
+import subprocess
 import threading
-import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import arslrm_rs as ar
+from conftest import BRIDGE
 
-EXEC_COLUMNS = list(ar.TRACE_COLUMNS) + ["pitch_ref"]
+REPO = Path(__file__).parents[2]
+EXEC_COLUMNS = list(ar.TRACE_COLUMNS)
+REFERENCE_COLUMNS = ("t", "q1", "q3", "q5", "q7")
 
 
-def check_document(r):
-    assert isinstance(r, dict)
+def check_document(r, executed):
+    assert isinstance(r, ar.Plan)
     assert r["schema_version"] == 1
-    assert r["scenario"] == "bridge"
+    assert r["scenario"] == "bridge" == r.scenario
     planning = r["planning"]
-    assert isinstance(planning["solved"], bool)
-    assert planning["status"] in ("solved", "no_solution")
+    assert planning is r.planning
+    assert isinstance(planning["solved"], bool) and planning["solved"] == r.solved
+    assert planning["status"] == ("solved" if r.solved else "no_solution")
     assert planning["stop"] in ("iterations", "time_limit", "cancelled")
-    ref = r["reference"]
-    for c in ("t", "q1", "q3", "q5", "q7"):
+    ref = r.reference
+    for c in REFERENCE_COLUMNS:
         assert isinstance(ref[c], np.ndarray) and ref[c].dtype == np.float64
         assert len(ref[c]) == ref["k_end"] + 1
-    ex = r["execution"]
-    if ex is not None:
+    ex = r.execution
+    if executed:
         n = len(ex["t"])
         assert n > 0
         for c in EXEC_COLUMNS:
-            assert isinstance(ex[c], np.ndarray), c
+            assert isinstance(ex[c], np.ndarray) and ex[c].dtype == np.float64, c
             assert len(ex[c]) == n, c
         assert ex["outcome"] in ("completed", "collision", "divergence")
         assert isinstance(ex["collided"], bool)
-    assert "[limits]" in r["scenario_toml"]
+    else:
+        assert ex is None
+    assert "[limits]" in r["scenario_toml"] and r.scenario_toml == r["scenario_toml"]
 
 
-def test_mp_arm_300_iterations(bridge):
+def test_mp_arm_300_iterations_finds_no_path(bridge):
     r = ar.plan(bridge, planner="mp-arm", iterations=300, seed=1)
-    check_document(r)
-    assert r["planner"] == "mp-arm" and r["seed"] == 1
-    assert r["planning"]["iterations"] == 300
-    if not r["planning"]["solved"]:
-        assert r["execution"] is None
+    check_document(r, executed=False)
+    assert r.planner == r["planner"] == "mp-arm" and r.seed == r["seed"] == 1
+    assert r.planning["iterations"] == 300
+    assert r.solved is False and r.cost is None
+    assert r.planning["waypoints"] == []
+    assert "not executed" in repr(r)
 
 
-def test_solved_plan_is_executed_and_reproducible(bridge):
-    a = ar.plan(bridge, planner="mp-arm", iterations=1000, seed=1)
-    check_document(a)
-    assert a["planning"]["solved"] is True
-    ex = a["execution"]
-    assert ex is not None
-    ref = a["reference"]
+@pytest.fixture(scope="module")
+def solved(bridge):
+    return ar.plan(bridge, planner="mp-arm", iterations=1000, seed=1)
+
+
+def test_solved_plan_is_executed_and_reproducible(bridge, solved):
+    a = solved
+    check_document(a, executed=True)
+    assert a.solved is True
+    ex = a.execution
+    ref = a.reference
     assert len(ex["t"]) == len(ref["t"]) or ex["outcome"] != "completed"
-    wps = a["planning"]["waypoints"]
+    wps = a.planning["waypoints"]
     assert wps[0] == list(bridge.start)
     b = ar.plan(bridge, planner="mp-arm", iterations=1000, seed=1)
-    assert b["planning"]["waypoints"] == wps
-    assert b["planning"]["cost"] == a["planning"]["cost"]
-    assert b["reference"]["segments"] == ref["segments"]
+    assert b.planning["waypoints"] == wps
+    assert b.cost == a.cost == a.planning["cost"]
+    assert b.reference["segments"] == ref["segments"]
     for c in EXEC_COLUMNS:
-        np.testing.assert_array_equal(b["execution"][c], ex[c])
-    assert b["execution"]["first_violation"] == ex["first_violation"]
+        np.testing.assert_array_equal(b.execution[c], ex[c])
+    assert b.execution["first_violation"] == ex["first_violation"]
+    text = repr(a)
+    assert "mp-arm" in text and "seed=1" in text and f"{a.cost:.2f}" in text
+    verdict = a.replay().verdict
+    assert verdict in text
+
+
+def deterministic(r):
+    """What a planning run decides (not its wall-clock time nor its validation count)."""
+    p = r.planning
+    return (
+        p["nodes"],
+        p["iterations"],
+        p["rewires"],
+        p["rewires_refused"],
+        [(c["iteration"], c["cost"]) for c in p["cost_history"]],
+        p["waypoints"],
+    )
 
 
 def test_seed_changes_the_tree(bridge):
     a = ar.plan(bridge, planner="mp-arm", iterations=200, seed=1, execute=False)
     b = ar.plan(bridge, planner="mp-arm", iterations=200, seed=2, execute=False)
-    assert a["execution"] is None and b["execution"] is None
-    assert a["planning"]["nodes"] != b["planning"]["nodes"] or a["planning"] != b["planning"]
+    assert a.execution is None and b.execution is None
+    again = ar.plan(bridge, planner="mp-arm", iterations=200, seed=1, execute=False)
+    assert deterministic(again) == deterministic(a)
+    assert deterministic(a) != deterministic(b)
+    assert a.reference["segments"] == again.reference["segments"]
 
 
 @pytest.mark.parametrize("name, kind", [("da", "mp-arm-da"), ("mp-arm-ada", "mp-arm-ada")])
 def test_closed_loop_planners_with_threads(bridge, name, kind):
     r = ar.plan(bridge, planner=name, iterations=30, seed=3, threads=1, execute=False)
-    check_document(r)
-    assert r["planner"] == kind
-    assert r["planning"]["validations"] > 0
+    check_document(r, executed=False)
+    assert r.planner == kind
+    assert r.planning["validations"] > 0
+
+
+def test_planner_names_come_from_the_core():
+    assert ar.PLANNERS == ("mp-arm", "mp-arm-da", "mp-arm-ada")
+    assert set(ar.PLANNER_COLOURS) == set(ar.PLANNERS)
+    for planned, executed in ar.PLANNER_COLOURS.values():
+        assert planned.startswith("#") and executed.startswith("#")
 
 
 @pytest.mark.parametrize(
     "kwargs, exc, match",
     [
         (dict(planner="rrt"), ValueError, "unknown planner"),
-        (dict(iterations=0), ValueError, "iterations"),
+        (dict(iterations=0), ValueError, "planner.iterations"),
         (dict(iterations=2.5), TypeError, "iterations"),
+        (dict(iterations="10"), TypeError, "iterations"),
         (dict(seed=-1), ValueError, "seed"),
+        (dict(seed=2**63), ValueError, "planner.seed"),
         (dict(seed=2**64), ValueError, "seed"),
-        (dict(time_limit=float("nan")), ValueError, "time_limit"),
-        (dict(time_limit=0.0), ValueError, "time_limit"),
-        (dict(threads=0), ValueError, "threads"),
+        (dict(time_limit=float("nan")), ValueError, "planner.time_limit_s"),
+        (dict(time_limit=0.0), ValueError, "planner.time_limit_s"),
+        (dict(threads=257), ValueError, "threads"),
+        (dict(threads=-1), ValueError, "threads"),
+        (dict(threads=1.0), TypeError, "threads"),
     ],
 )
 def test_plan_rejects_bad_arguments(bridge, kwargs, exc, match):
@@ -96,10 +143,9 @@ def test_plan_rejects_bad_arguments(bridge, kwargs, exc, match):
 
 
 def test_time_limit_stops_the_search(bridge):
-    t0 = time.monotonic()
     r = ar.plan(bridge, planner="ada", iterations=10_000_000, time_limit=0.3, execute=False)
-    assert r["planning"]["stop"] == "time_limit"
-    assert time.monotonic() - t0 < 20
+    assert r.planning["stop"] == "time_limit"
+    assert r.planning["iterations"] < 10_000_000
 
 
 @pytest.mark.skipif(
@@ -108,24 +154,115 @@ def test_time_limit_stops_the_search(bridge):
 )
 def test_ctrl_c_cancels_planning(bridge):
     timer = threading.Timer(0.5, _thread.interrupt_main)
-    t0 = time.monotonic()
+    returned = []
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            ar.plan(bridge, planner="ada", iterations=10_000_000, time_limit=300.0)
+            returned.append(
+                ar.plan(bridge, planner="ada", iterations=10_000_000, time_limit=60.0)
+            )
     finally:
         timer.cancel()
         timer.join()
-    assert time.monotonic() - t0 < 20
+    assert returned == [], "plan itself raised KeyboardInterrupt (it did not run to the limit)"
     # The module still works afterwards.
     r = ar.plan(bridge, planner="mp-arm", iterations=50, seed=1, execute=False)
-    assert r["planning"]["iterations"] == 50
+    assert r.planning["iterations"] == 50
 
 
 def test_result_does_not_depend_on_the_thread_count(bridge):
     runs = [
         ar.plan(bridge, planner="mp-arm", iterations=400, seed=4, threads=n, execute=False)
-        for n in (1, 2)
+        for n in (0, 1, 2, None)
     ]
-    assert runs[0]["planning"]["waypoints"] == runs[1]["planning"]["waypoints"]
-    assert runs[0]["planning"]["nodes"] == runs[1]["planning"]["nodes"]
+    for r in runs[1:]:
+        assert deterministic(r) == deterministic(runs[0])
+
+
+def comparable(text):
+    """plan.json without what may differ between two runs of the same plan:
+    wall-clock times and the count of (speculative, parallel) validations."""
+    doc = json.loads(text)
+    doc["planning"].pop("time_s")
+    doc["planning"].pop("validations")
+    for sample in doc["planning"]["cost_history"]:
+        sample.pop("time_s")
+    return doc
+
+
+def cli_binary():
+    exe = REPO / "target" / "release" / ("arslrm.exe" if os.name == "nt" else "arslrm")
+    if not exe.exists():
+        cargo = shutil.which("cargo")
+        if cargo is None:
+            pytest.skip("no release binary and no cargo to build it")
+        subprocess.run(
+            [cargo, "build", "--release", "-p", "arslrm-cli"], cwd=REPO, check=True
+        )
+    return exe
+
+
+def test_to_json_is_the_cli_plan_json(solved, tmp_path):
+    # mp-arm, 1000 iterations, seed 1 solves the bridge (the CLI writes no
+    # plan.json for an unsolved run).
+    out = tmp_path / "cli"
+    subprocess.run(
+        [str(cli_binary()), "plan", str(BRIDGE), "--planner", "mp-arm", "--iterations", "1000",
+         "--seed", "1", "--quiet", "--out", str(out)],
+        check=True, capture_output=True,
+    )
+    cli = (out / "plan.json").read_text()
+    mine = solved.to_json()
+    assert comparable(mine) == comparable(cli), (
+        "Plan.to_json() differs from the CLI's plan.json (is target/release/arslrm stale? "
+        "cargo build --release -p arslrm-cli)"
+    )
+
+
+def test_from_json_round_trips(solved):
+    text = solved.to_json()
+    back = ar.Plan.from_json(text)
+    assert back.to_json() == text
+    assert (back.planner, back.seed, back.cost, back.solved) == (
+        solved.planner, solved.seed, solved.cost, solved.solved
+    )
+    assert back.planning == solved.planning
+    for c in REFERENCE_COLUMNS:
+        np.testing.assert_array_equal(back.reference[c], solved.reference[c])
+    for c in EXEC_COLUMNS:
+        np.testing.assert_array_equal(back.execution[c], solved.execution[c])
+    copy = pickle.loads(pickle.dumps(solved))
+    assert isinstance(copy, ar.Plan) and copy.to_json() == text
+    assert dict(solved.to_dict()).keys() == set(solved.keys())
+    assert solved.get("missing", 3) == 3 and "planning" in solved
+    with pytest.raises(KeyError):
+        solved["missing"]
+
+
+def test_replay_flies_the_same_flight(solved):
+    f = solved.replay()
+    assert isinstance(f, ar.Flight)
+    for c in EXEC_COLUMNS:
+        np.testing.assert_array_equal(f[c], solved.execution[c])
+    assert f.outcome == solved.execution["outcome"]
+    g = solved.replay(aero=False)
+    assert g.aero is False and not np.array_equal(g.tau_left, f.tau_left)
+
+
+@pytest.mark.parametrize(
+    "text, exc, match",
+    [
+        ("{}", ar.DocumentError, "not a plan document"),
+        ("not json", ar.DocumentError, "not a plan document"),
+    ],
+)
+def test_from_json_rejects_bad_documents(text, exc, match):
+    with pytest.raises(exc, match=match):
+        ar.Plan.from_json(text)
+
+
+def test_from_json_names_the_schema_version(solved):
+    doc = json.loads(solved.to_json())
+    doc["schema_version"] = 99
+    with pytest.raises(ar.DocumentError, match="schema_version"):
+        ar.Plan.from_json(json.dumps(doc), origin="old.json")

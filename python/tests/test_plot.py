@@ -41,13 +41,22 @@ def test_plot_plan_and_flight(bridge, tmp_path):
     for k in ("planned_uav", "planned_end_effector", "executed_uav", "executed_end_effector", "limits", "goal"):
         assert k in art, k
     x, z = art["executed_uav"].get_data()
-    np.testing.assert_array_equal(x, r["execution"]["q1"])
+    np.testing.assert_array_equal(x, r.execution["q1"])
+    assert art["executed_uav"].get_color() == ar.PLANNER_COLOURS["mp-arm"][1]
+    assert plot.PLANNER_COLOURS is ar.PLANNER_COLOURS
     f = ar.fly(bridge, [bridge.start, (1.5, 8.5, 0.0)], durations=[3.0])
     art2 = plot.plot_flight(f, ax=ax2, margin=bridge.safety_margin)
     assert {"z", "clearance", "clearance_ax", "margin"} <= set(art2)
     fig.savefig(tmp_path / "plan.png")
-    # An unsolved plan (no execution) still draws the scene.
+    # An unsolved plan (no execution) still draws the scene: 10 iterations
+    # cannot reach the goal of the bridge.
     u = ar.plan(bridge, planner="mp-arm", iterations=10, seed=1)
-    if u["execution"] is None:
-        art3 = plot.plot_plan(u, bridge, ax=Figure().add_subplot())
-        assert "executed_uav" not in art3
+    assert not u.solved and u.execution is None
+    art3 = plot.plot_plan(u, bridge, ax=Figure().add_subplot())
+    assert "executed_uav" not in art3 and "planned_uav" not in art3
+    assert {"obstacles", "limits", "goal"} <= set(art3)
+    # A parsed plan.json draws like the Plan it came from.
+    import json
+
+    art4 = plot.plot_plan(json.loads(r.to_json()), bridge, ax=Figure().add_subplot())
+    np.testing.assert_array_equal(art4["executed_uav"].get_data()[0], x)

@@ -163,8 +163,83 @@ fn simulate_rejects_a_bad_plan_file() {
     std::fs::write(&p, "{\"planner\": \"mp-arm\"}").unwrap();
     let r = bin().arg("simulate").arg(&p).output().unwrap();
     assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("scenario_toml"));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("plan.json") && err.contains("missing field"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn usage_errors_have_their_own_exit_code_and_options_are_checked_before_work() {
+    let small = data("planner_small.toml");
+    let small = small.to_str().unwrap();
+    for args in [
+        vec![],
+        vec!["plan", small, "--planner", "foo"],
+        vec!["plan", small, "--seed", "-1"],
+    ] {
+        let r = bin().args(&args).output().unwrap();
+        assert_eq!(r.status.code(), Some(64), "{args:?}");
+    }
+    let r = bin().args(["--help"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(0));
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["campaign", small, "--planners", "mp-arm,mp-arm", "--quiet"],
+            "listed twice",
+        ),
+        (&["plan", small, "--threads", "10000", "--quiet"], "threads"),
+        (
+            &["plan", small, "--time-limit", "-1", "--quiet"],
+            "planner.time_limit_s",
+        ),
+        (
+            &["plan", small, "--iterations", "0", "--quiet"],
+            "planner.iterations",
+        ),
+    ];
+    for (args, needle) in cases {
+        let dir = tmp("opts");
+        let r = bin().args(args).arg("--out").arg(&dir).output().unwrap();
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!dir.exists(), "{args:?} wrote output");
+    }
+}
+
+#[test]
+fn an_output_path_that_is_a_file_fails_before_planning() {
+    let dir = tmp("outfile");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("taken");
+    std::fs::write(&file, "x").unwrap();
+    let r = bin()
+        .args([
+            "plan",
+            data("planner_small.toml").to_str().unwrap(),
+            "--quiet",
+            "--out",
+        ])
+        .arg(&file)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("not a directory"), "{err}");
+    assert!(
+        String::from_utf8_lossy(&r.stdout).is_empty(),
+        "no planning happened"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bare_name_without_extension_is_looked_up() {
+    let r = bin().args(["check", "corridor"]).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
 }
 
 #[test]

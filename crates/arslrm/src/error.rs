@@ -3,6 +3,14 @@
 
 /// A field with a bad value: `field` is a dotted path (`planner.iterations`,
 /// `obstacles[1].polygon`), `message` says what is wrong and what is allowed.
+///
+/// ```
+/// use arslrm::params::VehicleParams;
+/// let bad = VehicleParams { m_a: -1.0, ..Default::default() };
+/// let e = bad.validate().unwrap_err().within("vehicle");
+/// assert_eq!(e.field, "vehicle.m_a");
+/// assert_eq!(e.to_string(), "vehicle.m_a: must be > 0, got -1");
+/// ```
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 #[error("{field}: {message}")]
 pub struct FieldError {

@@ -2,7 +2,7 @@
 //! segments (one per tree edge) chained into a path, sampled at step `k`.
 //!
 //! The same polynomial [`min_jerk`] times the edges, prices them
-//! ([`crate::plan::cost`]) and drives the simulator, so what the planner
+//! (the planner's cost model) and drives the simulator, so what the planner
 //! prices is exactly what is flown.
 
 use crate::angles::wrap_angle;
@@ -20,6 +20,13 @@ pub struct Reference {
 
 /// The minimum-jerk profile `σ(s) = 10s³ - 15s⁴ + 6s⁵` at `s ∈ [0, 1]`:
 /// `(σ, dσ/ds, d²σ/ds²)`. Rest to rest: `σ' = σ'' = 0` at both ends.
+///
+/// ```
+/// use arslrm::trajectory::{min_jerk, MIN_JERK_PEAK};
+/// assert_eq!(min_jerk(0.0), (0.0, 0.0, 0.0));
+/// assert_eq!(min_jerk(1.0), (1.0, 0.0, 0.0));
+/// assert_eq!(min_jerk(0.5).1, MIN_JERK_PEAK); // peak speed at mid-course
+/// ```
 #[inline]
 pub fn min_jerk(s: f64) -> (f64, f64, f64) {
     let s2 = s * s;

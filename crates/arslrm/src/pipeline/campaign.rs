@@ -93,6 +93,12 @@ pub struct Stats {
 
 impl Stats {
     /// Statistics of the finite values of `v` (None when there are none).
+    ///
+    /// ```
+    /// use arslrm::Stats;
+    /// let s = Stats::of([4.0, 1.0, f64::NAN, 3.0, 2.0]).unwrap();
+    /// assert_eq!((s.n, s.min, s.median, s.max), (4, 1.0, 2.5, 4.0));
+    /// ```
     pub fn of(v: impl IntoIterator<Item = f64>) -> Option<Stats> {
         let mut v: Vec<f64> = v.into_iter().filter(|x| x.is_finite()).collect();
         if v.is_empty() {
@@ -209,6 +215,7 @@ impl CampaignRequest {
                 "first_seed + runs must stay below 2^63".into(),
             );
         }
+        super::check_threads(self.threads)?;
         if self.planners.is_empty() {
             return bad("planners", "name at least one planner".into());
         }

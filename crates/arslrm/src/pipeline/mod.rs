@@ -65,6 +65,17 @@ pub enum Error {
     Threads(String),
 }
 
+/// Checks a thread count: at most [`MAX_THREADS`] (0 = all cores).
+pub(crate) fn check_threads(threads: Option<usize>) -> Result<(), Error> {
+    match threads {
+        Some(n) if n > MAX_THREADS => Err(Error::Request(FieldError::new(
+            "threads",
+            format!("must be in [0, {MAX_THREADS}] (0 = all cores), got {n}"),
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Runs `f` on a new pool of `threads` workers (0: all cores), or on the
 /// calling thread's pool (`None`: the global one, all cores, unless called
 /// inside another pool); returns its result and the thread count.
@@ -72,15 +83,10 @@ pub(crate) fn with_threads<R: Send>(
     threads: Option<usize>,
     f: impl FnOnce() -> R + Send,
 ) -> Result<(R, usize), Error> {
+    check_threads(threads)?;
     let Some(n) = threads else {
         return Ok((f(), rayon::current_num_threads()));
     };
-    if n > MAX_THREADS {
-        return Err(Error::Request(FieldError::new(
-            "threads",
-            format!("must be in [0, {MAX_THREADS}] (0 = all cores), got {n}"),
-        )));
-    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build()
@@ -158,6 +164,7 @@ impl PlanRequest {
         scn.planner
             .validate()
             .map_err(|e| Error::Request(e.within("planner")))?;
+        check_threads(self.threads)?;
         Ok(scn)
     }
 

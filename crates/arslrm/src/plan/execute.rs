@@ -86,26 +86,7 @@ impl Execution {
     /// How the flight ended, in one line (`collision-free`, `COLLISION at …`,
     /// `DIVERGED at …`): the one rendering every report uses.
     pub fn verdict(&self) -> String {
-        match (&self.violation, &self.divergence) {
-            (Some(v), _) => format!(
-                "COLLISION at t = {:.2} s, UAV at ({:.2}, {:.2}), clearance {:.3} m{}{}",
-                v.t,
-                v.q[0],
-                v.q[1],
-                v.clearance,
-                v.obstacle
-                    .as_ref()
-                    .map(|o| format!(" to `{o}`"))
-                    .unwrap_or_default(),
-                if v.out_of_limits {
-                    " (outside the limits)"
-                } else {
-                    ""
-                }
-            ),
-            (None, Some(d)) => format!("DIVERGED at t = {:.2} s ({})", d.t, d.reason),
-            _ => "collision-free".into(),
-        }
+        verdict(self.violation.as_ref(), self.divergence.as_ref())
     }
 
     /// Which world it was flown in, in words.
@@ -128,6 +109,30 @@ impl Execution {
             self.arm_angular_displacement,
             self.duration
         )
+    }
+}
+
+/// How a flight ended, in one line, from its first violation or divergence.
+pub fn verdict(violation: Option<&ViolationReport>, divergence: Option<&Divergence>) -> String {
+    match (violation, divergence) {
+        (Some(v), _) => format!(
+            "COLLISION at t = {:.2} s, UAV at ({:.2}, {:.2}), clearance {:.3} m{}{}",
+            v.t,
+            v.q[0],
+            v.q[1],
+            v.clearance,
+            v.obstacle
+                .as_ref()
+                .map(|o| format!(" to `{o}`"))
+                .unwrap_or_default(),
+            if v.out_of_limits {
+                " (outside the limits)"
+            } else {
+                ""
+            }
+        ),
+        (None, Some(d)) => format!("DIVERGED at t = {:.2} s ({})", d.t, d.reason),
+        _ => "collision-free".into(),
     }
 }
 

@@ -1,6 +1,9 @@
-//! The motion planner (section 4): one RRT* ([`rrt_star`]) with a pluggable
-//! edge validator ([`edge`]) in three strengths, the cost model ([`cost`])
-//! and the execution of a plan in the world with aerodynamics ([`execute`]).
+//! The motion planner (section 4): one RRT* (`rrt_star.rs`, Algorithm 1)
+//! with a pluggable edge validator (`edge.rs`, after OMPL's motion
+//! validator) in three strengths ([`PlannerKind`]), the cost model
+//! (`cost.rs`, Fig. 10), path simplification (`simplify.rs`) and the
+//! execution of a plan in the world with aerodynamics ([`Execution`]).
+//! A new strength is a new `EdgeValidator` and a [`PlannerKind`] variant.
 //!
 //! | planner | edges checked by |
 //! |---|---|
@@ -16,7 +19,7 @@ mod simplify;
 #[cfg(test)]
 mod tests;
 
-pub use execute::{Divergence, Execution, ViolationReport};
+pub use execute::{verdict, Divergence, Execution, ViolationReport};
 pub use rrt_star::{CostSample, Hooks, Progress, StopReason};
 
 use crate::aero::NoAero;

@@ -138,6 +138,17 @@ impl ReferenceDoc {
         d
     }
 
+    /// The sampled columns `t q1 q3 q5 q7`, by name.
+    pub fn columns(&self) -> [(&'static str, &[f64]); 5] {
+        [
+            ("t", &self.t),
+            ("q1", &self.q1),
+            ("q3", &self.q3),
+            ("q5", &self.q5),
+            ("q7", &self.q7),
+        ]
+    }
+
     /// The reference the segments define.
     pub fn path(&self) -> PathReference {
         PathReference {
@@ -183,6 +194,11 @@ pub struct ExecutionDoc {
 }
 
 impl ExecutionDoc {
+    /// How the flight ended, in one line (as [`Execution::verdict`]).
+    pub fn verdict(&self) -> String {
+        crate::plan::verdict(self.first_violation.as_ref(), self.divergence.as_ref())
+    }
+
     /// The block of an execution.
     pub fn new(e: &Execution) -> Self {
         Self {

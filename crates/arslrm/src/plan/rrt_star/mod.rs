@@ -29,19 +29,23 @@
 use super::cost::{CostModel, EdgeCost};
 use super::edge::EdgeValidator;
 use crate::angles::wrap_angle;
-use crate::geometry::{end_effector, Footprint};
+use crate::geometry::end_effector;
 use crate::params::{PlannerConfig, VehicleParams};
 use crate::scenario::Goal;
 use crate::scene::Scene;
 use crate::trajectory::{delta as edge_delta, Segment};
 use rand_chacha::ChaCha8Rng;
-use rand_core::{RngCore, SeedableRng};
+use rand_core::SeedableRng;
 use rayon::prelude::*;
-use rstar::primitives::GeomWithData;
 use rstar::RTree;
-use std::f64::consts::{PI, TAU};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
+
+mod index;
+mod rewire;
+
+pub(crate) use index::Rng;
+use index::{sample, state_valid, steer, Index};
 
 const NO_PARENT: usize = usize::MAX;
 
@@ -166,60 +170,6 @@ impl<D> Tree<D> {
     }
 }
 
-type Point = GeomWithData<[f64; 3], usize>;
-
-struct Index {
-    tree: RTree<Point>,
-    w: f64,
-}
-
-impl Index {
-    fn key(&self, q: &[f64; 3]) -> [f64; 3] {
-        [q[0], q[1], self.w * q[2]]
-    }
-
-    fn dist2(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
-        let dx = a[0] - b[0];
-        let dz = a[1] - b[1];
-        let da = self.w * wrap_angle(a[2] - b[2]);
-        dx * dx + dz * dz + da * da
-    }
-
-    fn insert(&mut self, q: &[f64; 3], i: usize) {
-        self.tree.insert(GeomWithData::new(self.key(q), i));
-    }
-
-    /// The `k` nearest nodes to `q` under the periodic metric, nearest first.
-    fn k_nearest<D>(&self, nodes: &[Node<D>], q: &[f64; 3], k: usize) -> Vec<usize> {
-        let mut found: Vec<(f64, usize)> = Vec::with_capacity(3 * k);
-        for shift in [0.0, TAU, -TAU] {
-            let mut key = self.key(q);
-            key[2] += self.w * shift;
-            for p in self.tree.nearest_neighbor_iter(&key).take(k) {
-                found.push((self.dist2(&nodes[p.data].q, q), p.data));
-            }
-        }
-        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        found.dedup_by_key(|e| e.1);
-        found.truncate(k);
-        found.into_iter().map(|e| e.1).collect()
-    }
-}
-
-pub(crate) struct Rng(pub(crate) ChaCha8Rng);
-
-impl Rng {
-    pub(crate) fn unit(&mut self) -> f64 {
-        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
-
-/// `(node, new seg, new data, new goal hold)` for one re-validated node.
-type NodeUpdate<D> = (usize, Segment, D, Option<D>);
-
 /// One sample of a batch: the steered configuration, its near nodes and the
 /// parent candidates sorted by the cost through them.
 struct Job {
@@ -230,25 +180,6 @@ struct Job {
 
 /// A sample's chosen parent: `(parent, edge, price, data, goal hover)`.
 type Added<D> = (usize, Segment, EdgeCost, D, Option<D>);
-
-fn ancestors_of<D>(nodes: &[Node<D>], i: usize) -> Vec<usize> {
-    let mut a = Vec::new();
-    let mut j = nodes[i].parent;
-    while j != NO_PARENT {
-        a.push(j);
-        j = nodes[j].parent;
-    }
-    a
-}
-
-/// A candidate rewire, validated: new edge and re-simulated subtree.
-struct RewirePlan<D> {
-    node: usize,
-    seg: Segment,
-    edge: EdgeCost,
-    /// `(node, new seg, new data, new goal hold)` for every node of the subtree, in DFS order.
-    updates: Vec<NodeUpdate<D>>,
-}
 
 /// Runs RRT* from `root` with validator `v`.
 pub(crate) fn search<V: EdgeValidator>(
@@ -395,49 +326,10 @@ pub(crate) fn search<V: EdgeValidator>(
         }
         // REWIRE: candidates of every new node, validated in parallel on the
         // tree after the insertions, applied in a fixed order.
-        let rewire_cands: Vec<(usize, usize, Segment, EdgeCost)> = fresh
-            .par_iter()
-            .flat_map_iter(|(new, near)| {
-                let new = *new;
-                let ancestors = ancestors_of(&nodes, new);
-                let nodes = &nodes;
-                near.iter().filter_map(move |&p| {
-                    if p == nodes[new].parent || ancestors.contains(&p) {
-                        return None;
-                    }
-                    let (seg, ec) = edge_from(space, &nodes[new], &nodes[p].q);
-                    (nodes[new].cost + ec.total < nodes[p].cost - 1e-9).then_some((new, p, seg, ec))
-                })
-            })
-            .collect();
-        if !rewire_cands.is_empty() {
-            let plans: Vec<Option<RewirePlan<V::Data>>> = rewire_cands
-                .par_iter()
-                .map(|&(new, p, seg, ec)| {
-                    plan_rewire(space, cfg, v, &nodes, new, p, seg, ec, &validations)
-                })
-                .collect();
-            let mut touched: Vec<usize> = Vec::new();
-            for ((new, ..), plan) in rewire_cands.iter().zip(plans) {
-                let Some(plan) = plan else {
-                    refused += 1;
-                    continue;
-                };
-                let new = *new;
-                let stale = V::PATH_DEPENDENT
-                    && (touched.contains(&new)
-                        || plan.updates.iter().any(|u| touched.contains(&u.0)));
-                if stale
-                    || nodes[new].cost + plan.edge.total >= nodes[plan.node].cost - 1e-9
-                    || ancestors_of(&nodes, new).contains(&plan.node)
-                {
-                    refused += 1;
-                    continue;
-                }
-                apply_rewire(&mut nodes, new, plan, &mut touched);
-                rewires += 1;
-            }
-        }
+        let (applied, refusals) =
+            rewire::rewire_batch(space, cfg, v, &mut nodes, &fresh, &validations);
+        rewires += applied;
+        refused += refusals;
         // Best goal (costs may have changed through rewires).
         let b = goals
             .iter()
@@ -534,173 +426,5 @@ pub(crate) fn hold_segment<D>(n: &Node<D>) -> Segment {
         }
     } else {
         n.seg
-    }
-}
-
-fn state_valid(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
-    !space
-        .scene
-        .is_collision(&Footprint::new(space.params, &[q[0], q[1], 0.0, q[2]]))
-}
-
-fn sample(space: &SearchSpace<'_>, cfg: &PlannerConfig, rng: &mut Rng) -> [f64; 3] {
-    let l = &space.scene.limits;
-    if rng.unit() < cfg.goal_bias {
-        let th = rng.range(-PI, PI);
-        let rad = 0.5 * space.goal.tolerance * rng.unit().sqrt();
-        let phi = rng.range(-PI, PI);
-        let lb = space.params.l_b;
-        let px = space.goal.point[0] + rad * phi.cos();
-        let pz = space.goal.point[1] + rad * phi.sin();
-        [px - lb * th.cos(), pz + lb * th.sin(), wrap_angle(th)]
-    } else {
-        [
-            rng.range(l.x[0], l.x[1]),
-            rng.range(l.z[0], l.z[1]),
-            rng.range(-PI, PI),
-        ]
-    }
-}
-
-fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64; 3] {
-    let d = edge_delta(from, to);
-    let lxz = d[0].hypot(d[1]);
-    let mut s: f64 = 1.0;
-    if lxz > cfg.step_xz {
-        s = s.min(cfg.step_xz / lxz);
-    }
-    if d[2].abs() > cfg.step_arm {
-        s = s.min(cfg.step_arm / d[2].abs());
-    }
-    [
-        from[0] + s * d[0],
-        from[1] + s * d[1],
-        wrap_angle(from[2] + s * d[2]),
-    ]
-}
-
-fn subtree(nodes: &[Node<impl Sized>], root: usize, cap: usize) -> Option<Vec<usize>> {
-    let mut out = vec![root];
-    let mut i = 0;
-    while i < out.len() {
-        for &c in &nodes[out[i]].children {
-            out.push(c);
-            if out.len() > cap {
-                return None;
-            }
-        }
-        i += 1;
-    }
-    Some(out)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn plan_rewire<V: EdgeValidator>(
-    space: &SearchSpace<'_>,
-    cfg: &PlannerConfig,
-    v: &V,
-    nodes: &[Node<V::Data>],
-    new: usize,
-    p: usize,
-    seg: Segment,
-    ec: EdgeCost,
-    validations: &AtomicU64,
-) -> Option<RewirePlan<V::Data>> {
-    if !V::PATH_DEPENDENT {
-        validations.fetch_add(1, Ordering::Relaxed);
-        v.check_edge(&nodes[new].data, &seg)?;
-        return Some(RewirePlan {
-            node: p,
-            seg,
-            edge: ec,
-            updates: Vec::new(),
-        });
-    }
-    // Refuse a subtree larger than the cap before simulating anything.
-    subtree(nodes, p, cfg.rewire_subtree_max.max(1))?;
-    let updates = resimulate(space, v, nodes, p, seg, &nodes[new].data, validations)?;
-    Some(RewirePlan {
-        node: p,
-        seg,
-        edge: ec,
-        updates,
-    })
-}
-
-/// Re-simulates node `i` on its new edge `seg` from `parent_data`, then its
-/// children (in parallel: each depends only on its own parent), with goal
-/// hovers; `None` as soon as any flight fails. Parents come before children
-/// in the result, siblings in tree order.
-fn resimulate<V: EdgeValidator>(
-    space: &SearchSpace<'_>,
-    v: &V,
-    nodes: &[Node<V::Data>],
-    i: usize,
-    seg: Segment,
-    parent_data: &V::Data,
-    validations: &AtomicU64,
-) -> Option<Vec<NodeUpdate<V::Data>>> {
-    validations.fetch_add(1, Ordering::Relaxed);
-    let d = v.check_edge(parent_data, &seg)?;
-    let hold = if nodes[i].goal_hold.is_some() {
-        validations.fetch_add(1, Ordering::Relaxed);
-        Some(v.check_hold(&d, &seg, space.hold_steps)?)
-    } else {
-        None
-    };
-    let below: Vec<Vec<NodeUpdate<V::Data>>> = nodes[i]
-        .children
-        .par_iter()
-        .map(|&c| {
-            let s = Segment {
-                k0: seg.k_end(),
-                ..nodes[c].seg
-            };
-            resimulate(space, v, nodes, c, s, &d, validations)
-        })
-        .collect::<Option<Vec<_>>>()?;
-    let mut out = Vec::with_capacity(1 + below.iter().map(Vec::len).sum::<usize>());
-    out.push((i, seg, d, hold));
-    out.extend(below.into_iter().flatten());
-    Some(out)
-}
-
-fn apply_rewire<D: Clone>(
-    nodes: &mut [Node<D>],
-    new: usize,
-    plan: RewirePlan<D>,
-    touched: &mut Vec<usize>,
-) {
-    let p = plan.node;
-    let old_parent = nodes[p].parent;
-    nodes[old_parent].children.retain(|&c| c != p);
-    nodes[new].children.push(p);
-    nodes[p].parent = new;
-    nodes[p].seg = plan.seg;
-    nodes[p].edge = plan.edge;
-    let delta = nodes[p].cost - (nodes[new].cost + plan.edge.total);
-    // Costs of the whole subtree drop by the same amount.
-    let mut stack = vec![p];
-    while let Some(i) = stack.pop() {
-        nodes[i].cost -= delta;
-        stack.extend(nodes[i].children.iter().copied());
-    }
-    for (i, seg, data, hold) in plan.updates {
-        nodes[i].seg = seg;
-        nodes[i].data = data;
-        nodes[i].goal_hold = hold;
-        touched.push(i);
-    }
-    if !touched.contains(&p) {
-        touched.push(p);
-    }
-    // Geometric trees keep their timing consistent too.
-    let mut stack = vec![p];
-    while let Some(i) = stack.pop() {
-        let k = nodes[i].arrival();
-        for c in nodes[i].children.clone() {
-            nodes[c].seg.k0 = k;
-            stack.push(c);
-        }
     }
 }

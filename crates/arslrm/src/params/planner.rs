@@ -1,0 +1,127 @@
+//! The planner's configuration (Algorithm 1, the cost weights).
+
+use crate::error::{in_range, FieldError};
+use serde::{Deserialize, Serialize};
+
+/// Planner configuration (section 4, Algorithm 1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Iteration budget of Algorithm 1; default 1500.
+    pub iterations: usize,
+    /// Wall-clock limit \[s\] (0 = none); default 0.
+    pub time_limit_s: f64,
+    /// Seed of the portable RNG; default 1.
+    pub seed: u64,
+    /// Probability of sampling a goal pose; default 0.1.
+    pub goal_bias: f64,
+    /// STEER bound on the UAV displacement of one edge \[m\]; default 1.5.
+    pub step_xz: f64,
+    /// STEER bound on the arm rotation of one edge \[rad\]; default 1.0.
+    pub step_arm: f64,
+    /// Weight of the arm angle in the planning metric \[m/rad\]; default 0.5.
+    pub arm_metric_weight: f64,
+    /// RRT* neighbourhood: `k = k_rrt * ln(n)` nearest nodes; default 6 (≥ e(1+1/d)).
+    pub k_rrt: f64,
+    /// Cruise speed of the UAV in the reference \[m/s\]; default 0.8.
+    pub v_max: f64,
+    /// Cruise rate of the arm in the reference \[rad/s\]; default 0.8.
+    pub w_max: f64,
+    /// Cost weight of the UAV's energy `p1` (Fig. 10); default 1.
+    pub p1: f64,
+    /// Cost weight of the arm's energy `p2` (Fig. 10); default 1.
+    pub p2: f64,
+    /// Cost weight of time \[J/s\]; default 5.
+    pub p_time: f64,
+    /// Largest subtree a rewire may re-validate by closed-loop simulation; default 64.
+    pub rewire_subtree_max: usize,
+    /// Geometric interpolation resolution of MP-ARM edges \[m\]; default 0.02.
+    pub resolution: f64,
+    /// Shortcut attempts on the solution path after the search (0 = none); default 200.
+    pub shortcut_attempts: usize,
+    /// Samples drawn, validated in parallel and inserted per round; default 32.
+    /// The tree depends on it, not on the thread count.
+    pub batch: usize,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            iterations: 1500,
+            time_limit_s: 0.0,
+            seed: 1,
+            goal_bias: 0.1,
+            step_xz: 1.5,
+            step_arm: 1.0,
+            arm_metric_weight: 0.5,
+            k_rrt: 6.0,
+            v_max: 0.8,
+            w_max: 0.8,
+            p1: 1.0,
+            p2: 1.0,
+            p_time: 5.0,
+            rewire_subtree_max: 64,
+            resolution: 0.02,
+            shortcut_attempts: 200,
+            batch: 32,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// Checks the configuration; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.iterations == 0 || self.iterations > 10_000_000 {
+            return Err(FieldError::new(
+                "iterations",
+                format!("must be in [1, 10000000], got {}", self.iterations),
+            ));
+        }
+        if self.seed > i64::MAX as u64 {
+            return Err(FieldError::new(
+                "seed",
+                format!(
+                    "must be at most {} (TOML integers are 64-bit signed), got {}",
+                    i64::MAX,
+                    self.seed
+                ),
+            ));
+        }
+        if self.batch == 0 || self.batch > 1024 {
+            return Err(FieldError::new(
+                "batch",
+                format!("must be in [1, 1024], got {}", self.batch),
+            ));
+        }
+        if self.shortcut_attempts > 1_000_000 {
+            return Err(FieldError::new(
+                "shortcut_attempts",
+                format!("must be at most 1000000, got {}", self.shortcut_attempts),
+            ));
+        }
+        let checks: [(&'static str, f64, f64, f64); 12] = [
+            ("time_limit_s", self.time_limit_s, 0.0, 1e6),
+            ("goal_bias", self.goal_bias, 0.0, 1.0),
+            ("step_xz", self.step_xz, 1e-3, 100.0),
+            ("step_arm", self.step_arm, 1e-3, std::f64::consts::PI),
+            ("arm_metric_weight", self.arm_metric_weight, 0.0, 100.0),
+            ("k_rrt", self.k_rrt, 1.0, 100.0),
+            ("v_max", self.v_max, 0.05, 20.0),
+            ("w_max", self.w_max, 0.05, 20.0),
+            ("p1", self.p1, 0.0, 1e6),
+            ("p2", self.p2, 0.0, 1e6),
+            ("p_time", self.p_time, 0.0, 1e6),
+            ("resolution", self.resolution, 1e-4, 1.0),
+        ];
+        for (name, v, lo, hi) in checks {
+            in_range(name, v, lo, hi)?;
+        }
+        if self.p1 + self.p2 + self.p_time <= 0.0 {
+            return Err(FieldError::new(
+                "p1",
+                "p1, p2 and p_time cannot all be zero",
+            ));
+        }
+        Ok(())
+    }
+}

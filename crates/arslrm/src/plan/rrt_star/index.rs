@@ -1,0 +1,110 @@
+//! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle, the
+//! portable RNG, SAMPLE and STEER.
+
+use super::{Node, SearchSpace};
+use crate::angles::wrap_angle;
+use crate::geometry::Footprint;
+use crate::params::PlannerConfig;
+use crate::trajectory::delta as edge_delta;
+use rand_chacha::ChaCha8Rng;
+use rand_core::RngCore;
+use rstar::primitives::GeomWithData;
+use rstar::RTree;
+use std::f64::consts::{PI, TAU};
+
+type Point = GeomWithData<[f64; 3], usize>;
+
+/// The nodes' R*-tree.
+pub(super) struct Index {
+    pub(super) tree: RTree<Point>,
+    pub(super) w: f64,
+}
+
+impl Index {
+    fn key(&self, q: &[f64; 3]) -> [f64; 3] {
+        [q[0], q[1], self.w * q[2]]
+    }
+
+    fn dist2(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
+        let dx = a[0] - b[0];
+        let dz = a[1] - b[1];
+        let da = self.w * wrap_angle(a[2] - b[2]);
+        dx * dx + dz * dz + da * da
+    }
+
+    pub(super) fn insert(&mut self, q: &[f64; 3], i: usize) {
+        self.tree.insert(GeomWithData::new(self.key(q), i));
+    }
+
+    /// The `k` nearest nodes to `q` under the periodic metric, nearest first.
+    pub(super) fn k_nearest<D>(&self, nodes: &[Node<D>], q: &[f64; 3], k: usize) -> Vec<usize> {
+        let mut found: Vec<(f64, usize)> = Vec::with_capacity(3 * k);
+        for shift in [0.0, TAU, -TAU] {
+            let mut key = self.key(q);
+            key[2] += self.w * shift;
+            for p in self.tree.nearest_neighbor_iter(&key).take(k) {
+                found.push((self.dist2(&nodes[p.data].q, q), p.data));
+            }
+        }
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        found.dedup_by_key(|e| e.1);
+        found.truncate(k);
+        found.into_iter().map(|e| e.1).collect()
+    }
+}
+
+pub(crate) struct Rng(pub(crate) ChaCha8Rng);
+
+impl Rng {
+    pub(crate) fn unit(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    pub(super) fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// A valid state: the level footprint at `q` is clear of the scene.
+pub(super) fn state_valid(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
+    !space
+        .scene
+        .is_collision(&Footprint::new(space.params, &[q[0], q[1], 0.0, q[2]]))
+}
+
+/// SAMPLE: uniform in the limits and the arm circle, or a goal pose.
+pub(super) fn sample(space: &SearchSpace<'_>, cfg: &PlannerConfig, rng: &mut Rng) -> [f64; 3] {
+    let l = &space.scene.limits;
+    if rng.unit() < cfg.goal_bias {
+        let th = rng.range(-PI, PI);
+        let rad = 0.5 * space.goal.tolerance * rng.unit().sqrt();
+        let phi = rng.range(-PI, PI);
+        let lb = space.params.l_b;
+        let px = space.goal.point[0] + rad * phi.cos();
+        let pz = space.goal.point[1] + rad * phi.sin();
+        [px - lb * th.cos(), pz + lb * th.sin(), wrap_angle(th)]
+    } else {
+        [
+            rng.range(l.x[0], l.x[1]),
+            rng.range(l.z[0], l.z[1]),
+            rng.range(-PI, PI),
+        ]
+    }
+}
+
+/// STEER: at most `step_xz` of UAV motion and `step_arm` of arm rotation.
+pub(super) fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64; 3] {
+    let d = edge_delta(from, to);
+    let lxz = d[0].hypot(d[1]);
+    let mut s: f64 = 1.0;
+    if lxz > cfg.step_xz {
+        s = s.min(cfg.step_xz / lxz);
+    }
+    if d[2].abs() > cfg.step_arm {
+        s = s.min(cfg.step_arm / d[2].abs());
+    }
+    [
+        from[0] + s * d[0],
+        from[1] + s * d[1],
+        wrap_angle(from[2] + s * d[2]),
+    ]
+}

@@ -1,0 +1,222 @@
+//! `fly` and the `Flight` it returns: waypoints flown by the core
+//! ([`FlightRequest`]) in the scenario's cached world, measured like an
+//! executed plan.
+
+use pyo3::exceptions::{PyAttributeError, PyKeyError, PyTypeError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use arslrm::report::json::ExecutionDoc;
+use arslrm::sim::Trace;
+use arslrm::{Execution, FlightRequest};
+
+use crate::convert::{array1, float_vector, to_py, vector};
+use crate::errors::{field_error, guarded};
+use crate::interrupt::interruptible;
+use crate::scenario::PyScenario;
+
+/// A dict with `columns` first (float64 arrays copied from the Rust
+/// vectors), then the entries of `rest` that are not columns.
+pub(crate) fn columns_first<'s, 'a, 'py>(
+    py: Python<'py>,
+    columns: impl IntoIterator<Item = (&'s str, &'a [f64])>,
+    rest: &Bound<'py, PyDict>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, col) in columns {
+        d.set_item(name, array1(py, col))?;
+    }
+    for (k, v) in rest.iter() {
+        if !d.contains(&k)? {
+            d.set_item(k, v)?;
+        }
+    }
+    Ok(d)
+}
+
+/// The `execution` block of `plan.json` as a dict: the columns as numpy
+/// arrays straight from `trace`, then the measurements through serde (the
+/// caller leaves the block's own trace empty so no column goes through JSON).
+pub(crate) fn execution_dict<'py>(
+    py: Python<'py>,
+    block: &ExecutionDoc,
+    trace: &Trace,
+) -> PyResult<Bound<'py, PyDict>> {
+    let rest = to_py(py, block)?.downcast_into::<PyDict>()?;
+    columns_first(py, trace.columns(), &rest)
+}
+
+/// A recorded flight and its measurements (what `fly` returns).
+#[pyclass(module = "arslrm_rs._core", name = "Flight", frozen)]
+pub(crate) struct PyFlight {
+    /// The core's execution (its trace moved into `data`).
+    exec: Execution,
+    /// Columns, measurements, outcome, `violation` (= `first_violation`), `divergence`.
+    data: Py<PyDict>,
+}
+
+impl PyFlight {
+    pub(crate) fn new(py: Python<'_>, mut exec: Execution) -> PyResult<Self> {
+        let trace = std::mem::take(&mut exec.flight.trace);
+        let block = guarded(|| Ok(ExecutionDoc::new(&exec)))?;
+        let d = execution_dict(py, &block, &trace)?;
+        d.set_item("violation", d.get_item("first_violation")?)?;
+        Ok(Self {
+            exec,
+            data: d.unbind(),
+        })
+    }
+
+    fn item<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.data.bind(py).get_item(key)
+    }
+}
+
+/// Entries of a flight that are not a column nor one of the outcome fields.
+fn is_measurement(key: &str) -> bool {
+    !Trace::COLUMNS.contains(&key)
+        && !matches!(
+            key,
+            "outcome" | "collided" | "violation" | "first_violation" | "divergence"
+        )
+}
+
+#[pymethods]
+impl PyFlight {
+    /// How the flight ended: "completed", "collision" or "divergence".
+    #[getter]
+    fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.exec.flight.outcome.kind())
+    }
+    /// The first violation {"t", "q", "clearance", "obstacle", "out_of_limits"}, or None.
+    #[getter]
+    fn violation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.__getitem__(py, "violation")
+    }
+    /// The divergence {"t", "reason"}, or None.
+    #[getter]
+    fn divergence<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.__getitem__(py, "divergence")
+    }
+    /// True when the flight violated the margin or the limits, or diverged.
+    #[getter]
+    fn collided(&self) -> bool {
+        self.exec.collided
+    }
+    /// Smallest exact clearance [m] (None without obstacles).
+    #[getter]
+    fn min_clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.__getitem__(py, "min_clearance")
+    }
+    /// The verdict in one line ("collision-free", "COLLISION at ...", "DIVERGED at ...").
+    #[getter]
+    fn verdict(&self) -> String {
+        self.exec.verdict()
+    }
+    /// True when flown with aerodynamic effects.
+    #[getter]
+    fn aero(&self) -> bool {
+        self.exec.aero
+    }
+    /// The measurements (end-effector error, tracking, energies, path, duration, ...).
+    #[getter]
+    fn measurements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        for (k, v) in self.data.bind(py).iter() {
+            if is_measurement(&k.extract::<String>()?) {
+                out.set_item(k, v)?;
+            }
+        }
+        Ok(out)
+    }
+
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.item(py, name)?.ok_or_else(|| {
+            PyAttributeError::new_err(format!("'Flight' object has no attribute '{name}'"))
+        })
+    }
+    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.item(py, key)?
+            .ok_or_else(|| PyKeyError::new_err(key.to_string()))
+    }
+    fn __contains__(&self, py: Python<'_>, key: &str) -> PyResult<bool> {
+        Ok(self.item(py, key)?.is_some())
+    }
+    /// The value of `key`, or `default`.
+    #[pyo3(signature = (key, default=None))]
+    fn get<'py>(
+        &self,
+        py: Python<'py>,
+        key: &str,
+        default: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self
+            .item(py, key)?
+            .or(default)
+            .unwrap_or_else(|| py.None().into_bound(py)))
+    }
+    /// The names dict access knows.
+    fn keys<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.data.bind(py).keys().into_any()
+    }
+    /// Everything as a dict (a shallow copy; the arrays are shared).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.data.bind(py).copy()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "Flight({} world, {:.2} s, {})",
+            if self.exec.aero { "aero" } else { "no-aero" },
+            self.exec.duration,
+            self.exec.verdict()
+        )
+    }
+}
+
+/// Durations [s] of the moves: None, one number for all, or a sequence.
+fn durations_arg(obj: Option<&Bound<'_, PyAny>>, moves: usize) -> PyResult<Option<Vec<f64>>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    if let Ok(x) = obj.extract::<f64>() {
+        return Ok(Some(vec![x; moves]));
+    }
+    float_vector(obj, "durations").map(Some)
+}
+
+/// Flies waypoints (q1, q3, q7) with the closed loop of the scenario, from
+/// a level hover at the first; returns the recorded flight, measured.
+#[pyfunction]
+#[pyo3(signature = (scenario, waypoints, durations=None, aero=true, hold_s=None))]
+pub(crate) fn fly(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyScenario>,
+    waypoints: &Bound<'_, PyAny>,
+    durations: Option<&Bound<'_, PyAny>>,
+    aero: bool,
+    hold_s: Option<f64>,
+) -> PyResult<PyFlight> {
+    let sc = scenario.get();
+    if waypoints.is_instance_of::<PyString>() {
+        return Err(PyTypeError::new_err(
+            "waypoints must be a sequence of (q1, q3, q7)",
+        ));
+    }
+    let mut wps = Vec::new();
+    for (i, w) in waypoints.try_iter()?.enumerate() {
+        wps.push(vector::<3>(&w?, &format!("waypoints[{i}]"))?);
+    }
+    let moves = wps.len().saturating_sub(1);
+    let req = FlightRequest {
+        waypoints: wps,
+        durations: durations_arg(durations, moves)?,
+        aero,
+        hold_s,
+    };
+    // Refuse bad input before the world (and its τ-map) is built.
+    req.validate().map_err(|e| field_error(&e))?;
+    let world = sc.world(py)?;
+    let scn = &sc.scn;
+    let exec = interruptible(py, |cancel| req.run(scn, world, Some(cancel)))?;
+    PyFlight::new(py, exec)
+}

@@ -1,0 +1,189 @@
+//! `Params`: the vehicle parameters, from the core's one list of fields.
+//!
+//! No field is named here: the fields, their order and their defaults are
+//! those `serde` sees on [`VehicleParams`] (`Default` is Table 1, unknown
+//! names are refused by `deny_unknown_fields`), and every change is checked
+//! by [`VehicleParams::validate`].
+
+use pyo3::exceptions::{PyAttributeError, PyTypeError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use serde::de::value::{Error as DeError, MapDeserializer};
+use serde::Deserialize;
+
+use arslrm::params::VehicleParams;
+
+use crate::errors::{field_error, guarded, ArslrmError};
+
+/// The fields of a value in declaration order, as `(name, number)`.
+struct Fields(Vec<(String, f64)>);
+
+impl<'de> Deserialize<'de> for Fields {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Fields;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a map of numbers")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Fields, A::Error> {
+                let mut v = Vec::new();
+                while let Some(entry) = m.next_entry::<String, f64>()? {
+                    v.push(entry);
+                }
+                Ok(Fields(v))
+            }
+        }
+        d.deserialize_map(Visit)
+    }
+}
+
+/// The fields of `p`, in declaration order.
+fn fields(p: &VehicleParams) -> PyResult<Vec<(String, f64)>> {
+    serde_json::to_string(p)
+        .and_then(|s| serde_json::from_str::<Fields>(&s))
+        .map(|f| f.0)
+        .map_err(|e| ArslrmError::new_err(format!("internal error: {e}")))
+}
+
+/// `base` with the fields in `changes` replaced, validated. An unknown name
+/// is a `TypeError` naming it, a bad value a `ValueError` naming the field.
+fn with_changes(base: &VehicleParams, changes: Vec<(String, f64)>) -> PyResult<VehicleParams> {
+    let mut all = fields(base)?;
+    for (name, v) in changes {
+        match all.iter_mut().find(|(k, _)| *k == name) {
+            Some(slot) => slot.1 = v,
+            // serde refuses it by name (`deny_unknown_fields`).
+            None => all.push((name, v)),
+        }
+    }
+    let p = VehicleParams::deserialize(MapDeserializer::<_, DeError>::new(all.into_iter()))
+        .map_err(|e| PyTypeError::new_err(format!("Params: {e}")))?;
+    p.validate().map_err(|e| field_error(&e))?;
+    Ok(p)
+}
+
+/// A Python number as `f64`, or `TypeError` naming the field.
+fn number(v: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(PyTypeError::new_err(format!(
+            "Params: {name} must be a number, got bool"
+        )));
+    }
+    v.extract::<f64>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "Params: {name} must be a number, got {}",
+            v.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    })
+}
+
+/// Physical parameters of the vehicle (Table 1 of the paper), SI units.
+#[pyclass(module = "arslrm_rs._core", name = "Params", eq)]
+#[derive(Clone, PartialEq)]
+pub(crate) struct PyParams {
+    pub(crate) p: VehicleParams,
+}
+
+impl PyParams {
+    /// The parameters given, or Table 1.
+    pub(crate) fn or_default(params: Option<&PyParams>) -> VehicleParams {
+        params.map_or_else(VehicleParams::default, |p| p.p)
+    }
+}
+
+#[pymethods]
+impl PyParams {
+    #[new]
+    #[pyo3(signature = (**kwargs))]
+    fn new(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut changes = Vec::new();
+        if let Some(kw) = kwargs {
+            for (k, v) in kw.iter() {
+                let name: String = k.extract()?;
+                changes.push((name.clone(), number(&v, &name)?));
+            }
+        }
+        guarded(|| {
+            Ok(Self {
+                p: with_changes(&VehicleParams::default(), changes)?,
+            })
+        })
+    }
+
+    fn __getattr__(&self, name: &str) -> PyResult<f64> {
+        fields(&self.p)?
+            .into_iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v)
+            .ok_or_else(|| {
+                PyAttributeError::new_err(format!("'Params' object has no attribute '{name}'"))
+            })
+    }
+
+    fn __setattr__(&mut self, name: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
+        if !fields(&self.p)?.iter().any(|(k, _)| k == name) {
+            return Err(PyAttributeError::new_err(format!(
+                "'Params' object has no attribute '{name}'"
+            )));
+        }
+        let v = number(value, name)?;
+        self.p = guarded(|| with_changes(&self.p, vec![(name.to_string(), v)]))?;
+        Ok(())
+    }
+
+    fn __delattr__(&mut self, name: &str) -> PyResult<()> {
+        Err(PyAttributeError::new_err(format!(
+            "cannot delete the Params field '{name}'"
+        )))
+    }
+
+    fn __dir__(slf: &Bound<'_, Self>) -> PyResult<Vec<String>> {
+        let mut names: Vec<String> = fields(&slf.borrow().p)?
+            .into_iter()
+            .map(|(k, _)| k)
+            .collect();
+        let ty = slf.get_type();
+        for n in ty.dir()?.iter() {
+            names.push(n.extract()?);
+        }
+        Ok(names)
+    }
+
+    /// m_a + m_b + m_e [kg].
+    fn total_mass(&self) -> f64 {
+        self.p.total_mass()
+    }
+    /// xi_1 = m_e + lambda_b m_b [kg].
+    fn xi1(&self) -> f64 {
+        self.p.xi1()
+    }
+    /// xi_2 = m_e + lambda_b^2 m_b [kg].
+    fn xi2(&self) -> f64 {
+        self.p.xi2()
+    }
+    /// The parameters as a dict of floats, in the core's field order.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, v) in fields(&self.p)? {
+            d.set_item(k, v)?;
+        }
+        Ok(d)
+    }
+    pub(crate) fn __repr__(&self) -> PyResult<String> {
+        let body: Vec<String> = fields(&self.p)?
+            .into_iter()
+            .map(|(k, v)| format!("{k}={v:?}"))
+            .collect();
+        Ok(format!("Params({})", body.join(", ")))
+    }
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+        Ok((PyTuple::empty(py), self.to_dict(py)?))
+    }
+}

@@ -1,0 +1,252 @@
+//! `plan` and the `Plan` it returns: a [`PlanRequest`] run by the core, kept
+//! as its typed `plan.json` document ([`PlanDocument`]).
+
+use std::str::FromStr;
+
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use arslrm::report::json::ReferenceDoc;
+use arslrm::{Hooks, PlanDocument, PlanRequest, PlannerKind, ReplayRequest};
+
+use crate::convert::{int_arg, json_to_py};
+use crate::errors::{core_error, document_error, guarded, ArslrmError};
+use crate::flight::{columns_first, PyFlight};
+use crate::interrupt::interruptible;
+use crate::scenario::PyScenario;
+
+/// The sampled columns of the reference block, by name.
+fn reference_columns_mut(r: &mut ReferenceDoc) -> [(&'static str, &mut Vec<f64>); 5] {
+    [
+        ("t", &mut r.t),
+        ("q1", &mut r.q1),
+        ("q3", &mut r.q3),
+        ("q5", &mut r.q5),
+        ("q7", &mut r.q7),
+    ]
+}
+
+/// The document as nested dicts, the columns as numpy arrays copied from
+/// the Rust vectors: they are taken out while the rest (segments, history,
+/// measurements, ...) goes through serde, then put back.
+fn document_dict<'py>(py: Python<'py>, doc: &mut PlanDocument) -> PyResult<Bound<'py, PyDict>> {
+    let columns: Vec<Vec<f64>> = reference_columns_mut(&mut doc.reference)
+        .into_iter()
+        .map(|(_, c)| std::mem::take(c))
+        .collect();
+    let trace = doc.execution.as_mut().map(|e| std::mem::take(&mut e.trace));
+    let value = serde_json::to_value(&*doc);
+    for ((_, c), v) in reference_columns_mut(&mut doc.reference)
+        .into_iter()
+        .zip(columns)
+    {
+        *c = v;
+    }
+    if let (Some(e), Some(t)) = (doc.execution.as_mut(), trace) {
+        e.trace = t;
+    }
+    let value = value.map_err(|e| ArslrmError::new_err(format!("internal error: {e}")))?;
+    let d = json_to_py(py, &value)?.downcast_into::<PyDict>()?;
+    let block = |name: &str| -> PyResult<Bound<'py, PyDict>> {
+        d.get_item(name)?
+            .ok_or_else(|| ArslrmError::new_err(format!("internal error: no {name}")))?
+            .downcast_into::<PyDict>()
+            .map_err(PyErr::from)
+    };
+    d.set_item(
+        "reference",
+        columns_first(py, doc.reference.columns(), &block("reference")?)?,
+    )?;
+    if let Some(e) = &doc.execution {
+        let execution = columns_first(py, e.trace.columns(), &block("execution")?)?;
+        d.set_item("execution", execution)?;
+    }
+    Ok(d)
+}
+
+/// A plan and (when solved and executed) its execution in the world with
+/// aerodynamics: the `plan.json` document the CLI writes.
+#[pyclass(module = "arslrm_rs._core", name = "Plan", frozen)]
+pub(crate) struct PyPlan {
+    doc: PlanDocument,
+    /// The document as dicts with numpy columns (built once).
+    data: Py<PyDict>,
+}
+
+impl PyPlan {
+    fn new(py: Python<'_>, mut doc: PlanDocument) -> PyResult<Self> {
+        let data = document_dict(py, &mut doc)?.unbind();
+        Ok(Self { doc, data })
+    }
+
+    fn item<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.data.bind(py).get_item(key)
+    }
+}
+
+#[pymethods]
+impl PyPlan {
+    /// Reads a plan.json text (what to_json or the CLI wrote); raises DocumentError.
+    #[staticmethod]
+    #[pyo3(signature = (text, origin="<string>"))]
+    fn from_json(py: Python<'_>, text: &str, origin: &str) -> PyResult<Self> {
+        let doc = guarded(|| Ok(py.allow_threads(|| PlanDocument::from_json(text, origin))))?
+            .map_err(|e| document_error(py, &e))?;
+        Self::new(py, doc)
+    }
+
+    /// The plan.json text (the CLI's file, byte for byte, for the same run).
+    fn to_json(&self, py: Python<'_>) -> PyResult<String> {
+        guarded(|| Ok(py.allow_threads(|| self.doc.to_json())))
+    }
+
+    /// Planner: "mp-arm", "mp-arm-da" or "mp-arm-ada".
+    #[getter]
+    fn planner(&self) -> &'static str {
+        self.doc.planner.name()
+    }
+    /// Seed used.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.doc.seed
+    }
+    /// Scenario name.
+    #[getter]
+    fn scenario(&self) -> &str {
+        &self.doc.scenario
+    }
+    /// True when a path reaching the goal was found.
+    #[getter]
+    fn solved(&self) -> bool {
+        self.doc.planning.solved
+    }
+    /// Cost CF of the chosen path (None without a solution).
+    #[getter]
+    fn cost(&self) -> Option<f64> {
+        self.doc.planning.cost
+    }
+    /// How planning went: solved, status, stop, iterations, nodes, cost, waypoints, ...
+    #[getter]
+    fn planning<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.__getitem__(py, "planning")
+    }
+    /// The reference: t, q1, q3, q5, q7 (arrays), segments, dt, k_end.
+    #[getter]
+    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.__getitem__(py, "reference")
+    }
+    /// The execution with aerodynamics (None when not executed): every
+    /// TRACE_COLUMNS array, the measurements, outcome, first_violation, divergence.
+    #[getter]
+    fn execution<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.__getitem__(py, "execution")
+    }
+    /// The resolved scenario as TOML.
+    #[getter]
+    fn scenario_toml(&self) -> &str {
+        &self.doc.scenario_toml
+    }
+
+    /// Flies the plan again from its embedded scenario (as `arslrm simulate`).
+    #[pyo3(signature = (aero=true))]
+    fn replay(&self, py: Python<'_>, aero: bool) -> PyResult<PyFlight> {
+        let doc = self.doc.clone();
+        let exec = interruptible(py, move |cancel| {
+            let scenario = doc.scenario("plan")?;
+            let req = ReplayRequest {
+                document: doc,
+                scenario,
+                aero,
+            };
+            req.run(Some(cancel))
+        })?;
+        PyFlight::new(py, exec)
+    }
+
+    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        self.item(py, key)?
+            .ok_or_else(|| PyKeyError::new_err(key.to_string()))
+    }
+    fn __contains__(&self, py: Python<'_>, key: &str) -> PyResult<bool> {
+        Ok(self.item(py, key)?.is_some())
+    }
+    /// The value of `key`, or `default`.
+    #[pyo3(signature = (key, default=None))]
+    fn get<'py>(
+        &self,
+        py: Python<'py>,
+        key: &str,
+        default: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        Ok(self
+            .item(py, key)?
+            .or(default)
+            .unwrap_or_else(|| py.None().into_bound(py)))
+    }
+    /// The top-level names of the document.
+    fn keys<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.data.bind(py).keys().into_any()
+    }
+    /// The document as a dict (a shallow copy; nested dicts and arrays are shared).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.data.bind(py).copy()
+    }
+    fn __repr__(&self) -> PyResult<String> {
+        let cost = match self.doc.planning.cost {
+            Some(c) => format!("{c:.2}"),
+            None => "None".into(),
+        };
+        let execution = match &self.doc.execution {
+            Some(e) => e.verdict(),
+            None => "not executed".into(),
+        };
+        Ok(format!(
+            "Plan(planner={:?}, seed={}, cost={cost}, execution: {execution})",
+            self.doc.planner.name(),
+            self.doc.seed
+        ))
+    }
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let ctor = slf.get_type().getattr("from_json")?;
+        Ok((ctor, (slf.get().to_json(py)?,)))
+    }
+}
+
+/// Plans the scenario with MP-ARM, -DA or -ADA and (by default) executes the
+/// plan in the world with aerodynamics.
+#[pyfunction]
+#[pyo3(signature = (scenario, planner="ada", seed=None, iterations=None, time_limit=None, threads=None, execute=true))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn plan(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyScenario>,
+    planner: &str,
+    seed: Option<&Bound<'_, PyAny>>,
+    iterations: Option<&Bound<'_, PyAny>>,
+    time_limit: Option<f64>,
+    threads: Option<&Bound<'_, PyAny>>,
+    execute: bool,
+) -> PyResult<PyPlan> {
+    let kind = PlannerKind::from_str(planner).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut req = PlanRequest::new(scenario.get().scn.clone(), kind);
+    req.seed = int_arg(seed, "seed")?;
+    req.iterations = int_arg(iterations, "iterations")?;
+    req.time_limit_s = time_limit;
+    req.threads = int_arg(threads, "threads")?;
+    req.execute = execute;
+    // Refuse bad overrides before starting a thread.
+    req.resolved().map_err(|e| core_error(py, &e))?;
+    let doc = interruptible(py, |cancel| {
+        let hooks = Hooks {
+            cancel: Some(cancel),
+            progress: None,
+        };
+        let run = req.run(&hooks)?;
+        Ok(run.document())
+    })?;
+    PyPlan::new(py, doc)
+}
