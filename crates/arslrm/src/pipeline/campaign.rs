@@ -6,8 +6,9 @@
 
 use super::{with_threads, Error, OutputSet, PlanRequest};
 use crate::error::FieldError;
-use crate::plan::{Hooks, PlannerKind};
+use crate::plan::{CrashKind, Hooks, PlannerKind};
 use crate::scenario::Scenario;
+use crate::scene::VehiclePart;
 use std::fmt::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -45,17 +46,28 @@ pub struct RunSummary {
     pub e_uav: Option<f64>,
     /// Arm energy of the plan \[J\].
     pub e_arm: Option<f64>,
+    /// For a crash: aerodynamic or dynamic.
+    pub crash: Option<CrashKind>,
+    /// For a crash: the part that hit.
+    pub crash_part: Option<VehiclePart>,
+    /// For a crash: the obstacle hit (None: the limits).
+    pub crash_obstacle: Option<String>,
 }
 
 impl RunSummary {
     /// The CSV header of [`RunSummary::csv_row`].
-    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm";
+    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle";
 
     /// One CSV row (empty cells for missing values).
     pub fn csv_row(&self) -> String {
         let o = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+        let kind = match self.crash {
+            Some(CrashKind::Aerodynamic) => "aerodynamic",
+            Some(CrashKind::Dynamic) => "dynamic",
+            None => "",
+        };
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.planner.name(),
             self.seed,
             self.solved,
@@ -70,6 +82,9 @@ impl RunSummary {
             o(self.arm_angular_displacement),
             o(self.e_uav),
             o(self.e_arm),
+            kind,
+            self.crash_part.map_or("", |p| p.name()),
+            self.crash_obstacle.as_deref().unwrap_or(""),
         )
     }
 }
@@ -132,6 +147,10 @@ pub struct Aggregate {
     pub solved: usize,
     /// Solved runs whose execution with aerodynamics was collision-free.
     pub collision_free: usize,
+    /// Crashes that do not happen without aerodynamics.
+    pub aerodynamic_crashes: usize,
+    /// Crashes that happen without aerodynamics too.
+    pub dynamic_crashes: usize,
     /// Cost of the solved runs.
     pub cost: Option<Stats>,
     /// Planning time \[s\] of every run.
@@ -157,6 +176,14 @@ impl Aggregate {
             runs: mine.len(),
             solved: solved.len(),
             collision_free: solved.iter().filter(|r| r.collided == Some(false)).count(),
+            aerodynamic_crashes: mine
+                .iter()
+                .filter(|r| r.crash == Some(CrashKind::Aerodynamic))
+                .count(),
+            dynamic_crashes: mine
+                .iter()
+                .filter(|r| r.crash == Some(CrashKind::Dynamic))
+                .count(),
             cost: of(|r| r.cost),
             planning_time_s: Stats::of(mine.iter().map(|r| r.planning_time_s)),
             uav_path_length: of(|r| r.uav_path_length),
@@ -264,6 +291,11 @@ impl CampaignRequest {
             arm_angular_displacement: e.map(|e| e.arm_angular_displacement),
             e_uav: run.solved().then_some(r.e_uav),
             e_arm: run.solved().then_some(r.e_arm),
+            crash: e.and_then(|e| e.crash.as_ref()).map(|c| c.kind),
+            crash_part: e.and_then(|e| e.crash.as_ref()).map(|c| c.part),
+            crash_obstacle: e
+                .and_then(|e| e.crash.as_ref())
+                .and_then(|c| c.obstacle.clone()),
         })
     }
 
@@ -330,10 +362,11 @@ impl Campaign {
         );
         let _ = writeln!(
             s,
-            "{:<11} {:>7} {:>15} {:>12} {:>13} {:>14} {:>14}",
+            "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}",
             "planner",
             "solved",
             "collision-free",
+            "aero/dyn",
             "median cost",
             "median plan s",
             "median UAV m",
@@ -343,10 +376,11 @@ impl Campaign {
         for a in &self.aggregates {
             let _ = writeln!(
                 s,
-                "{:<11} {:>7} {:>15} {:>12} {:>13} {:>14} {:>14}",
+                "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}",
                 a.planner.name(),
                 format!("{}/{}", a.solved, a.runs),
                 format!("{}/{}", a.collision_free, a.solved),
+                format!("{}/{}", a.aerodynamic_crashes, a.dynamic_crashes),
                 med(&a.cost),
                 med(&a.planning_time_s),
                 med(&a.uav_path_length),

@@ -4,7 +4,7 @@
 use super::Error;
 use crate::error::FieldError;
 use crate::plan::cost::CostModel;
-use crate::plan::execute::{execute, measure};
+use crate::plan::execute::{attribute, execute, measure};
 use crate::plan::Execution;
 use crate::report::PlanDocument;
 use crate::scenario::{Scenario, Start};
@@ -62,14 +62,16 @@ impl ReplayRequest {
     pub fn run(&self, cancel: Option<&AtomicBool>) -> Result<Execution, Error> {
         let world = World::new(&self.scenario)?;
         let r = &self.document.reference;
-        let e = execute(
+        let path = r.path();
+        let mut e = execute(
             &world,
-            &r.path(),
+            &path,
             r.k_end,
             self.scenario.goal.point,
             self.aero,
             cancel,
         )?;
+        attribute(&world, &world.start, &path, r.k_end, &mut e, cancel)?;
         if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
             return Err(Error::Cancelled("during the flight".into()));
         }
@@ -204,12 +206,8 @@ impl FlightRequest {
         if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
             return Err(Error::Cancelled("during the flight".into()));
         }
-        Ok(measure(
-            world,
-            &reference,
-            scn.goal.point,
-            flight,
-            self.aero,
-        ))
+        let mut e = measure(world, &reference, scn.goal.point, flight, self.aero);
+        attribute(world, &start, &reference, k_end, &mut e, cancel)?;
+        Ok(e)
     }
 }

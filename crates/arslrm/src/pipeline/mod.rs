@@ -20,7 +20,7 @@ pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S};
 pub use output::OutputSet;
 
 use crate::error::FieldError;
-use crate::plan::execute::execute;
+use crate::plan::execute::{attribute, execute};
 use crate::plan::{plan, Execution, Hooks, PlanError, PlanResult, PlanStatus, PlannerKind};
 use crate::report::{svg, DocumentError, PlanDocument};
 use crate::scenario::{Scenario, ScenarioError};
@@ -191,12 +191,20 @@ impl PlanRequest {
             )));
         }
         let execution = if self.execute && result.status == PlanStatus::Solved {
-            let e = execute(
+            let mut e = execute(
                 &world,
                 &result.reference,
                 result.k_end,
                 scenario.goal.point,
                 true,
+                hooks.cancel,
+            )?;
+            attribute(
+                &world,
+                &world.start,
+                &result.reference,
+                result.k_end,
+                &mut e,
                 hooks.cancel,
             )?;
             if cancelled() {
@@ -303,12 +311,18 @@ impl PlanRun {
     }
 }
 
-/// Two lines on an execution: verdict, then measurements.
+/// Two lines on an execution: verdict, then measurements (and a third on a
+/// crash's cause).
 pub fn execution_summary(e: &Execution) -> String {
-    format!(
+    let mut s = format!(
         "executed {}: {}\n  {}",
         e.world_name(),
         e.verdict(),
         e.metrics_line()
-    )
+    );
+    if let Some(c) = &e.crash {
+        s.push_str("\n  ");
+        s.push_str(&c.line());
+    }
+    s
 }

@@ -3,7 +3,9 @@
 //! truth whatever the planner knew — and the flight is measured.
 
 use crate::geometry::end_effector;
-use crate::scene::Scene;
+use crate::geometry::rotor_positions;
+use crate::scenario::Start;
+use crate::scene::{Scene, VehiclePart};
 use crate::sim::{DivergenceReason, Outcome, SimError, Violation};
 use crate::trajectory::{PathReference, ReferenceSource};
 use crate::world::{Flight, World};
@@ -49,6 +51,67 @@ pub struct Divergence {
     pub reason: DivergenceReason,
 }
 
+/// Whether a crash is the aerodynamics' doing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CrashKind {
+    /// The same reference flown without aerodynamic effects is clear: ground
+    /// or ceiling effect brought the vehicle down.
+    Aerodynamic,
+    /// It crashes without aerodynamic effects too: a dynamic failure
+    /// (tracking, arm-UAV coupling, a path at the margin).
+    Dynamic,
+}
+
+/// Why and how a flight with aerodynamics crashed (section 6.4).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Crash {
+    /// Aerodynamic or dynamic (by a second flight without aerodynamics).
+    pub kind: CrashKind,
+    /// Time of the first violation or divergence \[s\].
+    pub t: f64,
+    /// The part of the vehicle nearest the obstacle (or the limits) then.
+    pub part: VehiclePart,
+    /// That obstacle.
+    pub obstacle: Option<String>,
+    /// Vertical gap from each rotor centre (left, right) to the surface
+    /// above it \[m\] (None: no surface above).
+    pub rotor_gap_above: [Option<f64>; 2],
+    /// The same to the surface below \[m\].
+    pub rotor_gap_below: [Option<f64>; 2],
+    /// τ at each rotor (left, right) then.
+    pub tau: [f64; 2],
+    /// When the flight without aerodynamics crashed too: its time \[s\].
+    pub no_aero_violation_t: Option<f64>,
+}
+
+impl Crash {
+    /// The crash in one line.
+    pub fn line(&self) -> String {
+        let gap = |g: Option<f64>| g.map_or("-".to_string(), |g| format!("{g:.3}"));
+        format!(
+            "{} crash: {} hit{} · rotor gap to the surface above {} / {} m · τ {:.3} / {:.3} (left / right){}",
+            match self.kind {
+                CrashKind::Aerodynamic => "aerodynamic",
+                CrashKind::Dynamic => "dynamic",
+            },
+            self.part.name(),
+            self.obstacle
+                .as_ref()
+                .map(|o| format!(" `{o}`"))
+                .unwrap_or_else(|| " the limits".into()),
+            gap(self.rotor_gap_above[0]),
+            gap(self.rotor_gap_above[1]),
+            self.tau[0],
+            self.tau[1],
+            match self.no_aero_violation_t {
+                Some(t) => format!(" · without aerodynamics it crashes too, at t = {t:.2} s"),
+                None => " · clear without aerodynamics".into(),
+            }
+        )
+    }
+}
+
 /// Measurements of an executed plan (or any recorded flight).
 #[derive(Clone, Debug)]
 pub struct Execution {
@@ -62,6 +125,8 @@ pub struct Execution {
     pub violation: Option<ViolationReport>,
     /// Set when the flight diverged.
     pub divergence: Option<Divergence>,
+    /// For a flight with aerodynamics that crashed: why (see [`attribute`]).
+    pub crash: Option<Crash>,
     /// Smallest exact clearance along the flight \[m\] (infinite with no obstacle).
     pub min_clearance: f64,
     /// Distance from the end effector to the goal point at the end \[m\].
@@ -192,6 +257,7 @@ pub(crate) fn measure<R: ReferenceSource>(
         collided: violation.is_some() || divergence.is_some(),
         violation,
         divergence,
+        crash: None,
         min_clearance: min_c,
         end_effector_error: (ee[0] - goal_point[0]).hypot(ee[1] - goal_point[1]),
         tracking_rms: if n > 0 { (sq / n as f64).sqrt() } else { 0.0 },
@@ -203,4 +269,73 @@ pub(crate) fn measure<R: ReferenceSource>(
         duration: flight.state.k as f64 * dt,
         flight,
     }
+}
+
+/// Attributes the crash of `exec` (flown with aerodynamics along
+/// `reference` from `start`): the same reference is flown again without aerodynamics
+/// (aerodynamic crash when that flight is clear), and the part that hit, the
+/// rotors' gaps to the surfaces above and below and their τ at the time are
+/// recorded. Sets `exec.crash`; does nothing for a clear flight or one flown
+/// without aerodynamics.
+pub(crate) fn attribute<R: ReferenceSource>(
+    world: &World,
+    start: &Start,
+    reference: &R,
+    k_end: u64,
+    exec: &mut Execution,
+    cancel: Option<&AtomicBool>,
+) -> Result<(), SimError> {
+    if !exec.aero || !exec.collided {
+        return Ok(());
+    }
+    let (t, q, out_of_limits) = match (&exec.violation, &exec.divergence) {
+        (Some(v), _) => (v.t, v.q, v.out_of_limits),
+        (None, Some(d)) => (d.t, exec.flight.state.x.q, false),
+        _ => return Ok(()),
+    };
+    let dry = world.fly_from(start, reference, k_end, false, cancel)?;
+    let no_aero_violation_t = match dry.outcome {
+        Outcome::Collision(v) => Some(v.t),
+        Outcome::Divergence { t, .. } => Some(t),
+        _ => None,
+    };
+    let p = &world.model.params;
+    let mut contact = world.scene.contact(p, &q);
+    if out_of_limits {
+        // The limits, not an obstacle: the part with the least slack.
+        let fp = crate::geometry::Footprint::new(p, &q);
+        let l = &world.scene.limits;
+        let body = fp
+            .corners()
+            .iter()
+            .map(|&c| l.slack(c))
+            .fold(f64::INFINITY, f64::min);
+        contact.obstacle = None;
+        contact.part = if l.slack(fp.tip) <= body {
+            VehiclePart::EndEffector
+        } else {
+            VehiclePart::Body
+        };
+    }
+    let (l, r) = rotor_positions(p, &q);
+    let exact = world.tau.exact();
+    let (sl, sr) = (exact.sample(l), exact.sample(r));
+    exec.crash = Some(Crash {
+        kind: if no_aero_violation_t.is_some() {
+            CrashKind::Dynamic
+        } else {
+            CrashKind::Aerodynamic
+        },
+        t,
+        part: contact.part,
+        obstacle: contact
+            .obstacle
+            .and_then(|i| world.scene.obstacles.get(i))
+            .map(|o| o.name.clone()),
+        rotor_gap_above: [sl.above.map(|s| s.d), sr.above.map(|s| s.d)],
+        rotor_gap_below: [sl.below.map(|s| s.d), sr.below.map(|s| s.d)],
+        tau: [sl.tau, sr.tau],
+        no_aero_violation_t,
+    });
+    Ok(())
 }

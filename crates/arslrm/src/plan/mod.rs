@@ -19,7 +19,7 @@ mod simplify;
 #[cfg(test)]
 mod tests;
 
-pub use execute::{verdict, Divergence, Execution, ViolationReport};
+pub use execute::{verdict, Crash, CrashKind, Divergence, Execution, ViolationReport};
 pub use rrt_star::{CostSample, Hooks, Progress, StopReason};
 
 use crate::aero::NoAero;

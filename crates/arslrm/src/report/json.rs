@@ -1,7 +1,7 @@
 //! `plan.json`: the typed document of a planned (and executed) run — what the
 //! CLI writes, what Python's `Plan.to_json` gives and what `simulate` reads.
 
-use crate::plan::{CostSample, Divergence, Execution, PlanResult, PlanStatus, PlannerKind};
+use crate::plan::{CostSample, Crash, Divergence, Execution, PlanResult, PlanStatus, PlannerKind};
 use crate::plan::{StopReason, ViolationReport};
 use crate::scenario::Scenario;
 use crate::sim::{OutcomeKind, Trace};
@@ -191,6 +191,10 @@ pub struct ExecutionDoc {
     pub first_violation: Option<ViolationReport>,
     /// Divergence.
     pub divergence: Option<Divergence>,
+    /// Why it crashed: aerodynamic or dynamic, the part that hit, the rotors'
+    /// gaps and τ (absent for a clear flight).
+    #[serde(default)]
+    pub crash: Option<Crash>,
 }
 
 impl ExecutionDoc {
@@ -216,6 +220,7 @@ impl ExecutionDoc {
             duration: e.duration,
             first_violation: e.violation.clone(),
             divergence: e.divergence,
+            crash: e.crash.clone(),
         }
     }
 }

@@ -27,8 +27,8 @@ pub fn render_svg(
     let mut s = String::new();
     s.push_str(&format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{:.0}\" viewBox=\"0 0 {width:.1} {:.1}\" font-family=\"sans-serif\">\n",
-        height + 48.0,
-        height + 48.0
+        height + 66.0,
+        height + 66.0
     ));
     s.push_str("<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
     // Obstacles, with the safety margin drawn as a dashed offset outline.
@@ -163,6 +163,10 @@ pub fn render_svg(
         ),
         None => "not executed".to_string(),
     };
+    let line3 = exec
+        .and_then(|e| e.crash.as_ref())
+        .map(|c| c.line())
+        .unwrap_or_default();
     s.push_str(&format!(
         "<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n",
         height + 20.0,
@@ -170,6 +174,13 @@ pub fn render_svg(
         height + 38.0,
         xml(&line2)
     ));
+    if !line3.is_empty() {
+        s.push_str(&format!(
+            "<text x=\"10\" y=\"{:.1}\" font-size=\"11\">{}</text>\n",
+            height + 56.0,
+            xml(&line3)
+        ));
+    }
     s.push_str("</svg>\n");
     s
 }

@@ -12,7 +12,10 @@ use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query;
 use parry2d_f64::shape::{ConvexPolygon, Cuboid, Segment};
 
+mod contact;
 mod polygon;
+
+pub use contact::{Contact, VehiclePart};
 
 pub use polygon::normalise_polygon;
 #[cfg(test)]
