@@ -1,6 +1,13 @@
 //! Fig. 10: the weights p1 (UAV energy) and p2 (arm energy) decide which
 //! subsystem moves. The goal can be reached by rotating the arm alone or by
 //! flying the UAV alone (or a mix); p1 ≫ p2 must favour the arm, p2 ≫ p1 the UAV.
+//!
+//! With the rotor-power energy model the UAV's energy is mostly hover power
+//! (≈ 650 W electrical, so ≈ 2 kJ for this few-second motion) while the arm's
+//! is a few joules (≈ 2-5 J to raise it, ≈ 3.5 W to hold it horizontal): the
+//! two energies differ by ~10^2.5, so "p2 ≫ p1" needs p2 / p1 ≫ 10^3 before the
+//! arm's energy weighs at all. The weights are 10^4 : 1 each way (were 100 : 1
+//! with the mechanical-work model, where both energies were a few joules).
 
 use arslrm::{Hooks, PlanRequest, PlannerKind, Scenario};
 
@@ -46,8 +53,8 @@ fn run(p1: f64, p2: f64) -> (f64, f64) {
 
 #[test]
 fn uav_weight_moves_the_arm_and_arm_weight_moves_the_uav() {
-    let (uav_a, arm_a) = run(100.0, 1.0);
-    let (uav_b, arm_b) = run(1.0, 100.0);
+    let (uav_a, arm_a) = run(1e4, 1.0);
+    let (uav_b, arm_b) = run(1.0, 1e4);
     assert!(
         uav_a < uav_b,
         "p1 >> p2 should move the UAV less: {uav_a} vs {uav_b}"

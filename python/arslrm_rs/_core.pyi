@@ -247,6 +247,10 @@ class Flight:
     arm_angular_displacement: float
     duration: float
     first_violation: Optional[Violation]
+    crash: Optional[Dict[str, Any]]
+    """Why a flight with aerodynamics crashed: kind ("aerodynamic" or
+    "dynamic"), t, part, obstacle, rotor_gap_above, rotor_gap_below, tau,
+    no_aero_violation_t (None for a clear flight)."""
     @property
     def outcome(self) -> Outcome: ...
     @property

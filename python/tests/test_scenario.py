@@ -20,9 +20,9 @@ def test_bridge_properties(bridge):
     assert names == ["deck", "pillar", "ground"]
     assert bridge.obstacles[0]["polygon"] == [(-3.0, 8.0), (6.0, 8.0), (6.0, 9.0), (-3.0, 9.0)]
     assert bridge.start == (1.5, 10.0, 0.0)
-    assert bridge.goal == {"point": (0.5, 7.7), "tolerance": 0.1}
+    assert bridge.goal == {"point": (0.4, 7.6), "tolerance": 0.1}
     assert bridge.vehicle == ar.Params()
-    assert bridge.planner["iterations"] == 3000
+    assert bridge.planner["iterations"] == 2000
     assert bridge.sim["dt"] == 0.001
     assert bridge.aero["k2_unit"] == "cm"
     assert bridge.controller["rate_hz"] == 200.0

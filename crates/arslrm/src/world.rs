@@ -4,7 +4,8 @@ use crate::aero::map::TauMap;
 use crate::aero::{NoAero, SceneTau, TauField};
 use crate::control::Controller;
 use crate::dynamics::Model;
-use crate::params::{AeroConfig, SimConfig};
+use crate::params::{controller_steps, AeroConfig, PlannerConfig, SimConfig};
+use crate::plan::cost::CostModel;
 use crate::scenario::{Scenario, Start};
 use crate::scene::Scene;
 use crate::sim::{Outcome, SimError, SimState, Simulator, Trace};
@@ -26,6 +27,8 @@ pub struct World {
     pub sim: SimConfig,
     /// Start pose (hovering level).
     pub start: Start,
+    /// The planner's energy model, also used to measure executed flights.
+    pub(crate) energy: CostModel,
 }
 
 /// A recorded flight.
@@ -49,6 +52,7 @@ impl World {
             &scn.aero,
             scn.sim,
             scn.start,
+            &scn.planner,
         )
     }
 
@@ -60,7 +64,10 @@ impl World {
         aero: &AeroConfig,
         sim: SimConfig,
         start: Start,
+        planner: &PlannerConfig,
     ) -> Result<Self, SimError> {
+        let ctrl_every = controller_steps(&controller.cfg, &sim)?;
+        let energy = CostModel::new(&model, planner, sim.dt, ctrl_every);
         let exact = SceneTau::new(&scene, aero, model.params.r);
         let l = scene.limits;
         let tau = TauMap::new(exact, l.x, l.z, aero.map_resolution);
@@ -71,6 +78,7 @@ impl World {
             tau,
             sim,
             start,
+            energy,
         };
         // Validate the simulator assembly (controller period vs dt) once here.
         w.simulator(&NoAero)?;

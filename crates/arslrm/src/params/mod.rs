@@ -12,7 +12,7 @@ mod vehicle;
 
 pub use aero::{AeroConfig, LengthUnit};
 pub use control::{controller_steps, ControllerConfig, SimConfig};
-pub use planner::PlannerConfig;
+pub use planner::{EnergyModel, PlannerConfig};
 pub use vehicle::VehicleParams;
 
 #[cfg(test)]

@@ -3,6 +3,21 @@
 use crate::error::{in_range, FieldError};
 use serde::{Deserialize, Serialize};
 
+/// How the planner prices the energy of a motion (`planner.energy_model`);
+/// see `plan/cost.rs` for the formulas and sources.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnergyModel {
+    /// Electrical energy of the rotors by momentum theory (induced + climb
+    /// power over a figure of merit and a motor/ESC efficiency) and of the arm
+    /// motor (`|T7 ω| / η` plus copper loss); hovering costs. The default.
+    RotorPower,
+    /// The earlier model: positive mechanical work of the lift and of the arm
+    /// joint only (hovering and descending are free); time must then be priced
+    /// by `p_time` (the earlier default was `p_time = 5`).
+    MechanicalWork,
+}
+
 /// Planner configuration (section 4, Algorithm 1).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -31,8 +46,30 @@ pub struct PlannerConfig {
     pub p1: f64,
     /// Cost weight of the arm's energy `p2` (Fig. 10); default 1.
     pub p2: f64,
-    /// Cost weight of time \[J/s\]; default 5.
+    /// Cost weight of time \[J/s\]; default 0 (with `energy_model = "rotor_power"`
+    /// hover power already prices time; set 5 with `"mechanical_work"` for the earlier model).
     pub p_time: f64,
+    /// Energy model of the cost (`"rotor_power"` or `"mechanical_work"`); default `"rotor_power"`.
+    pub energy_model: EnergyModel,
+    /// Air density ρ \[kg/m³\] of the rotor-power model; default 1.225 (ISA sea level).
+    pub rho: f64,
+    /// Number of rotor disks of radius `vehicle.r` sharing the lift; default 4
+    /// (Table 1's vehicle is a quadrotor: each side of the planar model is a pair of rotors).
+    pub rotor_disks: u32,
+    /// Hover figure of merit of the rotors (ideal / actual power), in (0, 1]; default 0.65
+    /// (definition: Leishman, *Principles of Helicopter Aerodynamics*, 2nd ed., 2006, ch. 2,
+    /// where full-scale rotors reach 0.7-0.8 and small low-Reynolds rotors less; the
+    /// project's physics notes give 0.6-0.75 for small multirotor propellers).
+    pub figure_of_merit: f64,
+    /// Motor + ESC efficiency of the rotor drives (shaft / electrical power), in (0, 1];
+    /// default 0.85 (typical 0.8-0.9 of outrunner BLDC motors with their ESC near hover load).
+    pub motor_efficiency: f64,
+    /// Mechanical (gear) efficiency of the arm drive, in (0, 1]; default 0.8 (a geared servo).
+    pub arm_efficiency: f64,
+    /// Arm motor copper loss referred to the joint, `R / k_t²` \[W/(N m)²\]: the holding
+    /// power is `arm_copper_loss · T7²`; default 0.9 (the order of a 12 V geared servo of
+    /// the 8 N m class, ≈ 60 W at stall: 60 / 8² ≈ 0.9; Table 1 gives no motor).
+    pub arm_copper_loss: f64,
     /// Largest subtree a rewire may re-validate by closed-loop simulation; default 64.
     pub rewire_subtree_max: usize,
     /// Geometric interpolation resolution of MP-ARM edges \[m\]; default 0.02.
@@ -59,7 +96,14 @@ impl Default for PlannerConfig {
             w_max: 0.8,
             p1: 1.0,
             p2: 1.0,
-            p_time: 5.0,
+            p_time: 0.0,
+            energy_model: EnergyModel::RotorPower,
+            rho: 1.225,
+            rotor_disks: 4,
+            figure_of_merit: 0.65,
+            motor_efficiency: 0.85,
+            arm_efficiency: 0.8,
+            arm_copper_loss: 0.9,
             rewire_subtree_max: 64,
             resolution: 0.02,
             shortcut_attempts: 200,
@@ -99,7 +143,13 @@ impl PlannerConfig {
                 format!("must be at most 1000000, got {}", self.shortcut_attempts),
             ));
         }
-        let checks: [(&'static str, f64, f64, f64); 12] = [
+        if self.rotor_disks == 0 || self.rotor_disks > 64 {
+            return Err(FieldError::new(
+                "rotor_disks",
+                format!("must be in [1, 64], got {}", self.rotor_disks),
+            ));
+        }
+        let checks: [(&'static str, f64, f64, f64); 17] = [
             ("time_limit_s", self.time_limit_s, 0.0, 1e6),
             ("goal_bias", self.goal_bias, 0.0, 1.0),
             ("step_xz", self.step_xz, 1e-3, 100.0),
@@ -112,6 +162,11 @@ impl PlannerConfig {
             ("p2", self.p2, 0.0, 1e6),
             ("p_time", self.p_time, 0.0, 1e6),
             ("resolution", self.resolution, 1e-4, 1.0),
+            ("rho", self.rho, 0.01, 10.0),
+            ("figure_of_merit", self.figure_of_merit, 0.05, 1.0),
+            ("motor_efficiency", self.motor_efficiency, 0.05, 1.0),
+            ("arm_efficiency", self.arm_efficiency, 0.05, 1.0),
+            ("arm_copper_loss", self.arm_copper_loss, 0.0, 1e3),
         ];
         for (name, v, lo, hi) in checks {
             in_range(name, v, lo, hi)?;

@@ -2,33 +2,72 @@
 //!
 //! The paper's formula is in an earlier paper we do not have; this is our
 //! energy model, computed on the reference (so every planner prices a path
-//! the same way):
+//! the same way). `CF = p1 E_uav + p2 E_arm + p_time T`, with two models
+//! selected by `planner.energy_model`:
 //!
-//! * **UAV energy** `E_uav = ∫ max(F·v, 0) dt`, the positive mechanical power
-//!   of the lift that moves the UAV: `F = m (a + g n3)`, `v`, `a` from the
-//!   reference. Climbing costs `m g Δz`, accelerating costs `½ m v²`; descent
-//!   and braking give nothing back (rotors do not regenerate).
-//! * **Arm energy** `E_arm = ∫ max(T7 ω, 0) dt`, the positive joint work with
-//!   `T7 = J77 θ̈ - l_b ξ1 g cos θ` (inertia and gravity about the joint).
-//! * **Time** `T`, weighted `p_time` \[J/s\].
+//! ## `"rotor_power"` (default): electrical energy, momentum theory
 //!
-//! `CF = p1 E_uav + p2 E_arm + p_time T`. With `p1 ≫ p2` the cheapest way to
-//! a goal moves the arm and keeps the UAV still; with `p2 ≫ p1` the reverse.
+//! * **UAV.** The lift the reference needs is `F = m |a + g n3|` (`a` from the
+//!   reference; the arm's coupling is left out, as in the controller's
+//!   inversion). It is shared by `N = planner.rotor_disks` disks of radius
+//!   `vehicle.r` (default 4: Table 1's vehicle is a quadrotor, each side of
+//!   the planar model standing for a pair of rotors), total disk area
+//!   `A = N π r²`. With the hover induced velocity `v_h = sqrt(F / (2 ρ A))`
+//!   and the axial (climb) speed through the disks `V_c = v · (a + g n3) /
+//!   |a + g n3|` (the velocity along the thrust axis), actuator-disk momentum
+//!   theory gives the ideal power (Leishman, *Principles of Helicopter
+//!   Aerodynamics*, 2nd ed., 2006, §2.7-2.14; Johnson, *Helicopter Theory*,
+//!   1980, ch. 2):
+//!   `P_ideal = F (V_c/2 + sqrt((V_c/2)² + v_h²))` for `V_c ≥ 0` (in hover
+//!   `F^{3/2} / sqrt(2 ρ A)`; for small climb rates `≈ F v_h + F V_c / 2`).
+//!   In descent (`V_c < 0`) momentum theory is invalid (vortex-ring state
+//!   for `|V_c| < ~2 v_h`, and the planner's speeds, ≤ 0.8 m/s, are far below
+//!   this vehicle's `v_h ≈ 5.4 m/s`); measured rotors in slow descent draw
+//!   about hover power, so the model holds the floor `P_ideal = F v_h`, the
+//!   hover-induced power at the current thrust (continuous at `V_c = 0`).
+//!   Forward flight's induced-power relief (translational lift) is ignored:
+//!   at ≤ 0.8 m/s it is a few percent (`μ`-dependence of `v_i` is negligible
+//!   for `V / v_h < 0.15`), and ignoring it is conservative.
+//!   The electrical power is `P_uav = P_ideal / (FoM η_motor)`, with the
+//!   hover figure of merit `FoM` (default 0.65) and the motor + ESC
+//!   efficiency `η_motor` (default 0.85); dividing the climb term by `FoM`
+//!   too is a simplification (profile power does not grow with climb), which
+//!   slightly overprices climbing. For this vehicle (5.35 kg, r = 0.19 m,
+//!   4 disks) hover is `P_ideal ≈ 361 W`, shaft ≈ 555 W, electrical ≈ 653 W.
+//! * **Arm.** `T7 = J77 θ̈ - l_b ξ1 g cos θ` (inertia and gravity about the
+//!   joint); the motor draws `P_arm = |T7 ω| / η_arm + c_cu T7²`: the
+//!   mechanical power through a drive of efficiency `η_arm` (default 0.8;
+//!   braking is dissipated, not regenerated, hence `|·|`) plus the copper
+//!   loss `R i² = (R / k_t²) T7²` that holding a torque costs
+//!   (`c_cu = planner.arm_copper_loss`, default 0.9 W/(N m)², from a 12 V
+//!   geared servo of the 8 N m class; Table 1 gives no motor). Holding the
+//!   arm horizontal (`T7 ≈ 1.96 N m`) costs ≈ 3.5 W.
+//! * **Time** is priced by the hover power itself, so `p_time` defaults to 0.
+//!
+//! ## `"mechanical_work"`: the earlier model
+//!
+//! * `E_uav = ∫ max(F·v, 0) dt`, the positive mechanical power of the lift
+//!   (climbing costs `m g Δz`, accelerating `½ m v²`; hovering and descent
+//!   are free), `E_arm = ∫ max(T7 ω, 0) dt`; time only through `p_time`
+//!   (the earlier default was 5 J/s).
+//!
+//! With `p1 ≫ p2` the cheapest way to a goal moves the arm and keeps the UAV
+//! still; with `p2 ≫ p1` the reverse.
 //!
 //! Edges are rest-to-rest minimum-jerk motions (peak speed `1.875 L / T`);
 //! their duration is the least that keeps the UAV under `v_max` and the arm
 //! under `w_max` (at least 0.5 s), rounded up to whole controller periods.
 
 use crate::dynamics::Model;
-use crate::params::PlannerConfig;
+use crate::params::{EnergyModel, PlannerConfig};
 use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
 
 /// Priced pieces of one edge.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct EdgeCost {
-    /// UAV motion energy \[J\].
+    /// UAV energy \[J\] (of the selected `planner.energy_model`).
     pub(crate) e_uav: f64,
-    /// Arm motion energy \[J\].
+    /// Arm energy \[J\] (of the selected `planner.energy_model`).
     pub(crate) e_arm: f64,
     /// Duration \[s\].
     pub(crate) time: f64,
@@ -50,6 +89,21 @@ pub(crate) struct CostModel {
     k1: f64,
     dt: f64,
     ctrl_every: u64,
+    /// Rotor-power model (`None`: the mechanical-work model).
+    rotor: Option<RotorPower>,
+}
+
+/// Constants of the `"rotor_power"` model.
+#[derive(Clone, Copy, Debug)]
+struct RotorPower {
+    /// `2 ρ A` with `A` the total disk area \[kg/m\].
+    two_rho_a: f64,
+    /// `1 / (FoM η_motor)`.
+    inv_eff: f64,
+    /// `1 / η_arm`.
+    inv_eta_arm: f64,
+    /// Copper loss `R / k_t²` \[W/(N m)²\].
+    copper: f64,
 }
 
 const QUAD: usize = 32;
@@ -70,6 +124,53 @@ impl CostModel {
             k1: model.arm_moment(),
             dt,
             ctrl_every,
+            rotor: match cfg.energy_model {
+                EnergyModel::MechanicalWork => None,
+                EnergyModel::RotorPower => Some(RotorPower {
+                    two_rho_a: 2.0
+                        * cfg.rho
+                        * cfg.rotor_disks as f64
+                        * std::f64::consts::PI
+                        * model.params.r
+                        * model.params.r,
+                    inv_eff: 1.0 / (cfg.figure_of_merit * cfg.motor_efficiency),
+                    inv_eta_arm: 1.0 / cfg.arm_efficiency,
+                    copper: cfg.arm_copper_loss,
+                }),
+            },
+        }
+    }
+
+    /// Electrical power \[W\] of the rotors giving lift `f` (N, ≥ 0) with axial
+    /// speed `vc` through the disks (> 0 climbing), by momentum theory with the
+    /// hover-induced floor in descent (see the module docs).
+    fn rotor_power(rp: &RotorPower, f: f64, vc: f64) -> f64 {
+        let vh2 = f / rp.two_rho_a;
+        let p = if vc > 0.0 {
+            let h = 0.5 * vc;
+            f * (h + (h * h + vh2).sqrt())
+        } else {
+            f * vh2.sqrt()
+        };
+        p * rp.inv_eff
+    }
+
+    /// Power \[W\] the UAV draws (or, in the mechanical-work model, the
+    /// positive power of its lift) for lift `f` \[N\] with speed `vc` \[m/s\]
+    /// along the thrust axis.
+    pub(crate) fn uav_power(&self, f: f64, vc: f64) -> f64 {
+        match &self.rotor {
+            None => (f * vc).max(0.0),
+            Some(rp) => Self::rotor_power(rp, f.max(0.0), vc),
+        }
+    }
+
+    /// Power \[W\] the arm motor draws (or the positive joint power) for joint
+    /// torque `t7` \[N m\] at joint rate `w` \[rad/s\].
+    pub(crate) fn arm_power(&self, t7: f64, w: f64) -> f64 {
+        match &self.rotor {
+            None => (t7 * w).max(0.0),
+            Some(rp) => (t7 * w).abs() * rp.inv_eta_arm + rp.copper * t7 * t7,
         }
     }
 
@@ -94,12 +195,29 @@ impl CostModel {
             let (dsig, ddsig) = (ds / tt, dds / (tt * tt));
             let (vx, vz) = (delta[0] * dsig, delta[1] * dsig);
             let (ax, az) = (delta[0] * ddsig, delta[1] * ddsig);
-            let p_uav = self.m * (ax * vx + (az + self.g) * vz);
-            e_uav += p_uav.max(0.0);
             let th = q7 + delta[2] * sig;
             let w = delta[2] * dsig;
             let t7 = self.j77 * delta[2] * ddsig - self.k1 * self.g * th.cos();
-            e_arm += (t7 * w).max(0.0);
+            match &self.rotor {
+                None => {
+                    let p_uav = self.m * (ax * vx + (az + self.g) * vz);
+                    e_uav += p_uav.max(0.0);
+                    e_arm += (t7 * w).max(0.0);
+                }
+                Some(rp) => {
+                    // Thrust axis n = (a + g n3) / |a + g n3|, lift F = m |a + g n3|.
+                    let (nx, nz) = (ax, az + self.g);
+                    let an = nx.hypot(nz);
+                    let f = self.m * an;
+                    let vc = if an > 0.0 {
+                        (vx * nx + vz * nz) / an
+                    } else {
+                        0.0
+                    };
+                    e_uav += Self::rotor_power(rp, f, vc);
+                    e_arm += (t7 * w).abs() * rp.inv_eta_arm + rp.copper * t7 * t7;
+                }
+            }
         }
         let h = tt / QUAD as f64;
         e_uav *= h;
@@ -118,9 +236,74 @@ mod tests {
     use super::*;
     use crate::params::VehicleParams;
 
+    /// The earlier (mechanical-work) model.
     fn cm() -> CostModel {
         let m = Model::new(VehicleParams::default());
+        let cfg = PlannerConfig {
+            energy_model: EnergyModel::MechanicalWork,
+            ..Default::default()
+        };
+        CostModel::new(&m, &cfg, 1e-3, 5)
+    }
+
+    /// The default (rotor-power) model.
+    fn rp() -> CostModel {
+        let m = Model::new(VehicleParams::default());
         CostModel::new(&m, &PlannerConfig::default(), 1e-3, 5)
+    }
+
+    /// Momentum theory written out independently: hover power of the whole
+    /// vehicle, electrical, `T^{3/2} / sqrt(2 ρ A_total) / (FoM η)`.
+    fn hover_power() -> f64 {
+        let t: f64 = 5.35 * 9.81;
+        let a_total = 4.0 * std::f64::consts::PI * 0.19 * 0.19;
+        t.powf(1.5) / (2.0 * 1.225 * a_total).sqrt() / (0.65 * 0.85)
+    }
+
+    #[test]
+    fn hovering_one_second_costs_the_momentum_theory_hover_power() {
+        let c = rp();
+        let e = c.price(std::f64::consts::FRAC_PI_2, &[0.0, 0.0, 0.0], 1000);
+        let p = hover_power();
+        assert!((e.e_uav - p).abs() < 1e-9 * p, "{} vs {p}", e.e_uav);
+        // 361 W ideal, 555 W shaft, 653 W electrical.
+        assert!((p - 652.7).abs() < 1.0, "{p}");
+        // Arm hanging straight down: no torque, no arm power.
+        assert!(e.e_arm.abs() < 1e-12, "{e:?}");
+        assert_eq!(e.total, e.e_uav + e.e_arm);
+    }
+
+    #[test]
+    fn climbing_costs_more_than_hovering_and_descending_at_least_the_floor() {
+        let c = rp();
+        let d = [0.0, 1.0, 0.0];
+        let n = c.steps(&d);
+        let tt = n as f64 * 1e-3;
+        let hover = hover_power() * tt;
+        let up = c.price(0.0, &d, n);
+        let down = c.price(0.0, &[0.0, -1.0, 0.0], n);
+        let mgdz = 5.35 * 9.81 * 1.0 / (0.65 * 0.85);
+        // Momentum theory bounds: F v_h + F V_c / 2 <= P <= F v_h + F V_c, and
+        // the mean of F^{3/2} over a rest-to-rest motion is >= (m g)^{3/2}.
+        assert!(up.e_uav > hover + 0.5 * mgdz * 0.99, "{up:?} {hover}");
+        assert!(up.e_uav < hover * 1.01 + mgdz, "{up:?} {hover}");
+        assert!(down.e_uav >= hover * (1.0 - 1e-3), "{down:?} {hover}");
+        assert!(down.e_uav < up.e_uav);
+        assert_eq!(up.e_arm, down.e_arm);
+    }
+
+    #[test]
+    fn arm_power_is_motor_power_plus_copper_loss() {
+        let c = rp();
+        // Holding the arm horizontal for 1 s: copper loss of k1 g = 1.962 N m.
+        let e = c.price(0.0, &[0.0, 0.0, 0.0], 1000);
+        let t7: f64 = 0.2 * 9.81;
+        assert!((e.e_arm - 0.9 * t7 * t7).abs() < 1e-9, "{e:?}");
+        // Raising it from hanging to horizontal costs at least its potential energy / η.
+        let d = [0.0, 0.0, -std::f64::consts::FRAC_PI_2];
+        let n = c.steps(&d);
+        let e = c.price(std::f64::consts::FRAC_PI_2, &d, n);
+        assert!(e.e_arm > 0.2 * 9.81 / 0.8, "{e:?}");
     }
 
     #[test]

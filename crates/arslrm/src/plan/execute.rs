@@ -135,9 +135,10 @@ pub struct Execution {
     pub tracking_rms: f64,
     /// Largest distance between the UAV and its reference position \[m\].
     pub tracking_max: f64,
-    /// Positive work of the lift on the UAV \[J\].
+    /// Energy of the UAV along the flight \[J\], by the planner's energy model
+    /// (`planner.energy_model`) on the lift and speeds actually flown.
     pub energy_uav: f64,
-    /// Positive work of the arm joint torque \[J\].
+    /// Energy of the arm along the flight \[J\], likewise.
     pub energy_arm: f64,
     /// Length of the UAV centre's path \[m\].
     pub uav_path_length: f64,
@@ -238,9 +239,11 @@ pub(crate) fn measure<R: ReferenceSource>(
             min_c = min_c.min(tr.clearance[i]);
         }
         if i + 1 < n {
+            // The planner's energy model on the flown lift and speeds.
             let (s5, c5) = tr.q[2][i].sin_cos();
-            e_uav += (tr.f3[i] * (s5 * tr.u[0][i] + c5 * tr.u[1][i])).max(0.0) * dt;
-            e_arm += (tr.t7[i] * tr.u[3][i]).max(0.0) * dt;
+            let vc = s5 * tr.u[0][i] + c5 * tr.u[1][i];
+            e_uav += world.energy.uav_power(tr.f3[i], vc) * dt;
+            e_arm += world.energy.arm_power(tr.t7[i], tr.u[3][i]) * dt;
             len += (tr.q[0][i + 1] - tr.q[0][i]).hypot(tr.q[1][i + 1] - tr.q[1][i]);
             arm += (tr.q[3][i + 1] - tr.q[3][i]).abs();
         }

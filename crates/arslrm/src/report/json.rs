@@ -177,9 +177,9 @@ pub struct ExecutionDoc {
     pub tracking_rms: f64,
     /// Largest UAV tracking error \[m\].
     pub tracking_max: f64,
-    /// Positive work of the lift \[J\].
+    /// UAV energy along the flight \[J\] (the planner's energy model).
     pub energy_uav: f64,
-    /// Positive work of the arm torque \[J\].
+    /// Arm energy along the flight \[J\] (likewise).
     pub energy_arm: f64,
     /// UAV path length \[m\].
     pub uav_path_length: f64,
