@@ -125,7 +125,8 @@ pub struct Execution {
     pub violation: Option<ViolationReport>,
     /// Set when the flight diverged.
     pub divergence: Option<Divergence>,
-    /// For a flight with aerodynamics that crashed: why (see [`attribute`]).
+    /// For a flight with aerodynamics that crashed: why (flown again without
+    /// aerodynamics: aerodynamic or dynamic, the part that hit).
     pub crash: Option<Crash>,
     /// Smallest exact clearance along the flight \[m\] (infinite with no obstacle).
     pub min_clearance: f64,
