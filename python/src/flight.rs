@@ -2,8 +2,9 @@
 //! ([`FlightRequest`]) in the scenario's cached world, measured like an
 //! executed plan.
 
-use pyo3::exceptions::{PyAttributeError, PyKeyError, PyTypeError};
+use pyo3::exceptions::{PyAttributeError, PyTypeError};
 use pyo3::prelude::*;
+use pyo3::pyclass_init::PyClassInitializer;
 use pyo3::types::{PyDict, PyString};
 
 use arslrm::report::json::ExecutionDoc;
@@ -13,6 +14,7 @@ use arslrm::{Execution, FlightRequest};
 use crate::convert::{array1, float_vector, to_py, vector};
 use crate::errors::{field_error, guarded};
 use crate::interrupt::interruptible;
+use crate::record::PyRecord;
 use crate::scenario::PyScenario;
 
 /// A dict with `columns` first (float64 arrays copied from the Rust
@@ -47,28 +49,25 @@ pub(crate) fn execution_dict<'py>(
 }
 
 /// A recorded flight and its measurements (what `fly` returns).
-#[pyclass(module = "arslrm_rs._core", name = "Flight", frozen)]
+///
+/// Its record holds the columns, measurements, outcome, `violation`
+/// (= `first_violation`), `divergence` and `crash`.
+#[pyclass(module = "arslrm_rs._core", name = "Flight", extends = PyRecord, frozen)]
 pub(crate) struct PyFlight {
-    /// The core's execution (its trace moved into `data`).
+    /// The core's execution (its trace moved into the record).
     exec: Execution,
-    /// Columns, measurements, outcome, `violation` (= `first_violation`), `divergence`.
-    data: Py<PyDict>,
 }
 
 impl PyFlight {
-    pub(crate) fn new(py: Python<'_>, mut exec: Execution) -> PyResult<Self> {
+    pub(crate) fn new(py: Python<'_>, mut exec: Execution) -> PyResult<Bound<'_, PyFlight>> {
         let trace = std::mem::take(&mut exec.flight.trace);
         let block = guarded(|| Ok(ExecutionDoc::new(&exec)))?;
         let d = execution_dict(py, &block, &trace)?;
         d.set_item("violation", d.get_item("first_violation")?)?;
-        Ok(Self {
-            exec,
-            data: d.unbind(),
-        })
-    }
-
-    fn item<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-        self.data.bind(py).get_item(key)
+        Bound::new(
+            py,
+            PyClassInitializer::from(PyRecord::new(d)).add_subclass(PyFlight { exec }),
+        )
     }
 }
 
@@ -90,13 +89,13 @@ impl PyFlight {
     }
     /// The first violation {"t", "q", "clearance", "obstacle", "out_of_limits"}, or None.
     #[getter]
-    fn violation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.__getitem__(py, "violation")
+    fn violation<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().require(slf.py(), "violation")
     }
     /// The divergence {"t", "reason"}, or None.
     #[getter]
-    fn divergence<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.__getitem__(py, "divergence")
+    fn divergence<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().require(slf.py(), "divergence")
     }
     /// True when the flight violated the margin or the limits, or diverged.
     #[getter]
@@ -105,8 +104,8 @@ impl PyFlight {
     }
     /// Smallest exact clearance [m] (None without obstacles).
     #[getter]
-    fn min_clearance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.__getitem__(py, "min_clearance")
+    fn min_clearance<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().require(slf.py(), "min_clearance")
     }
     /// The verdict in one line ("collision-free", "COLLISION at ...", "DIVERGED at ...").
     #[getter]
@@ -120,9 +119,9 @@ impl PyFlight {
     }
     /// The measurements (end-effector error, tracking, energies, path, duration, ...).
     #[getter]
-    fn measurements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let out = PyDict::new(py);
-        for (k, v) in self.data.bind(py).iter() {
+    fn measurements<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(slf.py());
+        for (k, v) in slf.as_super().get().data(slf.py()).iter() {
             if is_measurement(&k.extract::<String>()?) {
                 out.set_item(k, v)?;
             }
@@ -130,38 +129,10 @@ impl PyFlight {
         Ok(out)
     }
 
-    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-        self.item(py, name)?.ok_or_else(|| {
+    fn __getattr__<'py>(slf: &Bound<'py, Self>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().item(slf.py(), name)?.ok_or_else(|| {
             PyAttributeError::new_err(format!("'Flight' object has no attribute '{name}'"))
         })
-    }
-    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        self.item(py, key)?
-            .ok_or_else(|| PyKeyError::new_err(key.to_string()))
-    }
-    fn __contains__(&self, py: Python<'_>, key: &str) -> PyResult<bool> {
-        Ok(self.item(py, key)?.is_some())
-    }
-    /// The value of `key`, or `default`.
-    #[pyo3(signature = (key, default=None))]
-    fn get<'py>(
-        &self,
-        py: Python<'py>,
-        key: &str,
-        default: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        Ok(self
-            .item(py, key)?
-            .or(default)
-            .unwrap_or_else(|| py.None().into_bound(py)))
-    }
-    /// The names dict access knows.
-    fn keys<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        self.data.bind(py).keys().into_any()
-    }
-    /// Everything as a dict (a shallow copy; the arrays are shared).
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.data.bind(py).copy()
     }
     fn __repr__(&self) -> String {
         format!(
@@ -188,14 +159,14 @@ fn durations_arg(obj: Option<&Bound<'_, PyAny>>, moves: usize) -> PyResult<Optio
 /// a level hover at the first; returns the recorded flight, measured.
 #[pyfunction]
 #[pyo3(signature = (scenario, waypoints, durations=None, aero=true, hold_s=None))]
-pub(crate) fn fly(
-    py: Python<'_>,
+pub(crate) fn fly<'py>(
+    py: Python<'py>,
     scenario: &Bound<'_, PyScenario>,
     waypoints: &Bound<'_, PyAny>,
     durations: Option<&Bound<'_, PyAny>>,
     aero: bool,
     hold_s: Option<f64>,
-) -> PyResult<PyFlight> {
+) -> PyResult<Bound<'py, PyFlight>> {
     let sc = scenario.get();
     if waypoints.is_instance_of::<PyString>() {
         return Err(PyTypeError::new_err(

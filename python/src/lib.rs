@@ -17,6 +17,7 @@ mod interrupt;
 mod model;
 mod params;
 mod plan;
+mod record;
 mod scenario;
 
 use pyo3::prelude::*;
@@ -33,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<params::PyParams>()?;
     m.add_class::<model::PyModel>()?;
     m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<record::PyRecord>()?;
     m.add_class::<flight::PyFlight>()?;
     m.add_class::<plan::PyPlan>()?;
     m.add_function(wrap_pyfunction!(model::rotor_positions, m)?)?;

@@ -3,7 +3,7 @@
 
 use std::str::FromStr;
 
-use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -14,7 +14,9 @@ use crate::convert::{int_arg, json_to_py};
 use crate::errors::{core_error, document_error, guarded, ArslrmError};
 use crate::flight::{columns_first, PyFlight};
 use crate::interrupt::interruptible;
+use crate::record::PyRecord;
 use crate::scenario::PyScenario;
+use pyo3::pyclass_init::PyClassInitializer;
 
 /// The sampled columns of the reference block, by name.
 fn reference_columns_mut(r: &mut ReferenceDoc) -> [(&'static str, &mut Vec<f64>); 5] {
@@ -67,21 +69,20 @@ fn document_dict<'py>(py: Python<'py>, doc: &mut PlanDocument) -> PyResult<Bound
 
 /// A plan and (when solved and executed) its execution in the world with
 /// aerodynamics: the `plan.json` document the CLI writes.
-#[pyclass(module = "arslrm_rs._core", name = "Plan", frozen)]
+///
+/// Its record is the document as dicts with numpy columns (built once).
+#[pyclass(module = "arslrm_rs._core", name = "Plan", extends = PyRecord, frozen)]
 pub(crate) struct PyPlan {
     doc: PlanDocument,
-    /// The document as dicts with numpy columns (built once).
-    data: Py<PyDict>,
 }
 
 impl PyPlan {
-    fn new(py: Python<'_>, mut doc: PlanDocument) -> PyResult<Self> {
-        let data = document_dict(py, &mut doc)?.unbind();
-        Ok(Self { doc, data })
-    }
-
-    fn item<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
-        self.data.bind(py).get_item(key)
+    fn new(py: Python<'_>, mut doc: PlanDocument) -> PyResult<Bound<'_, PyPlan>> {
+        let data = document_dict(py, &mut doc)?;
+        Bound::new(
+            py,
+            PyClassInitializer::from(PyRecord::new(data)).add_subclass(PyPlan { doc }),
+        )
     }
 }
 
@@ -90,7 +91,7 @@ impl PyPlan {
     /// Reads a plan.json text (what to_json or the CLI wrote); raises DocumentError.
     #[staticmethod]
     #[pyo3(signature = (text, origin="<string>"))]
-    fn from_json(py: Python<'_>, text: &str, origin: &str) -> PyResult<Self> {
+    fn from_json<'py>(py: Python<'py>, text: &str, origin: &str) -> PyResult<Bound<'py, PyPlan>> {
         let doc = guarded(|| Ok(py.allow_threads(|| PlanDocument::from_json(text, origin))))?
             .map_err(|e| document_error(py, &e))?;
         Self::new(py, doc)
@@ -128,19 +129,19 @@ impl PyPlan {
     }
     /// How planning went: solved, status, stop, iterations, nodes, cost, waypoints, ...
     #[getter]
-    fn planning<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.__getitem__(py, "planning")
+    fn planning<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().require(slf.py(), "planning")
     }
     /// The reference: t, q1, q3, q5, q7 (arrays), segments, dt, k_end.
     #[getter]
-    fn reference<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.__getitem__(py, "reference")
+    fn reference<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().require(slf.py(), "reference")
     }
     /// The execution with aerodynamics (None when not executed): every
     /// TRACE_COLUMNS array, the measurements, outcome, first_violation, divergence.
     #[getter]
-    fn execution<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        self.__getitem__(py, "execution")
+    fn execution<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.as_super().get().require(slf.py(), "execution")
     }
     /// The resolved scenario as TOML.
     #[getter]
@@ -150,7 +151,7 @@ impl PyPlan {
 
     /// Flies the plan again from its embedded scenario (as `arslrm simulate`).
     #[pyo3(signature = (aero=true))]
-    fn replay(&self, py: Python<'_>, aero: bool) -> PyResult<PyFlight> {
+    fn replay<'py>(&self, py: Python<'py>, aero: bool) -> PyResult<Bound<'py, PyFlight>> {
         let doc = self.doc.clone();
         let exec = interruptible(py, move |cancel| {
             let scenario = doc.scenario("plan")?;
@@ -164,34 +165,6 @@ impl PyPlan {
         PyFlight::new(py, exec)
     }
 
-    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        self.item(py, key)?
-            .ok_or_else(|| PyKeyError::new_err(key.to_string()))
-    }
-    fn __contains__(&self, py: Python<'_>, key: &str) -> PyResult<bool> {
-        Ok(self.item(py, key)?.is_some())
-    }
-    /// The value of `key`, or `default`.
-    #[pyo3(signature = (key, default=None))]
-    fn get<'py>(
-        &self,
-        py: Python<'py>,
-        key: &str,
-        default: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        Ok(self
-            .item(py, key)?
-            .or(default)
-            .unwrap_or_else(|| py.None().into_bound(py)))
-    }
-    /// The top-level names of the document.
-    fn keys<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        self.data.bind(py).keys().into_any()
-    }
-    /// The document as a dict (a shallow copy; nested dicts and arrays are shared).
-    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.data.bind(py).copy()
-    }
     fn __repr__(&self) -> PyResult<String> {
         let cost = match self.doc.planning.cost {
             Some(c) => format!("{c:.2}"),
@@ -221,8 +194,8 @@ impl PyPlan {
 #[pyfunction]
 #[pyo3(signature = (scenario, planner="ada", seed=None, iterations=None, time_limit=None, threads=None, execute=true))]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn plan(
-    py: Python<'_>,
+pub(crate) fn plan<'py>(
+    py: Python<'py>,
     scenario: &Bound<'_, PyScenario>,
     planner: &str,
     seed: Option<&Bound<'_, PyAny>>,
@@ -230,7 +203,7 @@ pub(crate) fn plan(
     time_limit: Option<f64>,
     threads: Option<&Bound<'_, PyAny>>,
     execute: bool,
-) -> PyResult<PyPlan> {
+) -> PyResult<Bound<'py, PyPlan>> {
     let kind = PlannerKind::from_str(planner).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let mut req = PlanRequest::new(scenario.get().scn.clone(), kind);
     req.seed = int_arg(seed, "seed")?;

@@ -17,6 +17,9 @@ def test_exports_and_exception_tree():
     assert ar.ArslrmError.__module__ == "arslrm_rs._core"
     assert ar.Params.__module__ == "arslrm_rs._core"
     assert ar.Scenario.__module__ == "arslrm_rs._core"
+    # Flight and Plan share their dict-style access through one base class.
+    assert issubclass(ar.Flight, ar.Record) and issubclass(ar.Plan, ar.Record)
+    assert ar.Flight.__getitem__ is ar.Plan.__getitem__ is ar.Record.__getitem__
 
 
 def test_stub_names_match_the_module():
@@ -38,7 +41,7 @@ def test_stub_flight_attributes_match_a_flight(bridge):
     import re
 
     stub = (Path(ar.__file__).parent / "_core.pyi").read_text()
-    block = stub.split("class Flight:", 1)[1].split("\ndef ", 1)[0]
+    block = stub.split("class Flight(Record):", 1)[1].split("\ndef ", 1)[0]
     declared = re.findall(r"^    (\w+): ", block, flags=re.M)
     columns = [n for n in declared if n in ar.TRACE_COLUMNS]
     assert columns == list(ar.TRACE_COLUMNS), "the stub lists every column, in order"

@@ -271,6 +271,7 @@ impl CampaignRequest {
         let run = req.run(&hooks)?;
         let r = &run.plan;
         let e = run.execution.as_ref();
+        let crash = e.and_then(|e| e.crash.as_ref());
         Ok(RunSummary {
             planner,
             seed,
@@ -291,11 +292,9 @@ impl CampaignRequest {
             arm_angular_displacement: e.map(|e| e.arm_angular_displacement),
             e_uav: run.solved().then_some(r.e_uav),
             e_arm: run.solved().then_some(r.e_arm),
-            crash: e.and_then(|e| e.crash.as_ref()).map(|c| c.kind),
-            crash_part: e.and_then(|e| e.crash.as_ref()).map(|c| c.part),
-            crash_obstacle: e
-                .and_then(|e| e.crash.as_ref())
-                .and_then(|c| c.obstacle.clone()),
+            crash: crash.map(|c| c.kind),
+            crash_part: crash.map(|c| c.part),
+            crash_obstacle: crash.and_then(|c| c.obstacle.clone()),
         })
     }
 

@@ -3,7 +3,6 @@
 
 use super::Error;
 use crate::error::FieldError;
-use crate::plan::cost::CostModel;
 use crate::plan::execute::{attribute, execute, measure};
 use crate::plan::Execution;
 use crate::report::PlanDocument;
@@ -143,13 +142,14 @@ impl FlightRequest {
         Ok(())
     }
 
-    /// The reference through the waypoints and the last step to fly.
-    pub fn reference(&self, scn: &Scenario, world: &World) -> Result<(PathReference, u64), Error> {
+    /// The reference through the waypoints in `world` (timed by its planner
+    /// settings, held for its `sim.hold_s` unless `hold_s` says otherwise)
+    /// and the last step to fly.
+    pub fn reference(&self, world: &World) -> Result<(PathReference, u64), Error> {
         self.validate().map_err(Error::Request)?;
         let dt = world.sim.dt;
-        let ctrl_every = crate::params::controller_steps(&scn.controller, &scn.sim)
-            .map_err(crate::sim::SimError::from)?;
-        let cost = CostModel::new(&world.model, &scn.planner, dt, ctrl_every);
+        let cost = &world.energy;
+        let ctrl_every = cost.ctrl_every();
         let wps = &self.waypoints;
         let mut segments = Vec::with_capacity(wps.len());
         let mut k = 0u64;
@@ -180,7 +180,7 @@ impl FlightRequest {
                 delta: [0.0; 3],
             });
         }
-        let hold = self.hold_s.unwrap_or(scn.sim.hold_s);
+        let hold = self.hold_s.unwrap_or(world.sim.hold_s);
         let k_end = k + (hold / dt).round() as u64;
         let total = k_end as f64 * dt;
         if total > MAX_FLIGHT_S {
@@ -200,7 +200,7 @@ impl FlightRequest {
         world: &World,
         cancel: Option<&AtomicBool>,
     ) -> Result<Execution, Error> {
-        let (reference, k_end) = self.reference(scn, world)?;
+        let (reference, k_end) = self.reference(world)?;
         let start = Start::from_config(self.waypoints[0]);
         let flight = world.fly_from(&start, &reference, k_end, self.aero, cancel)?;
         if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {

@@ -174,6 +174,11 @@ impl CostModel {
         }
     }
 
+    /// Integration steps per controller period (edges last whole periods).
+    pub(crate) fn ctrl_every(&self) -> u64 {
+        self.ctrl_every
+    }
+
     /// Duration of an edge with displacement `delta`, in steps.
     pub(crate) fn steps(&self, delta: &[f64; 3]) -> u64 {
         let t = (MIN_JERK_PEAK * delta[0].hypot(delta[1]) / self.v_max)

@@ -304,23 +304,12 @@ pub(crate) fn attribute<R: ReferenceSource>(
         _ => None,
     };
     let p = &world.model.params;
-    let mut contact = world.scene.contact(p, &q);
-    if out_of_limits {
-        // The limits, not an obstacle: the part with the least slack.
-        let fp = crate::geometry::Footprint::new(p, &q);
-        let l = &world.scene.limits;
-        let body = fp
-            .corners()
-            .iter()
-            .map(|&c| l.slack(c))
-            .fold(f64::INFINITY, f64::min);
-        contact.obstacle = None;
-        contact.part = if l.slack(fp.tip) <= body {
-            VehiclePart::EndEffector
-        } else {
-            VehiclePart::Body
-        };
-    }
+    // The limits, not an obstacle, when the footprint left them.
+    let contact = if out_of_limits {
+        world.scene.limits_contact(p, &q)
+    } else {
+        world.scene.contact(p, &q)
+    };
     let (l, r) = rotor_positions(p, &q);
     let exact = world.tau.exact();
     let (sl, sr) = (exact.sample(l), exact.sample(r));

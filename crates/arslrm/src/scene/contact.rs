@@ -107,24 +107,28 @@ impl Scene {
                 });
             }
         }
-        best.unwrap_or_else(|| {
-            let part = if self.limits.slack(fp.tip)
-                <= fp
-                    .corners()
-                    .iter()
-                    .map(|&c| self.limits.slack(c))
-                    .fold(f64::INFINITY, f64::min)
-            {
+        best.unwrap_or_else(|| self.limits_contact(p, q))
+    }
+
+    /// The part of configuration `q` with the least slack inside the
+    /// operational limits (the end effector or the body box), as a contact
+    /// with no obstacle: what left the limits, or would first.
+    pub fn limits_contact(&self, p: &VehicleParams, q: &[f64; 4]) -> Contact {
+        let fp = Footprint::new(p, q);
+        let body = fp
+            .corners()
+            .iter()
+            .map(|&c| self.limits.slack(c))
+            .fold(f64::INFINITY, f64::min);
+        Contact {
+            distance: f64::INFINITY,
+            obstacle: None,
+            part: if self.limits.slack(fp.tip) <= body {
                 VehiclePart::EndEffector
             } else {
                 VehiclePart::Body
-            };
-            Contact {
-                distance: f64::INFINITY,
-                obstacle: None,
-                part,
-            }
-        })
+            },
+        }
     }
 }
 
@@ -179,5 +183,27 @@ mod tests {
         let s = scene_with(rect(0.3, 3.0, 0.25, 1.0));
         let cl = s.clearance(&Footprint::new(&p, &hang));
         assert_eq!(s.contact(&p, &hang).distance, cl.distance);
+    }
+
+    #[test]
+    fn the_limits_contact_names_the_part_nearest_the_boundary() {
+        let p = VehicleParams::default();
+        let free = Scene::new(
+            Limits {
+                x: [-10.0, 10.0],
+                z: [-1.05, 10.0],
+            },
+            vec![],
+            0.1,
+        )
+        .unwrap();
+        // Arm hanging down: the tip (z = -1) is 0.05 m off the floor of the limits.
+        let hang = [0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2];
+        let c = free.contact(&p, &hang);
+        assert_eq!((c.part, c.obstacle), (VehiclePart::EndEffector, None));
+        assert_eq!(c, free.limits_contact(&p, &hang));
+        // Arm pointing up: the box bottom (z = -0.2) is nearer the floor than the tip (z = 1).
+        let up = [0.0, 0.0, 0.0, -std::f64::consts::FRAC_PI_2];
+        assert_eq!(free.limits_contact(&p, &up).part, VehiclePart::Body);
     }
 }
