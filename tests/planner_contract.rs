@@ -81,3 +81,31 @@ fn executed_flight_is_the_validated_flight_bit_for_bit() {
     );
     assert_eq!(flight.state.cmd, validated.cmd);
 }
+
+#[test]
+fn a_campaign_is_the_same_at_one_and_two_threads() {
+    use arslrm::{CampaignHooks, CampaignRequest};
+    let run = |threads| {
+        let req = CampaignRequest {
+            scenario: small(),
+            planners: PlannerKind::ALL.to_vec(),
+            runs: 3,
+            first_seed: 5,
+            threads: Some(threads),
+        };
+        let mut c = req.run(&CampaignHooks::default()).unwrap();
+        // Wall times differ by nature; everything else is computed.
+        for r in &mut c.runs {
+            r.planning_time_s = 0.0;
+        }
+        c.runs
+    };
+    let one = run(1);
+    let order: Vec<_> = one.iter().map(|r| (r.planner, r.seed)).collect();
+    let expected: Vec<_> = PlannerKind::ALL
+        .iter()
+        .flat_map(|&k| (5..8).map(move |s| (k, s)))
+        .collect();
+    assert_eq!(order, expected, "runs are reported in table order");
+    assert_eq!(one, run(2));
+}

@@ -52,11 +52,14 @@ pub struct RunSummary {
     pub crash_part: Option<VehiclePart>,
     /// For a crash: the obstacle hit (None: the limits).
     pub crash_obstacle: Option<String>,
+    /// For a dynamic crash: when the flight without aerodynamics crashed \[s\]
+    /// (later than `violation_t`: aerodynamics brought the vehicle down first).
+    pub no_aero_violation_t: Option<f64>,
 }
 
 impl RunSummary {
     /// The CSV header of [`RunSummary::csv_row`].
-    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle";
+    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t";
 
     /// One CSV row (empty cells for missing values).
     pub fn csv_row(&self) -> String {
@@ -67,7 +70,7 @@ impl RunSummary {
             None => "",
         };
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.planner.name(),
             self.seed,
             self.solved,
@@ -85,6 +88,7 @@ impl RunSummary {
             kind,
             self.crash_part.map_or("", |p| p.name()),
             self.crash_obstacle.as_deref().unwrap_or(""),
+            o(self.no_aero_violation_t),
         )
     }
 }
@@ -295,28 +299,46 @@ impl CampaignRequest {
             crash: crash.map(|c| c.kind),
             crash_part: crash.map(|c| c.part),
             crash_obstacle: crash.and_then(|c| c.obstacle.clone()),
+            no_aero_violation_t: crash.and_then(|c| c.no_aero_violation_t),
         })
     }
 
-    /// Runs the whole campaign, planner by planner, seed by seed.
+    /// Runs the whole campaign: the (planner, seed) runs are spread over the
+    /// worker threads (each plan also validates its edges in parallel) and
+    /// reported in table order, so the result is the same at any thread count.
+    /// Planning times are wall times measured while other runs share the cores.
     pub fn run(&self, hooks: &CampaignHooks<'_>) -> Result<Campaign, Error> {
+        use rayon::prelude::*;
+        use std::sync::atomic::AtomicUsize;
         self.validate()?;
-        let total = self.planners.len() * self.runs as usize;
+        let jobs: Vec<(PlannerKind, u64)> = self
+            .planners
+            .iter()
+            .flat_map(|&k| (self.first_seed..self.first_seed + self.runs).map(move |s| (k, s)))
+            .collect();
+        let total = jobs.len();
+        let done = AtomicUsize::new(0);
+        let stop_if_cancelled = || match hooks.cancel {
+            Some(c) if c.load(Ordering::SeqCst) => Err(Error::Cancelled(format!(
+                "after {} runs",
+                done.load(Ordering::SeqCst)
+            ))),
+            _ => Ok(()),
+        };
         let (runs, _) = with_threads(self.threads, || -> Result<Vec<RunSummary>, Error> {
-            let mut all = Vec::with_capacity(total);
-            for &kind in &self.planners {
-                for seed in self.first_seed..self.first_seed + self.runs {
+            jobs.par_iter()
+                .with_max_len(1)
+                .map(|&(kind, seed)| {
+                    stop_if_cancelled()?;
                     let r = self.run_one(kind, seed, hooks.cancel)?;
-                    if hooks.cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
-                        return Err(Error::Cancelled(format!("after {} runs", all.len())));
-                    }
-                    all.push(r);
+                    stop_if_cancelled()?;
+                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                     if let Some(f) = hooks.on_run {
-                        f(all.len(), total, &all[all.len() - 1]);
+                        f(n, total, &r);
                     }
-                }
-            }
-            Ok(all)
+                    Ok(r)
+                })
+                .collect()
         })?;
         let runs = runs?;
         let aggregates = self
