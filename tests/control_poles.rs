@@ -29,6 +29,7 @@ fn closed_loop(m: &Model, c: &Controller, r: &Reference, x: &[f64; 12]) -> [f64;
             f3: cmd.f3,
             t2: cmd.t2,
             t7: cmd.t7,
+            ..Default::default()
         },
     );
     [

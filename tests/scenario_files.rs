@@ -160,6 +160,12 @@ fn parameter_tables() {
         "must be in (0, 0.002]",
     );
     expect_invalid(
+        data!("bad_uncertainty.toml"),
+        "uncertainty.gust_time_s",
+        24,
+        "must fit in gust_interval_s = 2 s",
+    );
+    expect_invalid(
         data!("bad_dt_rate.toml"),
         "controller.rate_hz",
         27,

@@ -68,6 +68,7 @@ pub(crate) fn random_states(n: usize, seed: u64) -> Vec<(State, Inputs)> {
                 f3: g.range(40.0, 80.0),
                 t2: g.range(-3.0, 3.0),
                 t7: g.range(-3.0, 3.0),
+                ..Default::default()
             };
             (s, inp)
         })

@@ -23,6 +23,7 @@ fn inputs(f3: f64, t2: f64, t7: f64) -> PyResult<Inputs> {
         f3: finite(f3, "f3")?,
         t2: finite(t2, "t2")?,
         t7: finite(t7, "t7")?,
+        ..Default::default()
     })
 }
 

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use arslrm::pipeline::{execution_summary, OutputSet};
 use arslrm::{
     CampaignHooks, CampaignRequest, Hooks, PlanRequest, PlannerKind, Progress, ReplayRequest,
-    RunSummary, Scenario,
+    RiskRequest, RunSummary, Scenario,
 };
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -105,6 +105,27 @@ enum Command {
         /// Output directory for the flight CSV (default: next to the plan file).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// The risk of a saved plan: fly it in perturbed worlds drawn from its
+    /// scenario's [uncertainty] table; writes risk.json and risk.csv.
+    Risk {
+        /// A plan.json written by `arslrm plan`.
+        plan: PathBuf,
+        /// Perturbed flights.
+        #[arg(long, default_value_t = 200)]
+        runs: u64,
+        /// Seed of the worlds (default: the plan's seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (0: all cores, the default).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output directory (default: next to the plan file).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
@@ -311,6 +332,42 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let mut set = OutputSet::default();
             set.add(req.file_name(), exec.flight.trace.to_csv());
             write(&set, &dir)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Risk {
+            plan,
+            runs,
+            seed,
+            threads,
+            out,
+            quiet,
+        } => {
+            let mut req = RiskRequest::load(&plan, runs)?;
+            req.seed = seed;
+            req.threads = Some(threads);
+            req.validate()?;
+            let dir = out.unwrap_or_else(|| plan.parent().unwrap_or(Path::new(".")).to_path_buf());
+            OutputSet::check_target(&dir)?;
+            let cancel = cancel_flag();
+            let bar = bar(
+                quiet,
+                runs,
+                "{spinner} risk [{bar:30}] {pos}/{len} perturbed flights · {elapsed}",
+            );
+            let on_flight = |done: usize, _total: usize| bar.set_position(done as u64);
+            let result = req.run(Some(&cancel), Some(&on_flight));
+            bar.finish_and_clear();
+            let report = result.context("nothing written")?;
+            println!(
+                "{} · {} · plan seed {} · {} perturbed worlds (seed {})",
+                report.scenario,
+                report.planner.name(),
+                report.plan_seed,
+                runs,
+                report.risk.seed
+            );
+            print!("{}", report.risk.summary());
+            write(&report.files(), &dir)?;
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -18,7 +18,8 @@ pub struct State {
 }
 
 /// Generalized forces: lift `F3` \[N\] along `a3`, pitch torque `T2` \[N m\],
-/// arm joint torque `T7` \[N m\].
+/// arm joint torque `T7` \[N m\], and an external force at the UAV's centre
+/// `(Fx, Fz)` \[N\] (wind in a perturbed world; zero in the paper's model).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Inputs {
     /// Total lift `F3` \[N\].
@@ -27,6 +28,10 @@ pub struct Inputs {
     pub t2: f64,
     /// Arm joint torque `T7` \[N m\].
     pub t7: f64,
+    /// External horizontal force at the UAV's centre \[N\] (enters eq. 5's `B1`).
+    pub fx: f64,
+    /// External vertical force at the UAV's centre \[N\] (enters `B2`).
+    pub fz: f64,
 }
 
 /// The equations of motion, with the parameter combinations precomputed.
@@ -114,8 +119,8 @@ impl Model {
         let w2 = w * w;
         let kc = self.k1 * c57;
         [
-            inp.f3 * s5 + kc * w2,
-            inp.f3 * c5 - self.m * self.g - self.k1 * s57 * w2,
+            inp.f3 * s5 + kc * w2 + inp.fx,
+            inp.f3 * c5 - self.m * self.g - self.k1 * s57 * w2 + inp.fz,
             inp.t2 + kc * self.g,
             inp.t7 + kc * self.g,
         ]
@@ -145,8 +150,8 @@ impl Model {
         let w2 = w * w;
         let ks = self.k1 * s57;
         let kc = self.k1 * c57;
-        let b1 = inp.f3 * s5 + kc * w2;
-        let b2 = inp.f3 * c5 - self.m * self.g - ks * w2;
+        let b1 = inp.f3 * s5 + kc * w2 + inp.fx;
+        let b2 = inp.f3 * c5 - self.m * self.g - ks * w2 + inp.fz;
         let b4 = inp.t7 + kc * self.g;
         // Row 3 - row 4: I22a u̇5 = B3 - B4 = T2 - T7.
         let u5d = (inp.t2 - inp.t7) * self.inv_ia;
@@ -184,6 +189,7 @@ impl Model {
             f3: self.m * self.g,
             t2: t7,
             t7,
+            ..Default::default()
         }
     }
 
@@ -300,6 +306,7 @@ mod tests {
                 f3: 50.0 + 20.0 * lcg(&mut seed),
                 t2: 5.0 * lcg(&mut seed),
                 t7: 3.0 * lcg(&mut seed),
+                ..Default::default()
             };
             let a = m.mass_matrix(&q);
             let b = m.forcing_vector(&q, &u, &inp);
@@ -352,6 +359,7 @@ mod tests {
             f3: 55.0,
             t2: 0.7,
             t7: -0.4,
+            ..Default::default()
         };
         let dt = 1e-3;
         let f = |x: &State| State {
@@ -439,6 +447,33 @@ mod tests {
     }
 
     #[test]
+    fn external_force_acts_at_the_uav_centre() {
+        // Virtual work: a force (Fx, Fz) at the UAV's centre does Fx δq1 + Fz δq3,
+        // so it is the generalised force [Fx, Fz, 0, 0]: A Δu̇ = [Fx, Fz, 0, 0].
+        let m = model();
+        let q = [0.3, 1.0, 0.2, 0.9];
+        let u = [0.4, -0.2, 0.5, 1.1];
+        let base = Inputs {
+            f3: 55.0,
+            t2: 1.3,
+            t7: -0.7,
+            ..Default::default()
+        };
+        let pushed = Inputs {
+            fx: 2.5,
+            fz: -1.5,
+            ..base
+        };
+        let a0 = m.accelerations(&q, &u, &base);
+        let a1 = m.accelerations(&q, &u, &pushed);
+        let d = nalgebra::Vector4::from(std::array::from_fn::<f64, 4, _>(|i| a1[i] - a0[i]));
+        let f = m.mass_matrix(&q) * d;
+        for (i, want) in [2.5, -1.5, 0.0, 0.0].into_iter().enumerate() {
+            assert!((f[i] - want).abs() < 1e-12, "{f:?}");
+        }
+    }
+
+    #[test]
     fn mirror_symmetry() {
         // Reflecting x → -x maps (q1, q5, θ) to (-q1, -q5, π - θ) and flips T2, T7.
         let m = model();
@@ -448,6 +483,7 @@ mod tests {
             f3: 55.0,
             t2: 1.3,
             t7: -0.7,
+            ..Default::default()
         };
         let th = q[2] + q[3];
         let qm = [-q[0], q[1], -q[2], std::f64::consts::PI - th + q[2]];
@@ -456,6 +492,7 @@ mod tests {
             f3: inp.f3,
             t2: -inp.t2,
             t7: -inp.t7,
+            ..Default::default()
         };
         let a = m.accelerations(&q, &u, &inp);
         let b = m.accelerations(&qm, &um, &im);

@@ -15,6 +15,7 @@
 //! | section 5, scenarios | [`scene`], [`scenario`], [`world`] |
 //! | section 4, Algorithm 1, MP-ARM / -DA / -ADA; section 6, execution | [`plan`] |
 //! | min-jerk reference trajectories | [`trajectory`] |
+//! | beyond the paper: perturbed worlds (plant, τ, wind, noise) | [`uncertainty`] |
 //! | the jobs: plan → execute → document, replay, campaigns | [`pipeline`], [`report`] |
 //!
 //! Units are SI (m, kg, s, rad, N, N m) unless a name says otherwise. Frames:
@@ -35,12 +36,13 @@ pub mod scenario;
 pub mod scene;
 pub mod sim;
 pub mod trajectory;
+pub mod uncertainty;
 pub mod world;
 
 pub use error::FieldError;
 pub use pipeline::{
     Aggregate, Campaign, CampaignHooks, CampaignRequest, Error, FlightRequest, OutputSet,
-    PlanRequest, PlanRun, ReplayRequest, RunSummary, Stats,
+    PlanRequest, PlanRun, ReplayRequest, Risk, RiskReport, RiskRequest, RunSummary, Stats,
 };
 pub use plan::{
     CostSample, Divergence, Execution, Hooks, PlanError, PlanResult, PlanStatus, PlannerKind,

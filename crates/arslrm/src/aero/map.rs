@@ -11,7 +11,7 @@
 //! lookup falls back to the exact scan. The result equals the exact
 //! evaluation except for features smaller than a cell.
 
-use super::{SceneTau, Surface, TauField, TauSample};
+use super::{AeroModel, SceneTau, Surface, TauField, TauSample};
 use crate::geometry::P2;
 
 const NONE: u32 = u32::MAX;
@@ -92,19 +92,30 @@ impl TauMap {
     /// τ sample at a rotor centre (same fields as [`SceneTau::sample`]).
     #[inline]
     pub fn sample(&self, p: P2) -> TauSample {
+        self.sample_with(&self.exact.model, p)
+    }
+
+    /// τ sample of the same surfaces under another per-rotor model `m` (other
+    /// coefficients, same rotor radius and switches): the map stores geometry
+    /// only, so a perturbed world needs no map of its own.
+    #[inline]
+    pub fn sample_with(&self, m: &AeroModel, p: P2) -> TauSample {
+        debug_assert_eq!(
+            m.r, self.exact.model.r,
+            "the map was built for one rotor radius"
+        );
         let fx = (p[0] - self.origin[0]) * self.inv_h;
         let fz = (p[1] - self.origin[1]) * self.inv_h;
         // Outside the grid (or NaN): exact evaluation.
         if !(fx >= 0.0 && fz >= 0.0) {
-            return self.exact.sample(p);
+            return self.exact.sample_with(m, p);
         }
         let (i, j) = (fx as usize, fz as usize);
         if i + 1 >= self.nx || j + 1 >= self.nz {
-            return self.exact.sample(p);
+            return self.exact.sample_with(m, p);
         }
         let c0 = j * self.nx + i;
         let corner = [c0, c0 + 1, c0 + self.nx, c0 + self.nx + 1];
-        let m = &self.exact.model;
         let below = if m.ground {
             self.side(true, 0, corner, p)
         } else {

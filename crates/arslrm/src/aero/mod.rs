@@ -46,6 +46,10 @@ pub struct AeroModel {
     pub k2_m: f64,
     /// Non-flyable threshold on the full-coverage τ.
     pub tau_max: f64,
+    /// Distance factor of the ground effect: eq. (8) is evaluated at
+    /// `d · ground_dist_scale`, which scales its coefficient `1/16` by
+    /// `1 / ground_dist_scale²` (1 in the nominal model; see [`crate::uncertainty`]).
+    pub ground_dist_scale: f64,
     /// Ground effect on.
     pub ground: bool,
     /// Ceiling effect on.
@@ -60,6 +64,7 @@ impl AeroModel {
             k1: cfg.k1,
             k2_m: cfg.k2_m(),
             tau_max: cfg.tau_max,
+            ground_dist_scale: 1.0,
             ground: cfg.ground,
             ceiling: cfg.ceiling,
         }
@@ -72,7 +77,7 @@ impl AeroModel {
             return (1.0, false);
         }
         let full = if ground {
-            models::tau_ground(d, self.r)
+            models::tau_ground(d * self.ground_dist_scale, self.r)
         } else {
             models::tau_ceiling(d, self.r, self.k1, self.k2_m)
         };
@@ -271,17 +276,22 @@ impl SceneTau {
 
     /// Full exact sample at a rotor centre.
     pub fn sample(&self, p: P2) -> TauSample {
-        let below = if self.model.ground {
+        self.sample_with(&self.model, p)
+    }
+
+    /// Exact sample of the same surfaces under another per-rotor model.
+    pub fn sample_with(&self, m: &AeroModel, p: P2) -> TauSample {
+        let below = if m.ground {
             self.nearest(true, p)
         } else {
             None
         };
-        let above = if self.model.ceiling {
+        let above = if m.ceiling {
             self.nearest(false, p)
         } else {
             None
         };
-        self.model.combine(below, above)
+        m.combine(below, above)
     }
 }
 

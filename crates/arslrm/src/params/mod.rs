@@ -8,11 +8,13 @@
 mod aero;
 mod control;
 mod planner;
+mod uncertainty;
 mod vehicle;
 
 pub use aero::{AeroConfig, LengthUnit};
 pub use control::{controller_steps, ControllerConfig, SimConfig};
 pub use planner::{EnergyModel, PlannerConfig};
+pub use uncertainty::UncertaintyConfig;
 pub use vehicle::VehicleParams;
 
 #[cfg(test)]

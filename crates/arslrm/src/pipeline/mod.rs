@@ -8,16 +8,22 @@
 //! | [`ReplayRequest`] | [`Execution`] of a saved plan | `simulate` |
 //! | [`FlightRequest`] | [`Execution`] of waypoints | (Python `fly`) |
 //! | [`CampaignRequest`] | [`Campaign`]: every planner over many seeds | `campaign` |
+//! | [`RiskRequest`] | [`RiskReport`]: a saved plan in perturbed worlds | `risk` |
 
 mod campaign;
 mod flight;
 mod output;
+mod risk;
 
 pub use campaign::{
     Aggregate, Campaign, CampaignHooks, CampaignRequest, OnRun, RunSummary, Stats, MAX_RUNS,
 };
 pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S};
 pub use output::OutputSet;
+pub use risk::{
+    assess, wilson_interval, OnFlight, Risk, RiskReport, RiskRequest, RiskRun, WorstCase,
+    MAX_RISK_RUNS,
+};
 
 use crate::error::FieldError;
 use crate::plan::execute::{attribute, execute};

@@ -101,6 +101,7 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         ("controller", raw.controller.validate()),
         ("sim", raw.sim.validate()),
         ("planner", raw.planner.validate()),
+        ("uncertainty", raw.uncertainty.validate()),
     ];
     for (table, result) in checks {
         result.map_err(|e| src.field_error(e.within(table)))?;
@@ -210,5 +211,6 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         controller: raw.controller,
         sim: raw.sim,
         planner: raw.planner,
+        uncertainty: raw.uncertainty,
     })
 }

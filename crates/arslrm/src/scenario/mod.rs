@@ -28,7 +28,7 @@
 //! tolerance = 0.05
 //!
 //! # Optional tables, read straight into the crate::params structs:
-//! # [vehicle], [aero], [controller], [sim], [planner]
+//! # [vehicle], [aero], [controller], [sim], [planner], [uncertainty]
 //! ```
 //!
 //! Unknown keys are errors everywhere. [`Scenario::from_toml_str`] first reads
@@ -52,7 +52,9 @@ use serde::{Deserialize, Serialize};
 use toml_edit::ImDocument;
 
 use crate::error::FieldError;
-use crate::params::{AeroConfig, ControllerConfig, PlannerConfig, SimConfig, VehicleParams};
+use crate::params::{
+    AeroConfig, ControllerConfig, PlannerConfig, SimConfig, UncertaintyConfig, VehicleParams,
+};
 use crate::scene::Scene;
 use checks::build;
 use raw::RawScenario;
@@ -150,6 +152,8 @@ pub struct Scenario {
     pub sim: SimConfig,
     /// Planner (`[planner]`).
     pub planner: PlannerConfig,
+    /// How the flown world may differ from the model (`[uncertainty]`).
+    pub uncertainty: UncertaintyConfig,
 }
 
 /// Why a scenario file could not be loaded.

@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 
 use super::{Goal, Scenario, Start};
 use crate::geometry::P2;
-use crate::params::{AeroConfig, ControllerConfig, PlannerConfig, SimConfig, VehicleParams};
+use crate::params::{
+    AeroConfig, ControllerConfig, PlannerConfig, SimConfig, UncertaintyConfig, VehicleParams,
+};
 use crate::scene::Limits;
 
 /// A scenario file's top level.
@@ -29,6 +31,8 @@ pub(super) struct RawScenario {
     pub(super) sim: SimConfig,
     #[serde(default)]
     pub(super) planner: PlannerConfig,
+    #[serde(default)]
+    pub(super) uncertainty: UncertaintyConfig,
 }
 
 /// An obstacle as written: a polygon or a rectangle.
@@ -75,6 +79,7 @@ impl RawScenario {
             controller: s.controller,
             sim: s.sim,
             planner: s.planner,
+            uncertainty: s.uncertainty,
         }
     }
 }

@@ -12,13 +12,19 @@
 //!   each step spends `dt · v_max`, where `v_max` bounds the speed of every
 //!   footprint point, and a new exact check is made when it runs out. No
 //!   state between checks can come closer than the margin unnoticed.
+//! * A [`Disturbance`] (none in the paper's world: [`Calm`]) may add an
+//!   external force at the UAV's centre, renewed with the aerodynamic block,
+//!   and noise on what the controller is fed of `q` and `u`; both are pure
+//!   functions of time and step, so a continued flight stays bit-identical.
 //! * The whole state — plant, controller integrators, held command, step
 //!   counter, collision budget — is one `Copy` value ([`SimState`]), so a
 //!   flight can be stopped at a tree node and continued bit-for-bit.
 
+mod disturbance;
 mod state;
 mod trace;
 
+pub use disturbance::{Calm, Disturbance};
 pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
 
@@ -32,12 +38,13 @@ use crate::scene::Scene;
 use crate::trajectory::ReferenceSource;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// The closed loop over one scene and τ field. Cheap to share between threads.
+/// The closed loop over one scene and τ field, in a world disturbed by `D`
+/// (default: none). Cheap to share between threads.
 #[derive(Clone, Copy, Debug)]
-pub struct Simulator<'a, T: TauField> {
-    /// Plant.
+pub struct Simulator<'a, T: TauField, D: Disturbance = Calm> {
+    /// Plant (in a perturbed world, not the model the controller inverts).
     pub model: &'a Model,
-    /// Controller.
+    /// Controller (it keeps the nominal model it was built for).
     pub controller: &'a Controller,
     /// Scene for collision checks.
     pub scene: &'a Scene,
@@ -45,6 +52,12 @@ pub struct Simulator<'a, T: TauField> {
     pub tau: &'a T,
     /// Step and limits.
     pub cfg: SimConfig,
+    /// Wind and feedback noise.
+    pub disturbance: D,
+    /// Minimum-clearance resolution \[m\]: with `Some(ε)`, exact checks are
+    /// also made often enough that the reported minimum clearance is within
+    /// `ε` of the true one (`None`: only the margin is guaranteed).
+    pub min_clearance_resolution: Option<f64>,
     ctrl_every: u64,
     body_radius: f64,
 }
@@ -75,9 +88,28 @@ impl<'a, T: TauField> Simulator<'a, T> {
             scene,
             tau,
             cfg,
+            disturbance: Calm,
+            min_clearance_resolution: None,
             ctrl_every,
             body_radius: model.params.body_radius(),
         })
+    }
+}
+
+impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
+    /// The same closed loop in a world disturbed by `d`.
+    pub fn with_disturbance<E: Disturbance>(self, d: E) -> Simulator<'a, T, E> {
+        Simulator {
+            model: self.model,
+            controller: self.controller,
+            scene: self.scene,
+            tau: self.tau,
+            cfg: self.cfg,
+            disturbance: d,
+            min_clearance_resolution: self.min_clearance_resolution,
+            ctrl_every: self.ctrl_every,
+            body_radius: self.body_radius,
+        }
     }
 
     /// Steps between controller samples.
@@ -114,6 +146,10 @@ impl<'a, T: TauField> Simulator<'a, T> {
         let c = chk.clearance.distance;
         s.min_clearance = s.min_clearance.min(c);
         s.budget = (c - margin).min(chk.limit_slack);
+        if let Some(eps) = self.min_clearance_resolution {
+            // Between checks no state comes closer than `c - budget`.
+            s.budget = s.budget.min(c - s.min_clearance + eps);
+        }
         let violation = (s.budget < 0.0).then(|| Violation {
             t: self.time(s),
             q: s.x.q,
@@ -152,9 +188,10 @@ impl<'a, T: TauField> Simulator<'a, T> {
                         return Outcome::Cancelled { t: self.time(s) };
                     }
                 }
+                let fed = self.disturbance.feedback(s.k, &s.x);
                 s.cmd = self
                     .controller
-                    .update(&mut s.ctrl, &s.x, &reference.at(s.k));
+                    .update(&mut s.ctrl, &fed, &reference.at(s.k));
             }
             // Collision monitor (before the step: the state at time k).
             let need_exact = recording || s.budget < 0.0;
@@ -172,6 +209,7 @@ impl<'a, T: TauField> Simulator<'a, T> {
             let t5 = s.x.q[2].sin_cos();
             if ticked || self.cfg.aero_every_step {
                 (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, d1, t5);
+                [s.inp.fx, s.inp.fz] = self.disturbance.force(self.time(s), &s.x);
             }
             if let Some(tr) = trace.as_deref_mut() {
                 tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
@@ -229,7 +267,16 @@ impl<'a, T: TauField> Simulator<'a, T> {
         let tl = self.tau.tau(l);
         let tr = self.tau.tau(r);
         let (f3, t2) = block::apply(cmd.f3, cmd.t2, tl, tr, d1);
-        (Inputs { f3, t2, t7: cmd.t7 }, (tl, tr))
+        (
+            Inputs {
+                f3,
+                t2,
+                t7: cmd.t7,
+                fx: 0.0,
+                fz: 0.0,
+            },
+            (tl, tr),
+        )
     }
 }
 

@@ -1,0 +1,238 @@
+//! Perturbed worlds: reproducible draws, the nominal draw is the nominal
+//! world, perturbed hovers are equilibria, and the wind, drag, noise and τ
+//! pieces follow their models.
+
+use super::*;
+use crate::params::{AeroConfig, ControllerConfig, SimConfig};
+use crate::scene::{Limits, Obstacle, Scene};
+use crate::trajectory::{PathReference, Segment};
+
+fn world() -> World {
+    world_with_deck(true)
+}
+
+/// A 20 m deck at z = 6-7 m over an open field (or the open field alone).
+fn world_with_deck(deck: bool) -> World {
+    let vehicle = VehicleParams::default();
+    let model = Model::new(vehicle);
+    let ctrl = Controller::new(&model, ControllerConfig::default());
+    let slab = Obstacle {
+        name: "deck".into(),
+        polygon: vec![[-10.0, 6.0], [10.0, 6.0], [10.0, 7.0], [-10.0, 7.0]],
+    };
+    let scene = Scene::new(
+        Limits {
+            x: [-10.0, 10.0],
+            z: [0.0, 8.0],
+        },
+        if deck { vec![slab] } else { vec![] },
+        0.2,
+    )
+    .unwrap();
+    World::from_parts(
+        model,
+        ctrl,
+        scene,
+        &AeroConfig::default(),
+        SimConfig::default(),
+        Start::from_config([0.0, 5.0, std::f64::consts::FRAC_PI_2]),
+        &Default::default(),
+    )
+    .unwrap()
+}
+
+fn hold(at: [f64; 3], n: u64) -> PathReference {
+    PathReference {
+        dt: 1e-3,
+        segments: vec![Segment {
+            k0: 0,
+            n,
+            from: at,
+            delta: [0.0; 3],
+        }],
+    }
+}
+
+fn moving() -> PathReference {
+    PathReference {
+        dt: 1e-3,
+        segments: vec![Segment {
+            k0: 0,
+            n: 4000,
+            from: [0.0, 5.0, std::f64::consts::FRAC_PI_2],
+            delta: [2.0, 0.3, 1.0],
+        }],
+    }
+}
+
+#[test]
+fn a_world_is_a_function_of_seed_and_index() {
+    let u = UncertaintyConfig::default();
+    let v = VehicleParams::default();
+    assert_eq!(
+        Perturbation::sample(&u, &v, 7, 3),
+        Perturbation::sample(&u, &v, 7, 3)
+    );
+    assert_ne!(
+        Perturbation::sample(&u, &v, 7, 3),
+        Perturbation::sample(&u, &v, 7, 4)
+    );
+    assert_ne!(
+        Perturbation::sample(&u, &v, 7, 3),
+        Perturbation::sample(&u, &v, 8, 3)
+    );
+    // Factors stay inside their spreads.
+    for i in 0..200 {
+        let p = Perturbation::sample(&u, &v, 1, i);
+        assert!((p.plant.m_a / v.m_a - 1.0).abs() <= u.mass_rel);
+        assert!((p.plant.i_b / v.i_b - 1.0).abs() <= u.inertia_rel);
+        assert!((p.k1_scale - 1.0).abs() <= u.tau_rel && (p.ground_scale - 1.0).abs() <= u.tau_rel);
+        assert!(p.wind.steady[0].abs() <= u.wind_steady_max && p.wind.steady[1] == 0.0);
+    }
+}
+
+#[test]
+fn the_nominal_draw_flies_exactly_the_nominal_world() {
+    let w = world();
+    let pw = PerturbedWorld::new(&w, Perturbation::nominal(&w.model.params));
+    let r = moving();
+    let nominal = w.fly(&r, 6000, true, None).unwrap();
+    let mut tr = Trace::default();
+    let (out, _) = pw.fly(&w.start, &r, 6000, Some(&mut tr), None);
+    assert_eq!(out, nominal.outcome);
+    assert_eq!(tr, nominal.trace, "bit for bit");
+}
+
+#[test]
+fn a_perturbed_plant_hovers_still_under_the_nominal_controller() {
+    // Away from every surface (τ = 1), so that the hover is an equilibrium.
+    let w = world_with_deck(false);
+    let mut p = Perturbation::nominal(&w.model.params);
+    p.plant.m_a *= 1.05;
+    p.plant.m_b *= 0.95;
+    p.plant.lambda_b = 0.56;
+    p.plant.i_a *= 1.1;
+    let pw = PerturbedWorld::new(&w, p);
+    let start = Start::from_config([0.0, 3.0, 0.7]);
+    let (out, s) = pw.fly(&start, &hold(start.config(), 1), 5000, None, None);
+    assert!(out.is_completed());
+    for (a, b) in s.x.q.iter().zip(start.q()) {
+        assert!((a - b).abs() < 1e-9, "{:?}", s.x.q);
+    }
+    // Started from the nominal integrators instead, it would move.
+    let mut s2 = SimState::hover(&w.controller, 0.0, 3.0, 0.7);
+    pw.simulator()
+        .run(&mut s2, &hold(start.config(), 1), 5000, None, None);
+    assert!((s2.x.q[1] - 3.0).abs() > 1e-3, "{:?}", s2.x.q);
+}
+
+#[test]
+fn gusts_are_one_minus_cosine_and_bounded() {
+    let u = UncertaintyConfig::default();
+    let w = Perturbation::sample(&u, &VehicleParams::default(), 2, 0).wind;
+    let mut peak: f64 = 0.0;
+    let mut prev = w.velocity(0.0);
+    for i in 1..80_000 {
+        let t = i as f64 * 1e-3;
+        let v = w.velocity(t);
+        let g = (v[0] - w.steady[0]).hypot(v[1] - w.steady[1]);
+        assert!(g <= u.gust_max + 1e-12);
+        // Continuous: the 1-cosine shape starts and ends at zero.
+        assert!((v[0] - prev[0]).hypot(v[1] - prev[1]) < 0.01, "jump at {t}");
+        peak = peak.max(g);
+        prev = v;
+    }
+    assert!(peak > 0.0, "10 windows, some gust");
+    let calm = Wind { gust_max: 0.0, ..w };
+    assert_eq!(calm.velocity(3.0), w.steady);
+}
+
+#[test]
+fn drag_opposes_the_air_relative_velocity() {
+    let u = UncertaintyConfig {
+        gust_max: 0.0,
+        ..Default::default()
+    };
+    let w = Perturbation::sample(&u, &VehicleParams::default(), 3, 0).wind;
+    let at = |vx: f64, vz: f64| State {
+        q: [0.0; 4],
+        u: [vx, vz, 0.0, 0.0],
+    };
+    // Moving with the wind: no force.
+    let f = w.force(1.0, &at(w.steady[0], 0.0));
+    assert!(f[0].abs() < 1e-12 && f[1].abs() < 1e-12);
+    // Relative speed v: F = (m d + ½ρ C_d A v) v.
+    let f = w.force(1.0, &at(w.steady[0] - 2.0, 0.0));
+    let want = (w.mass * u.rotor_drag + 0.5 * u.air_density * u.drag_area_m2 * 2.0) * 2.0;
+    assert!((f[0] - want).abs() < 1e-12, "{f:?} vs {want}");
+}
+
+#[test]
+fn feedback_noise_has_the_stated_spread() {
+    let u = UncertaintyConfig::default();
+    let n = Perturbation::sample(&u, &VehicleParams::default(), 4, 0).noise;
+    let x = State::default();
+    let count = 40_000;
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for k in 0..count {
+        let e = n.apply(k, &x).q[0];
+        s1 += e;
+        s2 += e * e;
+    }
+    let mean = s1 / count as f64;
+    let sd = (s2 / count as f64 - mean * mean).sqrt();
+    assert!(mean.abs() < 4.0 * u.noise_position_m / (count as f64).sqrt());
+    assert!((sd / u.noise_position_m - 1.0).abs() < 0.03, "sd {sd}");
+    assert_eq!(n.apply(17, &x), n.apply(17, &x), "a function of the step");
+}
+
+#[test]
+fn a_smaller_k1_is_a_stronger_ceiling_effect() {
+    let w = world();
+    let mut p = Perturbation::nominal(&w.model.params);
+    let under_deck = [0.0, 5.6];
+    let t0 = PerturbedWorld::new(&w, p).tau.tau(under_deck);
+    assert_eq!(t0, w.tau.tau(under_deck));
+    p.k1_scale = 0.8;
+    let t1 = PerturbedWorld::new(&w, p).tau.tau(under_deck);
+    assert!(t1 > t0 && t0 > 1.0, "{t0} {t1}");
+    // The ground-effect factor scales eq. (8)'s coefficient.
+    let mut g = Perturbation::nominal(&w.model.params);
+    g.ground_scale = 1.2;
+    let m = g.aero_model(&w.tau.exact().model);
+    let r = m.r;
+    let d: f64 = 0.3;
+    let want = 1.0 / (1.0 - 1.2 * (r / (4.0 * d)).powi(2));
+    let got = crate::aero::tau_ground(d * m.ground_dist_scale, r);
+    assert!((got - want).abs() < 1e-12);
+}
+
+#[test]
+fn a_steady_wind_pushes_the_hover_downwind_then_integral_action_returns_it() {
+    let w = world_with_deck(false);
+    let mut p = Perturbation::nominal(&w.model.params);
+    p.wind = Wind {
+        steady: [1.5, 0.0],
+        rotor_drag: 0.35,
+        ..p.wind
+    };
+    let pw = PerturbedWorld::new(&w, p);
+    let start = Start::from_config([0.0, 3.0, std::f64::consts::FRAC_PI_2]);
+    let mut tr = Trace::default();
+    let (out, _) = pw.fly(
+        &start,
+        &hold(start.config(), 1),
+        30_000,
+        Some(&mut tr),
+        None,
+    );
+    assert!(out.is_completed());
+    let x = tr.column("q1").unwrap();
+    let peak = x.iter().cloned().fold(f64::MIN, f64::max);
+    assert!(peak > 0.01, "pushed downwind: {peak}");
+    assert!(
+        x.last().unwrap().abs() < 0.2 * peak,
+        "returned: {}",
+        x.last().unwrap()
+    );
+}

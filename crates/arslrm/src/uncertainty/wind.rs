@@ -1,0 +1,68 @@
+//! Wind on the vehicle: a steady horizontal component plus discrete 1-cosine
+//! gusts, acting through rotor drag and body drag.
+//!
+//! * Gusts: time is cut into windows of `gust_interval_s`; window `w` holds
+//!   one gust whose amplitude `V ∈ [0, gust_max]`, direction (uniform in the
+//!   plane), gradient time `t_g` and start (anywhere it fits) come from a
+//!   hash of `(key, w)`. Its speed is `(V/2)(1 - cos(π τ / t_g))` for
+//!   `0 ≤ τ ≤ 2 t_g` after its start (EASA CS-25 § 25.341's discrete gust).
+//! * Drag: `F = m d v_rel + ½ ρ C_d A |v_rel| v_rel`, `v_rel = v_wind - v_UAV`
+//!   (linear rotor drag plus quadratic body drag), at the UAV's centre; the
+//!   arm's own drag is neglected. The field is uniform in space.
+
+use super::{mix64, unit};
+use crate::dynamics::State;
+
+/// A sampled wind and the vehicle's drag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wind {
+    /// Steady wind `(x, z)` \[m/s\].
+    pub steady: [f64; 2],
+    /// Largest gust amplitude \[m/s\].
+    pub gust_max: f64,
+    /// Window holding one gust \[s\].
+    pub gust_interval_s: f64,
+    /// Range of the gradient time `t_g` \[s\].
+    pub gust_time_s: [f64; 2],
+    /// Mass-normalised linear rotor drag `d` \[1/s\].
+    pub rotor_drag: f64,
+    /// `½ ρ C_d A` \[kg/m\].
+    pub drag_factor: f64,
+    /// The plant's mass \[kg\] (for the rotor drag).
+    pub mass: f64,
+    /// Gust stream key.
+    pub key: u64,
+}
+
+impl Wind {
+    /// Wind velocity `(x, z)` \[m/s\] at time `t` \[s\].
+    #[inline]
+    pub fn velocity(&self, t: f64) -> [f64; 2] {
+        let mut v = self.steady;
+        if self.gust_max > 0.0 && t >= 0.0 {
+            let w = (t / self.gust_interval_s).floor();
+            let h = mix64(self.key ^ (w as u64).wrapping_mul(0xA076_1D64_78BD_642F));
+            let amp = self.gust_max * unit(mix64(h ^ 1));
+            let (s, c) = (std::f64::consts::TAU * unit(mix64(h ^ 2))).sin_cos();
+            let [lo, hi] = self.gust_time_s;
+            let tg = lo + (hi - lo) * unit(mix64(h ^ 3));
+            let start = (self.gust_interval_s - 2.0 * tg) * unit(mix64(h ^ 4));
+            let tau = t - w * self.gust_interval_s - start;
+            if (0.0..=2.0 * tg).contains(&tau) {
+                let g = 0.5 * amp * (1.0 - (std::f64::consts::PI * tau / tg).cos());
+                v[0] += g * c;
+                v[1] += g * s;
+            }
+        }
+        v
+    }
+
+    /// Drag force `(Fx, Fz)` \[N\] on a vehicle in state `x` at time `t`.
+    #[inline]
+    pub fn force(&self, t: f64, x: &State) -> [f64; 2] {
+        let w = self.velocity(t);
+        let r = [w[0] - x.u[0], w[1] - x.u[1]];
+        let k = self.mass * self.rotor_drag + self.drag_factor * r[0].hypot(r[1]);
+        [k * r[0], k * r[1]]
+    }
+}
