@@ -92,6 +92,7 @@ fn a_campaign_is_the_same_at_one_and_two_threads() {
             runs: 3,
             first_seed: 5,
             threads: Some(threads),
+            perturb: 6,
         };
         let mut c = req.run(&CampaignHooks::default()).unwrap();
         // Wall times differ by nature; everything else is computed.
@@ -107,5 +108,6 @@ fn a_campaign_is_the_same_at_one_and_two_threads() {
         .flat_map(|&k| (5..8).map(move |s| (k, s)))
         .collect();
     assert_eq!(order, expected, "runs are reported in table order");
+    assert!(one.iter().all(|r| r.risk_flights == Some(6)));
     assert_eq!(one, run(2));
 }

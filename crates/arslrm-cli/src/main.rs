@@ -92,6 +92,9 @@ enum Command {
         /// Planners to run, comma-separated.
         #[arg(long, value_parser = planner_arg, value_delimiter = ',', default_value = "mp-arm,da,ada")]
         planners: Vec<PlannerKind>,
+        /// Also fly each plan in this many perturbed worlds ([uncertainty]) and report its risk.
+        #[arg(long, default_value_t = 0)]
+        perturb: u64,
         #[command(flatten)]
         run: RunOpts,
     },
@@ -286,6 +289,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             runs,
             first_seed,
             planners,
+            perturb,
             run,
         } => {
             let scn = load(&file)?;
@@ -299,6 +303,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 runs,
                 first_seed,
                 threads: Some(run.threads),
+                perturb,
             };
             req.validate()?;
             let cancel = cancel_flag();

@@ -55,11 +55,19 @@ pub struct RunSummary {
     /// For a dynamic crash: when the flight without aerodynamics crashed \[s\]
     /// (later than `violation_t`: aerodynamics brought the vehicle down first).
     pub no_aero_violation_t: Option<f64>,
+    /// With `--perturb K`: K, the perturbed flights of the plan.
+    pub risk_flights: Option<u64>,
+    /// With `--perturb K`: how many of them collided.
+    pub risk_collisions: Option<u64>,
+    /// With `--perturb K`: the plan's collision probability.
+    pub risk: Option<f64>,
+    /// With `--perturb K`: the median minimum clearance of its perturbed flights \[m\].
+    pub risk_median_clearance: Option<f64>,
 }
 
 impl RunSummary {
     /// The CSV header of [`RunSummary::csv_row`].
-    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t";
+    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance";
 
     /// One CSV row (empty cells for missing values).
     pub fn csv_row(&self) -> String {
@@ -70,7 +78,7 @@ impl RunSummary {
             None => "",
         };
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.planner.name(),
             self.seed,
             self.solved,
@@ -89,6 +97,11 @@ impl RunSummary {
             self.crash_part.map_or("", |p| p.name()),
             self.crash_obstacle.as_deref().unwrap_or(""),
             o(self.no_aero_violation_t),
+            self.risk_flights.map_or(String::new(), |k| k.to_string()),
+            self.risk_collisions
+                .map_or(String::new(), |k| k.to_string()),
+            o(self.risk),
+            o(self.risk_median_clearance),
         )
     }
 }
@@ -167,6 +180,12 @@ pub struct Aggregate {
     pub e_uav: Option<Stats>,
     /// Arm energy of the plans \[J\].
     pub e_arm: Option<Stats>,
+    /// With `--perturb K`: the mean collision probability of the plans in
+    /// their perturbed worlds.
+    pub mean_risk: Option<f64>,
+    /// Its 95 % Wilson interval, over all the perturbed flights taken as
+    /// independent trials (every solved plan has the same K).
+    pub risk_interval: Option<[f64; 2]>,
 }
 
 impl Aggregate {
@@ -175,6 +194,11 @@ impl Aggregate {
         let mine: Vec<&RunSummary> = runs.iter().filter(|r| r.planner == planner).collect();
         let solved: Vec<&&RunSummary> = mine.iter().filter(|r| r.solved).collect();
         let of = |f: fn(&RunSummary) -> Option<f64>| Stats::of(solved.iter().filter_map(|r| f(r)));
+        // (probability, collisions, flights) of each plan flown in perturbed worlds.
+        let risks: Vec<(f64, u64, u64)> = solved
+            .iter()
+            .filter_map(|r| Some((r.risk?, r.risk_collisions?, r.risk_flights?)))
+            .collect();
         Aggregate {
             planner,
             runs: mine.len(),
@@ -194,6 +218,13 @@ impl Aggregate {
             arm_angular_displacement: of(|r| r.arm_angular_displacement),
             e_uav: of(|r| r.e_uav),
             e_arm: of(|r| r.e_arm),
+            mean_risk: (!risks.is_empty())
+                .then(|| risks.iter().map(|r| r.0).sum::<f64>() / risks.len() as f64),
+            risk_interval: (!risks.is_empty()).then(|| {
+                let k = risks.iter().map(|r| r.1).sum();
+                let n = risks.iter().map(|r| r.2).sum();
+                super::wilson_interval(k, n)
+            }),
         }
     }
 }
@@ -224,6 +255,9 @@ pub struct CampaignRequest {
     pub first_seed: u64,
     /// Worker threads (0: all cores; `None`: the calling thread's pool).
     pub threads: Option<usize>,
+    /// Perturbed flights per plan (0: none), drawn from the scenario's
+    /// `[uncertainty]` with the plan's seed.
+    pub perturb: u64,
 }
 
 impl CampaignRequest {
@@ -247,6 +281,16 @@ impl CampaignRequest {
             );
         }
         super::check_threads(self.threads)?;
+        if self.perturb > super::MAX_RISK_RUNS {
+            return bad(
+                "perturb",
+                format!(
+                    "must be in [0, {}], got {}",
+                    super::MAX_RISK_RUNS,
+                    self.perturb
+                ),
+            );
+        }
         if self.planners.is_empty() {
             return bad("planners", "name at least one planner".into());
         }
@@ -276,6 +320,10 @@ impl CampaignRequest {
         let r = &run.plan;
         let e = run.execution.as_ref();
         let crash = e.and_then(|e| e.crash.as_ref());
+        let risk = match self.perturb {
+            0 => None,
+            k => run.risk(k, seed, cancel)?,
+        };
         Ok(RunSummary {
             planner,
             seed,
@@ -300,6 +348,10 @@ impl CampaignRequest {
             crash_part: crash.map(|c| c.part),
             crash_obstacle: crash.and_then(|c| c.obstacle.clone()),
             no_aero_violation_t: crash.and_then(|c| c.no_aero_violation_t),
+            risk_flights: risk.as_ref().map(|r| r.runs),
+            risk_collisions: risk.as_ref().map(|r| r.collisions),
+            risk: risk.as_ref().map(|r| r.probability),
+            risk_median_clearance: risk.and_then(|r| r.min_clearance.map(|m| m.median)),
         })
     }
 
@@ -383,7 +435,7 @@ impl Campaign {
         );
         let _ = writeln!(
             s,
-            "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}",
+            "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}{}",
             "planner",
             "solved",
             "collision-free",
@@ -391,11 +443,17 @@ impl Campaign {
             "median cost",
             "median plan s",
             "median UAV m",
-            "median arm rad"
+            "median arm rad",
+            if self.aggregates.iter().any(|a| a.mean_risk.is_some()) {
+                "  risk"
+            } else {
+                ""
+            }
         );
         let med = |x: &Option<Stats>| x.map_or("-".to_string(), |v| format!("{:.2}", v.median));
+        let perturbed = self.aggregates.iter().any(|a| a.mean_risk.is_some());
         for a in &self.aggregates {
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}",
                 a.planner.name(),
@@ -406,6 +464,23 @@ impl Campaign {
                 med(&a.planning_time_s),
                 med(&a.uav_path_length),
                 med(&a.arm_angular_displacement)
+            );
+            if let (Some(m), Some([lo, hi])) = (a.mean_risk, a.risk_interval) {
+                let _ = write!(
+                    s,
+                    "  {:>5.1} % [{:.1}, {:.1}]",
+                    100.0 * m,
+                    100.0 * lo,
+                    100.0 * hi
+                );
+            }
+            s.push('\n');
+        }
+        if perturbed {
+            let runs = self.runs.iter().find_map(|r| r.risk_flights).unwrap_or(0);
+            let _ = writeln!(
+                s,
+                "risk: mean collision probability of the plans in {runs} perturbed worlds each ([uncertainty]), 95 % Wilson interval"
             );
         }
         s

@@ -246,6 +246,22 @@ pub struct PlanRun {
 }
 
 impl PlanRun {
+    /// The plan's risk: its reference flown in `runs` worlds of the study
+    /// `seed` drawn from the scenario's `[uncertainty]` (None without a solution).
+    pub fn risk(
+        &self,
+        runs: u64,
+        seed: u64,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Option<Risk>, Error> {
+        if !self.solved() {
+            return Ok(None);
+        }
+        let u = &self.scenario.uncertainty;
+        let r = &self.plan.reference;
+        assess(&self.world, r, self.plan.k_end, u, runs, seed, cancel, None).map(Some)
+    }
+
     /// True when a path was found.
     pub fn solved(&self) -> bool {
         self.plan.status == PlanStatus::Solved
