@@ -63,9 +63,12 @@ enum Command {
     Plan {
         /// Scenario file (a bare name is also looked up in scenarios/).
         file: PathBuf,
-        /// Planner strength: mp-arm, da or ada.
+        /// Planner strength: mp-arm, da, ada or rada.
         #[arg(long, value_parser = planner_arg, default_value = "ada")]
         planner: PlannerKind,
+        /// Perturbed worlds per edge for rada (default: the scenario's planner.ensemble, 8).
+        #[arg(long)]
+        ensemble: Option<usize>,
         /// RNG seed (default: the scenario's planner.seed).
         #[arg(long)]
         seed: Option<u64>,
@@ -236,6 +239,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             planner,
             seed,
             iterations,
+            ensemble,
             time_limit,
             run,
         } => {
@@ -247,6 +251,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let mut req = PlanRequest::new(scn, planner);
             req.seed = seed;
             req.iterations = iterations;
+            req.ensemble = ensemble;
             req.time_limit_s = time_limit;
             req.threads = Some(run.threads);
             let scn = req.resolved()?;

@@ -4,7 +4,7 @@ use crate::aero::map::TauMap;
 use crate::aero::{NoAero, SceneTau, TauField};
 use crate::control::Controller;
 use crate::dynamics::Model;
-use crate::params::{controller_steps, AeroConfig, PlannerConfig, SimConfig};
+use crate::params::{controller_steps, AeroConfig, PlannerConfig, SimConfig, UncertaintyConfig};
 use crate::plan::cost::CostModel;
 use crate::scenario::{Scenario, Start};
 use crate::scene::Scene;
@@ -27,6 +27,9 @@ pub struct World {
     pub sim: SimConfig,
     /// Start pose (hovering level).
     pub start: Start,
+    /// How the flown world may differ from this one (`[uncertainty]`; the
+    /// default table for a world built from parts).
+    pub uncertainty: UncertaintyConfig,
     /// The planner's energy model, also used to measure executed flights.
     pub(crate) energy: CostModel,
 }
@@ -45,7 +48,7 @@ pub struct Flight {
 impl World {
     /// Builds the world of a (validated) scenario.
     pub fn new(scn: &Scenario) -> Result<Self, SimError> {
-        Self::from_parts(
+        let mut w = Self::from_parts(
             Model::new(scn.vehicle),
             Controller::new(&Model::new(scn.vehicle), scn.controller),
             scn.scene.clone(),
@@ -53,7 +56,9 @@ impl World {
             scn.sim,
             scn.start,
             &scn.planner,
-        )
+        )?;
+        w.uncertainty = scn.uncertainty;
+        Ok(w)
     }
 
     /// Builds a world from its parts (the τ-map covers the operational limits).
@@ -78,6 +83,7 @@ impl World {
             tau,
             sim,
             start,
+            uncertainty: UncertaintyConfig::default(),
             energy,
         };
         // Validate the simulator assembly (controller period vs dt) once here.

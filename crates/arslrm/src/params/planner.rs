@@ -79,6 +79,9 @@ pub struct PlannerConfig {
     /// Samples drawn, validated in parallel and inserted per round; default 32.
     /// The tree depends on it, not on the thread count.
     pub batch: usize,
+    /// MP-ARM-RADA: perturbed worlds (from `[uncertainty]`) each edge is
+    /// flown in besides the nominal one; default 8.
+    pub ensemble: usize,
 }
 
 impl Default for PlannerConfig {
@@ -108,6 +111,7 @@ impl Default for PlannerConfig {
             resolution: 0.02,
             shortcut_attempts: 200,
             batch: 32,
+            ensemble: 8,
         }
     }
 }
@@ -170,6 +174,12 @@ impl PlannerConfig {
         ];
         for (name, v, lo, hi) in checks {
             in_range(name, v, lo, hi)?;
+        }
+        if self.ensemble == 0 || self.ensemble > 64 {
+            return Err(FieldError::new(
+                "ensemble",
+                format!("must be in [1, 64] perturbed worlds, got {}", self.ensemble),
+            ));
         }
         if self.p1 + self.p2 + self.p_time <= 0.0 {
             return Err(FieldError::new(

@@ -124,6 +124,8 @@ pub struct PlanRequest {
     pub seed: Option<u64>,
     /// Iteration budget (default: `planner.iterations`).
     pub iterations: Option<usize>,
+    /// MP-ARM-RADA's perturbed worlds per edge (default: `planner.ensemble`).
+    pub ensemble: Option<usize>,
     /// Wall-clock limit \[s\] (default: `planner.time_limit_s`; a
     /// time-limited run is not reproducible).
     pub time_limit_s: Option<f64>,
@@ -142,6 +144,7 @@ impl PlanRequest {
             planner,
             seed: None,
             iterations: None,
+            ensemble: None,
             time_limit_s: None,
             threads: None,
             execute: true,
@@ -157,6 +160,9 @@ impl PlanRequest {
         }
         if let Some(n) = self.iterations {
             scn.planner.iterations = n;
+        }
+        if let Some(m) = self.ensemble {
+            scn.planner.ensemble = m;
         }
         if let Some(t) = self.time_limit_s {
             if !(t.is_finite() && t > 0.0) {

@@ -30,7 +30,7 @@ use crate::scenario::Goal;
 use crate::sim::{SimError, SimState};
 use crate::trajectory::PathReference;
 use crate::world::World;
-use edge::{ClosedLoop, EdgeValidator, Geometric};
+use edge::{ClosedLoop, EdgeValidator, Ensemble, Geometric};
 use rrt_star::{search, SearchSpace, Tree};
 
 /// Which planner: one RRT* with three strengths of edge validation.
@@ -55,11 +55,23 @@ pub enum PlannerKind {
     /// MP-ARM-ADA: closed-loop edges with aerodynamics.
     #[serde(rename = "mp-arm-ada")]
     Ada,
+    /// MP-ARM-RADA (beyond the paper): closed-loop edges with aerodynamics,
+    /// flown in the nominal world and an ensemble of perturbed worlds.
+    #[serde(rename = "mp-arm-rada")]
+    Rada,
 }
 
 impl PlannerKind {
     /// Every planner strength, weakest first.
-    pub const ALL: [PlannerKind; 3] = [PlannerKind::MpArm, PlannerKind::Da, PlannerKind::Ada];
+    pub const ALL: [PlannerKind; 4] = [
+        PlannerKind::MpArm,
+        PlannerKind::Da,
+        PlannerKind::Ada,
+        PlannerKind::Rada,
+    ];
+
+    /// The paper's three planners.
+    pub const PAPER: [PlannerKind; 3] = [PlannerKind::MpArm, PlannerKind::Da, PlannerKind::Ada];
 
     /// The paper's name in lower case (`mp-arm`, `mp-arm-da`, `mp-arm-ada`):
     /// what `plan.json`, reports and output directories use.
@@ -68,6 +80,7 @@ impl PlannerKind {
             PlannerKind::MpArm => "mp-arm",
             PlannerKind::Da => "mp-arm-da",
             PlannerKind::Ada => "mp-arm-ada",
+            PlannerKind::Rada => "mp-arm-rada",
         }
     }
 
@@ -77,6 +90,7 @@ impl PlannerKind {
             PlannerKind::MpArm => "mp-arm",
             PlannerKind::Da => "da",
             PlannerKind::Ada => "ada",
+            PlannerKind::Rada => "rada",
         }
     }
 
@@ -86,6 +100,9 @@ impl PlannerKind {
             PlannerKind::MpArm => "geometric edge checks",
             PlannerKind::Da => "closed-loop edge checks, no aerodynamics",
             PlannerKind::Ada => "closed-loop edge checks with aerodynamics",
+            PlannerKind::Rada => {
+                "closed-loop edge checks with aerodynamics in an ensemble of perturbed worlds"
+            }
         }
     }
 
@@ -96,6 +113,7 @@ impl PlannerKind {
             PlannerKind::MpArm => ("#8fb8e8", "#1f4e9c"),
             PlannerKind::Da => ("#9fd8a0", "#1e7b34"),
             PlannerKind::Ada => ("#f6c08a", "#c25e00"),
+            PlannerKind::Rada => ("#d2b0ea", "#6a1b9a"),
         }
     }
 }
@@ -108,7 +126,7 @@ impl std::fmt::Display for PlannerKind {
 
 /// A planner name that is not one of [`PlannerKind::ALL`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown planner `{0}`: expected mp-arm, da (mp-arm-da) or ada (mp-arm-ada)")]
+#[error("unknown planner `{0}`: expected mp-arm, da (mp-arm-da), ada (mp-arm-ada) or rada (mp-arm-rada)")]
 pub struct UnknownPlanner(pub String);
 
 impl std::str::FromStr for PlannerKind {
@@ -243,6 +261,14 @@ pub fn plan(
             };
             let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
             finish(&space, &v, kind, cfg, tree, dt, |d| Some(*d))
+        }
+        PlannerKind::Rada => {
+            let worlds = edge::ensemble_worlds(world, cfg.seed, cfg.ensemble);
+            let v = Ensemble::new(world.simulator(&world.tau)?, &worlds);
+            let root = v.root(world);
+            let tree = search(&space, cfg, &v, start, root, hooks);
+            // The nominal member is what the execution flies.
+            finish(&space, &v, kind, cfg, tree, dt, |d| Some(d[0]))
         }
     };
     Ok(PlanResult {

@@ -63,3 +63,60 @@ fn every_node_holds_the_flight_of_its_whole_path() {
         );
     }
 }
+
+#[test]
+fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
+    use super::edge::{ensemble_worlds, Ensemble};
+    let scn = small();
+    let world = World::new(&scn).unwrap();
+    let mut cfg = scn.planner;
+    cfg.iterations = 120;
+    let worlds = ensemble_worlds(&world, cfg.seed, 3);
+    let v = Ensemble::new(world.simulator(&world.tau).unwrap(), &worlds);
+    let space = SearchSpace {
+        params: &world.model.params,
+        scene: &world.scene,
+        cost: CostModel::new(&world.model, &cfg, world.sim.dt, 5),
+        goal: scn.goal,
+        hold_steps: 200,
+    };
+    let tree = search(
+        &space,
+        &cfg,
+        &v,
+        world.start.config(),
+        v.root(&world),
+        &Hooks::default(),
+    );
+    assert!(tree.nodes.len() > 20);
+    for (i, node) in tree.nodes.iter().enumerate().skip(1) {
+        let segments: Vec<Segment> = tree
+            .path_to(i)
+            .iter()
+            .skip(1)
+            .map(|&j| tree.nodes[j].seg)
+            .collect();
+        let reference = PathReference {
+            dt: world.sim.dt,
+            segments,
+        };
+        assert_eq!(node.data.len(), 4, "nominal + 3 members");
+        // The nominal member: the ADA flight.
+        let mut s = world.start_state();
+        let sim = world.simulator(&world.tau).unwrap();
+        assert!(sim
+            .run(&mut s, &reference, node.arrival(), None, None)
+            .is_completed());
+        assert_eq!(s, node.data[0], "node {i}, nominal member");
+        // Each perturbed member: its world flown whole, without lockstep.
+        for (m, w) in worlds.iter().enumerate() {
+            let mut s = w.hover_state(&world.start);
+            let mut sim = w.simulator();
+            sim.min_clearance_resolution = None;
+            assert!(sim
+                .run(&mut s, &reference, node.arrival(), None, None)
+                .is_completed());
+            assert_eq!(s, node.data[m + 1], "node {i}, member {m}");
+        }
+    }
+}
