@@ -303,7 +303,7 @@ def fly(
     cached world; Ctrl-C cancels (KeyboardInterrupt).
     """
 
-PlannerName = Literal["mp-arm", "da", "ada", "mp-arm-da", "mp-arm-ada"]
+PlannerName = Literal["mp-arm", "da", "ada", "rada", "mp-arm-da", "mp-arm-ada", "mp-arm-rada"]
 
 class Planning(TypedDict):
     solved: bool
@@ -337,7 +337,7 @@ class Plan(Record):
     def to_json(self) -> str: ...
     @property
     def planner(self) -> str:
-        """mp-arm, mp-arm-da or mp-arm-ada."""
+        """mp-arm, mp-arm-da, mp-arm-ada or mp-arm-rada."""
     @property
     def seed(self) -> int: ...
     @property
@@ -360,6 +360,13 @@ class Plan(Record):
     def scenario_toml(self) -> str: ...
     def replay(self, aero: bool = True) -> Flight:
         """Flies the plan again in its embedded scenario (``arslrm simulate``)."""
+    def risk(
+        self, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
+    ) -> Dict[str, Any]:
+        """The plan flown in ``runs`` perturbed worlds of its scenario's [uncertainty]
+        (``arslrm risk``): the risk.json document (``["risk"]``: collisions, probability,
+        interval (95 % Wilson), min_clearance stats, worst case, every flight).
+        seed: of the worlds (default: the plan's). Ctrl-C cancels."""
 
 def plan(
     scenario: Scenario,
@@ -369,13 +376,15 @@ def plan(
     time_limit: Optional[float] = None,
     threads: Optional[int] = None,
     execute: bool = True,
+    ensemble: Optional[int] = None,
 ) -> Plan:
-    """Plans with MP-ARM / -DA / -ADA and, if solved and execute, flies the plan with aerodynamics.
+    """Plans with MP-ARM / -DA / -ADA / -RADA and, if solved and execute, flies the plan with aerodynamics.
 
     seed, iterations, time_limit override the scenario's [planner] table
     (checked by the core: a ValueError names ``planner.<field>``); threads:
     worker threads (0: all cores, None: the global pool; the plan does not
-    depend on it). Ctrl-C cancels (KeyboardInterrupt).
+    depend on it); ensemble: MP-ARM-RADA's perturbed worlds per edge
+    (planner.ensemble). Ctrl-C cancels (KeyboardInterrupt).
     """
 
 def _scenario_from_toml(text: str, origin: str) -> Scenario: ...

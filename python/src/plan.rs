@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use arslrm::report::json::ReferenceDoc;
-use arslrm::{Hooks, PlanDocument, PlanRequest, PlannerKind, ReplayRequest};
+use arslrm::{Hooks, PlanDocument, PlanRequest, PlannerKind, ReplayRequest, RiskRequest};
 
 use crate::convert::{int_arg, json_to_py};
 use crate::errors::{core_error, document_error, guarded, ArslrmError};
@@ -165,6 +165,37 @@ impl PyPlan {
         PyFlight::new(py, exec)
     }
 
+    /// The plan's risk (as `arslrm risk`): flown in `runs` perturbed worlds
+    /// of its scenario's `[uncertainty]` (default 200); the `risk.json` document as a dict.
+    #[pyo3(signature = (runs=None, seed=None, threads=None))]
+    fn risk<'py>(
+        &self,
+        py: Python<'py>,
+        runs: Option<&Bound<'_, PyAny>>,
+        seed: Option<&Bound<'_, PyAny>>,
+        threads: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let doc = self.doc.clone();
+        let runs = int_arg(runs, "runs")?.unwrap_or(200);
+        let seed = int_arg(seed, "seed")?;
+        let threads = int_arg(threads, "threads")?;
+        let scenario = doc
+            .scenario("plan")
+            .map_err(|e| core_error(py, &e.into()))?;
+        let req = RiskRequest {
+            document: doc,
+            scenario,
+            runs,
+            seed,
+            threads,
+        };
+        req.validate().map_err(|e| core_error(py, &e))?;
+        let report = interruptible(py, |cancel| req.run(Some(cancel), None))?;
+        let value: serde_json::Value = serde_json::from_str(&report.to_json())
+            .map_err(|e| ArslrmError::new_err(e.to_string()))?;
+        json_to_py(py, &value)
+    }
+
     fn __repr__(&self) -> PyResult<String> {
         let cost = match self.doc.planning.cost {
             Some(c) => format!("{c:.2}"),
@@ -189,10 +220,10 @@ impl PyPlan {
     }
 }
 
-/// Plans the scenario with MP-ARM, -DA or -ADA and (by default) executes the
-/// plan in the world with aerodynamics.
+/// Plans the scenario with MP-ARM, -DA, -ADA or -RADA and (by default)
+/// executes the plan in the world with aerodynamics.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner="ada", seed=None, iterations=None, time_limit=None, threads=None, execute=true))]
+#[pyo3(signature = (scenario, planner="ada", seed=None, iterations=None, time_limit=None, threads=None, execute=true, ensemble=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn plan<'py>(
     py: Python<'py>,
@@ -203,6 +234,7 @@ pub(crate) fn plan<'py>(
     time_limit: Option<f64>,
     threads: Option<&Bound<'_, PyAny>>,
     execute: bool,
+    ensemble: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Bound<'py, PyPlan>> {
     let kind = PlannerKind::from_str(planner).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let mut req = PlanRequest::new(scenario.get().scn.clone(), kind);
@@ -211,6 +243,7 @@ pub(crate) fn plan<'py>(
     req.time_limit_s = time_limit;
     req.threads = int_arg(threads, "threads")?;
     req.execute = execute;
+    req.ensemble = int_arg(ensemble, "ensemble")?;
     // Refuse bad overrides before starting a thread.
     req.resolved().map_err(|e| core_error(py, &e))?;
     let doc = interruptible(py, |cancel| {

@@ -105,7 +105,9 @@ def test_seed_changes_the_tree(bridge):
     assert a.reference["segments"] == again.reference["segments"]
 
 
-@pytest.mark.parametrize("name, kind", [("da", "mp-arm-da"), ("mp-arm-ada", "mp-arm-ada")])
+@pytest.mark.parametrize(
+    "name, kind", [("da", "mp-arm-da"), ("mp-arm-ada", "mp-arm-ada"), ("rada", "mp-arm-rada")]
+)
 def test_closed_loop_planners_with_threads(bridge, name, kind):
     r = ar.plan(bridge, planner=name, iterations=30, seed=3, threads=1, execute=False)
     check_document(r, executed=False)
@@ -114,7 +116,7 @@ def test_closed_loop_planners_with_threads(bridge, name, kind):
 
 
 def test_planner_names_come_from_the_core():
-    assert ar.PLANNERS == ("mp-arm", "mp-arm-da", "mp-arm-ada")
+    assert ar.PLANNERS == ("mp-arm", "mp-arm-da", "mp-arm-ada", "mp-arm-rada")
     assert set(ar.PLANNER_COLOURS) == set(ar.PLANNERS)
     for planned, executed in ar.PLANNER_COLOURS.values():
         assert planned.startswith("#") and executed.startswith("#")
@@ -133,6 +135,7 @@ def test_planner_names_come_from_the_core():
         (dict(time_limit=float("nan")), ValueError, "planner.time_limit_s"),
         (dict(time_limit=0.0), ValueError, "planner.time_limit_s"),
         (dict(threads=257), ValueError, "threads"),
+        (dict(planner="rada", ensemble=0), ValueError, "planner.ensemble"),
         (dict(threads=-1), ValueError, "threads"),
         (dict(threads=1.0), TypeError, "threads"),
     ],
@@ -266,3 +269,31 @@ def test_from_json_names_the_schema_version(solved):
     doc["schema_version"] = 99
     with pytest.raises(ar.DocumentError, match="schema_version"):
         ar.Plan.from_json(json.dumps(doc), origin="old.json")
+
+
+def test_risk_is_the_cli_risk_and_reproducible(solved, tmp_path):
+    r1 = solved.risk(runs=12, threads=1)
+    r2 = solved.risk(runs=12, threads=2)
+    assert r1 == r2, "same seed, same risk at any thread count"
+    risk = r1["risk"]
+    assert risk["runs"] == 12 == len(risk["flights"])
+    k = sum(f["collided"] for f in risk["flights"])
+    assert risk["collisions"] == k and risk["probability"] == k / 12
+    lo, hi = risk["interval"]
+    assert 0.0 <= lo <= risk["probability"] <= hi <= 1.0
+    assert r1["planner"] == solved.planner and r1["plan_seed"] == solved.seed
+    # The CLI on the same plan.json gives the same document.
+    plan_json = tmp_path / "plan.json"
+    plan_json.write_text(solved.to_json())
+    subprocess.run(
+        [str(cli_binary()), "risk", str(plan_json), "--runs", "12", "--quiet"],
+        check=True, capture_output=True,
+    )
+    assert json.loads((tmp_path / "risk.json").read_text()) == r1
+    assert solved.risk(runs=12, seed=99) != r1
+
+
+@pytest.mark.parametrize("runs", [0, -1, 2.5])
+def test_risk_rejects_bad_runs(solved, runs):
+    with pytest.raises((ValueError, TypeError), match="runs"):
+        solved.risk(runs=runs)
