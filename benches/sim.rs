@@ -90,12 +90,48 @@ fn bench_sim(c: &mut Criterion) {
     g.finish();
 }
 
+/// MP-ARM-RADA's edge check: one simulated second flown by the nominal
+/// world and M = 8 perturbed worlds, in lockstep against one member after
+/// another (throughput in member-steps).
+fn bench_ensemble(c: &mut Criterion) {
+    use arslrm::uncertainty::{ensemble_worlds, Ensemble};
+    let world = common::bridge_world();
+    let reference = common::hover_and_move(&world);
+    let k_end = (1.0 / world.sim.dt).round() as u64;
+    let worlds = ensemble_worlds(&world, 1, 8);
+    let ens = Ensemble::new(world.simulator(&world.tau).expect("simulator"), &worlds);
+    let root = ens.root(&world);
+    let mut a = root.clone();
+    let mut b = root.clone();
+    assert!(
+        ens.fly(&mut a, &reference, k_end),
+        "a clean flight for every member"
+    );
+    assert!(ens.fly_sequential(&mut b, &reference, k_end));
+    assert_eq!(a, b, "lockstep and sequential flights agree");
+    let mut g = c.benchmark_group("ensemble_1s");
+    g.throughput(criterion::Throughput::Elements(ens.len() as u64 * k_end));
+    g.bench_function("lockstep_m8", |bn| {
+        bn.iter(|| {
+            let mut s = black_box(root.clone());
+            (ens.fly(&mut s, black_box(&reference), k_end), s)
+        })
+    });
+    g.bench_function("sequential_m8", |bn| {
+        bn.iter(|| {
+            let mut s = black_box(root.clone());
+            (ens.fly_sequential(&mut s, black_box(&reference), k_end), s)
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default()
         .sample_size(30)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(2));
-    targets = bench_sim
+    targets = bench_sim, bench_ensemble
 }
 criterion_main!(benches);

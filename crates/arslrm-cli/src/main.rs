@@ -147,6 +147,12 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(code) => code,
         Err(e) => {
+            if let Some(StdoutError(io)) = e.downcast_ref::<StdoutError>() {
+                // A reader that closed the pipe (`| head`) wanted no more.
+                if io.kind() == std::io::ErrorKind::BrokenPipe {
+                    return ExitCode::SUCCESS;
+                }
+            }
             eprintln!("error: {e:#}");
             let interrupted = e
                 .downcast_ref::<arslrm::Error>()
@@ -211,17 +217,33 @@ fn bar(quiet: bool, len: u64, template: &str) -> ProgressBar {
     b
 }
 
-fn write(set: &OutputSet, dir: &Path) -> Result<()> {
+/// Standard output could not be written (a closed pipe, a full disk).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write to standard output: {0}")]
+struct StdoutError(std::io::Error);
+
+/// Prints to standard output; a closed pipe or a full disk is an error
+/// (`StdoutError`), never a panic. Results are written to disk first, so a
+/// lost terminal loses nothing.
+fn say(text: impl std::fmt::Display) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    write!(out, "{text}")
+        .and_then(|_| out.flush())
+        .map_err(|e| StdoutError(e).into())
+}
+
+/// Writes the files, then says so.
+fn write(set: &OutputSet, dir: &Path) -> Result<String> {
     set.write_to(dir)?;
-    println!("wrote {}/{}", dir.display(), set.names());
-    Ok(())
+    Ok(format!("wrote {}/{}\n", dir.display(), set.names()))
 }
 
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Check { file } => {
             let scn = load(&file)?;
-            println!(
+            say(format_args!(
                 "{}: ok — scenario `{}`, {} obstacle(s), limits x {:?} z {:?}, margin {} m, goal {:?} ± {} m",
                 resolve(&file).display(),
                 scn.name,
@@ -231,7 +253,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 scn.scene.safety_margin,
                 scn.goal.point,
                 scn.goal.tolerance
-            );
+            ))?;
+            say("\n")?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Plan {
@@ -277,16 +300,18 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let result = req.run(&hooks);
             bar.finish_and_clear();
             let planned = result.context("nothing written")?;
-            println!("{}", planned.summary());
             if !planned.solved() {
-                println!(
+                say(format_args!("{}\n", planned.summary()))?;
+                say(format_args!(
                     "no solution: no path reached the goal region within {} iterations; nothing written \
                      (try more --iterations, or check the goal with `arslrm check`)",
                     planned.plan.iterations
-                );
+                ))?;
+                say("\n")?;
                 return Ok(ExitCode::from(EXIT_NO_SOLUTION));
             }
-            write(&planned.files(), &out)?;
+            let wrote = write(&planned.files(), &out)?;
+            say(format_args!("{}\n{wrote}", planned.summary()))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Campaign {
@@ -328,8 +353,8 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let result = req.run(&hooks);
             bar.finish_and_clear();
             let campaign = result.context("nothing written")?;
-            print!("{}", campaign.table());
-            write(&campaign.files(), &out)?;
+            let wrote = write(&campaign.files(), &out)?;
+            say(format_args!("{}{wrote}", campaign.table()))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Simulate { plan, no_aero, out } => {
@@ -338,10 +363,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             OutputSet::check_target(&dir)?;
             let cancel = cancel_flag();
             let exec = req.run(Some(&cancel)).context("nothing written")?;
-            println!("{}", execution_summary(&exec));
             let mut set = OutputSet::default();
             set.add(req.file_name(), exec.flight.trace.to_csv());
-            write(&set, &dir)?;
+            let wrote = write(&set, &dir)?;
+            say(format_args!("{}\n{wrote}", execution_summary(&exec)))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Risk {
@@ -368,16 +393,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let result = req.run(Some(&cancel), Some(&on_flight));
             bar.finish_and_clear();
             let report = result.context("nothing written")?;
-            println!(
-                "{} · {} · plan seed {} · {} perturbed worlds (seed {})",
+            let wrote = write(&report.files(), &dir)?;
+            say(format_args!(
+                "{} · {} · plan seed {} · {} perturbed worlds (seed {})\n{}{wrote}",
                 report.scenario,
                 report.planner.name(),
                 report.plan_seed,
                 runs,
-                report.risk.seed
-            );
-            print!("{}", report.risk.summary());
-            write(&report.files(), &dir)?;
+                report.risk.seed,
+                report.risk.summary()
+            ))?;
             Ok(ExitCode::SUCCESS)
         }
     }

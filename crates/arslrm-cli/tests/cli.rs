@@ -273,3 +273,92 @@ fn campaign_runs_every_planner_and_writes_a_summary() {
     assert_eq!(csv.lines().count(), 7);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_closed_stdout_loses_no_result_and_a_full_one_is_an_error() {
+    use std::process::Stdio;
+    // The reader goes away before anything is printed (`| head -0`).
+    let dir = tmp("closed-pipe");
+    let mut child = bin()
+        .args([
+            "plan",
+            data("planner_small.toml").to_str().unwrap(),
+            "--planner",
+            "mp-arm",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for f in ["plan.json", "flight.csv", "plan.svg"] {
+        assert!(dir.join(f).is_file(), "{f} written before printing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    // A full device (Linux's /dev/full): a clean error, exit 1.
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .expect("/dev/full");
+    let out = bin()
+        .args(["check", "bridge.toml"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write to standard output"), "{err}");
+}
+
+#[test]
+fn risk_reports_a_saved_plan_and_writes_its_files() {
+    let dir = tmp("risk");
+    let out = bin()
+        .args([
+            "plan",
+            data("planner_small.toml").to_str().unwrap(),
+            "--quiet",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plan = dir.join("plan.json");
+    let out = bin()
+        .args(["risk", plan.to_str().unwrap(), "--runs", "10", "--quiet"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("collision probability"), "{stdout}");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("risk.json")).unwrap()).unwrap();
+    assert_eq!(doc["risk"]["runs"], 10);
+    assert_eq!(doc["risk"]["flights"].as_array().unwrap().len(), 10);
+    let csv = std::fs::read_to_string(dir.join("risk.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 11);
+    // Bad options are refused before any flight.
+    let out = bin()
+        .args(["risk", plan.to_str().unwrap(), "--runs", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("runs"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -7,7 +7,7 @@
 //!   controlled system is simulated along the edge (Fig. 12).
 //! * [`ClosedLoop`] with the scene's τ-map — MP-ARM-ADA: the same simulation
 //!   with the aerodynamic block in the loop (Fig. 13).
-//! * [`Ensemble`] — MP-ARM-RADA (beyond the paper): the MP-ARM-ADA flight
+//! * [`Ensemble`](crate::uncertainty::Ensemble) — MP-ARM-RADA (beyond the paper): the MP-ARM-ADA flight
 //!   plus the same edge flown in M perturbed worlds; valid only if all stay clear.
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
@@ -15,15 +15,13 @@
 //! state, so the flight of a candidate is the flight of its whole path from
 //! the root — without re-simulating that path.
 
-use crate::aero::map::TauMap;
 use crate::aero::TauField;
 use crate::geometry::Footprint;
 use crate::params::VehicleParams;
 use crate::scene::Scene;
 use crate::sim::{SimState, Simulator};
 use crate::trajectory::{Segment, SegmentRef};
-use crate::uncertainty::{mix64, Perturbation, PerturbedTau, PerturbedWorld};
-use crate::world::World;
+use crate::uncertainty::Ensemble;
 
 /// Decides whether tree edges are valid, and what a node remembers.
 pub(crate) trait EdgeValidator: Sync {
@@ -117,87 +115,6 @@ impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
     }
 }
 
-/// The perturbed worlds of an MP-ARM-RADA plan with seed `seed`: drawn from
-/// the world's `[uncertainty]` on a stream of their own (disjoint from the
-/// worlds `risk` flies a plan in with the same seed, which stay a test set).
-pub(crate) fn ensemble_worlds(world: &World, seed: u64, m: usize) -> Vec<PerturbedWorld<'_>> {
-    let stream = mix64(seed ^ 0x5241_4441_454e_5345); // "RADAENSE"
-    (0..m as u64)
-        .map(|i| {
-            let p = Perturbation::sample(&world.uncertainty, &world.model.params, stream, i);
-            PerturbedWorld::new(world, p)
-        })
-        .collect()
-}
-
-/// Steps the perturbed members fly between two looks at each other: a crash
-/// anywhere stops them all within this many steps.
-const LOCKSTEP: u64 = 100;
-
-/// MP-ARM-RADA: the nominal world with aerodynamics, then M perturbed worlds
-/// in lockstep. A node keeps every member's state (nominal first).
-#[derive(Clone, Debug)]
-pub(crate) struct Ensemble<'a> {
-    nominal: Simulator<'a, TauMap>,
-    members: Vec<Simulator<'a, PerturbedTau<'a>, &'a Perturbation>>,
-}
-
-impl<'a> Ensemble<'a> {
-    /// The ensemble of `nominal` and `worlds`.
-    pub(crate) fn new(nominal: Simulator<'a, TauMap>, worlds: &'a [PerturbedWorld<'a>]) -> Self {
-        let members = worlds
-            .iter()
-            .map(|w| {
-                let mut s = w.simulator();
-                // Only the margin matters for validation.
-                s.min_clearance_resolution = None;
-                s
-            })
-            .collect();
-        Self { nominal, members }
-    }
-
-    /// The root's states: every member hovering at the start.
-    pub(crate) fn root(&self, world: &World) -> Box<[SimState]> {
-        std::iter::once(world.start_state())
-            .chain(self.members.iter().map(|m| {
-                let mut s =
-                    SimState::hover(m.controller, world.start.q1, world.start.q3, world.start.q7);
-                s.ctrl = crate::uncertainty::hover_integrators(
-                    m.controller,
-                    &world.model,
-                    m.model,
-                    &s.x.q,
-                );
-                s
-            }))
-            .collect()
-    }
-
-    fn fly(&self, from: &[SimState], r: &SegmentRef, k_end: u64) -> Option<Box<[SimState]>> {
-        let mut out: Box<[SimState]> = from.into();
-        // The nominal member first, the whole edge: most rejections end here.
-        if !self
-            .nominal
-            .run(&mut out[0], r, k_end, None, None)
-            .is_completed()
-        {
-            return None;
-        }
-        let mut k = from[0].k;
-        while k < k_end {
-            let next = (k + LOCKSTEP).min(k_end);
-            for (sim, s) in self.members.iter().zip(out[1..].iter_mut()) {
-                if !sim.run(s, r, next, None, None).is_completed() {
-                    return None;
-                }
-            }
-            k = next;
-        }
-        Some(out)
-    }
-}
-
 impl EdgeValidator for Ensemble<'_> {
     type Data = Box<[SimState]>;
     const PATH_DEPENDENT: bool = true;
@@ -209,16 +126,18 @@ impl EdgeValidator for Ensemble<'_> {
         );
         let r = SegmentRef {
             seg: *seg,
-            dt: self.nominal.cfg.dt,
+            dt: self.dt(),
         };
-        self.fly(parent, &r, seg.k_end())
+        let mut out: Box<[SimState]> = parent.clone();
+        self.fly(&mut out, &r, seg.k_end()).then_some(out)
     }
 
     fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data> {
         let r = SegmentRef {
             seg: *seg,
-            dt: self.nominal.cfg.dt,
+            dt: self.dt(),
         };
-        self.fly(at, &r, at[0].k + steps)
+        let mut out: Box<[SimState]> = at.clone();
+        self.fly(&mut out, &r, at[0].k + steps).then_some(out)
     }
 }

@@ -29,8 +29,9 @@ use crate::params::PlannerConfig;
 use crate::scenario::Goal;
 use crate::sim::{SimError, SimState};
 use crate::trajectory::PathReference;
+use crate::uncertainty::{ensemble_worlds, Ensemble};
 use crate::world::World;
-use edge::{ClosedLoop, EdgeValidator, Ensemble, Geometric};
+use edge::{ClosedLoop, EdgeValidator, Geometric};
 use rrt_star::{search, SearchSpace, Tree};
 
 /// Which planner: one RRT* with three strengths of edge validation.
@@ -263,7 +264,7 @@ pub fn plan(
             finish(&space, &v, kind, cfg, tree, dt, |d| Some(*d))
         }
         PlannerKind::Rada => {
-            let worlds = edge::ensemble_worlds(world, cfg.seed, cfg.ensemble);
+            let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble);
             let v = Ensemble::new(world.simulator(&world.tau)?, &worlds);
             let root = v.root(world);
             let tree = search(&space, cfg, &v, start, root, hooks);

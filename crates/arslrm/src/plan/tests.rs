@@ -66,7 +66,7 @@ fn every_node_holds_the_flight_of_its_whole_path() {
 
 #[test]
 fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
-    use super::edge::{ensemble_worlds, Ensemble};
+    use crate::uncertainty::{ensemble_worlds, Ensemble};
     let scn = small();
     let world = World::new(&scn).unwrap();
     let mut cfg = scn.planner;

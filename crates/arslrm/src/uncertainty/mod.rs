@@ -12,6 +12,7 @@
 //! * Wind and noise are pure functions of time and step ([`Disturbance`]);
 //!   see [`wind`] for the gust and drag models.
 
+mod ensemble;
 pub mod wind;
 
 use crate::aero::map::TauMap;
@@ -24,6 +25,7 @@ use crate::scenario::Start;
 use crate::sim::{Disturbance, Outcome, SimState, Simulator, Trace};
 use crate::trajectory::ReferenceSource;
 use crate::world::World;
+pub use ensemble::{ensemble_worlds, Ensemble, LOCKSTEP};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::atomic::AtomicBool;
