@@ -26,7 +26,7 @@ q1 = 2.0
 q3 = 3.0
 q7 = 1.5707963267948966
 [goal]
-point = [2.0, 2.0]
+point = [-2.0, 2.0]
 tolerance = 0.2
 "#,
         "attribution.toml",

@@ -157,7 +157,25 @@ fn parameter_tables() {
         data!("bad_sim_dt.toml"),
         "sim.dt",
         23,
-        "must be in (0, 0.002]",
+        "must be in [1e-5, 0.002] s, got 0.01",
+    );
+    expect_invalid(
+        data!("bad_name_path.toml"),
+        "name",
+        2,
+        "it names the output directory",
+    );
+    expect_invalid(
+        data!("bad_goal_at_start.toml"),
+        "goal.point",
+        19,
+        "nothing to plan",
+    );
+    expect_invalid(
+        data!("bad_heavy.toml"),
+        "vehicle.m_a",
+        23,
+        "its rotors give at most",
     );
     expect_invalid(
         data!("bad_uncertainty.toml"),

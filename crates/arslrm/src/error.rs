@@ -40,6 +40,17 @@ impl FieldError {
     }
 }
 
+/// A number for a message: plain decimal in `[1e-4, 1e15)`, else scientific
+/// (`1e308`, not 309 digits).
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// Checks that `value` is finite and in `[lo, hi]`.
 pub(crate) fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
     if value.is_finite() && value >= lo && value <= hi {
@@ -47,7 +58,7 @@ pub(crate) fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), 
     } else {
         Err(FieldError::new(
             field,
-            format!("must be in [{lo}, {hi}], got {value}"),
+            format!("must be in [{}, {}], got {}", num(lo), num(hi), num(value)),
         ))
     }
 }
@@ -63,5 +74,11 @@ mod tests {
         assert_eq!(e.to_string(), "vehicle.m_a: must be > 0, got -1");
         assert!(in_range("x", f64::NAN, 0.0, 1.0).is_err());
         assert!(in_range("x", 1.0, 0.0, 1.0).is_ok());
+        assert_eq!(num(1e308), "1e308");
+        assert_eq!(num(1e-320), "1e-320");
+        assert_eq!(num(0.01), "0.01");
+        assert_eq!(num(-2.5), "-2.5");
+        let e = in_range("x", 1e308, 0.0, 1.0).unwrap_err();
+        assert_eq!(e.message, "must be in [0, 1], got 1e308");
     }
 }

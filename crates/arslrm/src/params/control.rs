@@ -125,10 +125,14 @@ impl Default for SimConfig {
 impl SimConfig {
     /// Checks the configuration; the error names the first bad field.
     pub fn validate(&self) -> Result<(), FieldError> {
-        if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= 0.002) {
+        // Below 10 µs a flight of a minute is millions of steps per edge.
+        if !(self.dt.is_finite() && (1e-5..=0.002).contains(&self.dt)) {
             return Err(FieldError::new(
                 "dt",
-                format!("must be in (0, 0.002] s, got {}", self.dt),
+                format!(
+                    "must be in [1e-5, 0.002] s, got {}",
+                    crate::error::num(self.dt)
+                ),
             ));
         }
         if !(self.hold_s.is_finite() && (0.0..=120.0).contains(&self.hold_s)) {

@@ -1,6 +1,6 @@
 //! The vehicle: Table 1.
 
-use crate::error::FieldError;
+use crate::error::{num, FieldError};
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the ARS-LRM (Table 1). SI units throughout.
@@ -101,18 +101,24 @@ impl VehicleParams {
         }
         for (name, v) in positive {
             if v <= 0.0 {
-                return Err(FieldError::new(name, format!("must be > 0, got {v}")));
+                return Err(FieldError::new(
+                    name,
+                    format!("must be > 0, got {}", num(v)),
+                ));
             }
         }
         for (name, v) in non_negative {
             if v < 0.0 {
-                return Err(FieldError::new(name, format!("must be >= 0, got {v}")));
+                return Err(FieldError::new(
+                    name,
+                    format!("must be >= 0, got {}", num(v)),
+                ));
             }
         }
         if !(0.0..=1.0).contains(&self.lambda_b) {
             return Err(FieldError::new(
                 "lambda_b",
-                format!("must be in [0, 1], got {}", self.lambda_b),
+                format!("must be in [0, 1], got {}", num(self.lambda_b)),
             ));
         }
         if self.d1 <= 0.0 {

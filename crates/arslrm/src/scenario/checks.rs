@@ -113,6 +113,37 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         src.with_line(e, line)
     })?;
 
+    // The name becomes a directory name under out/: keep it one plain component.
+    let name_ok = !raw.name.is_empty()
+        && raw.name.len() <= 64
+        && !raw.name.starts_with(['.', ' '])
+        && !raw.name.ends_with(' ')
+        && raw
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.' | ' '));
+    if !name_ok {
+        return Err(src.invalid(
+            "name",
+            format!(
+                "must be 1-64 letters, digits, spaces, '-', '_' or '.', not starting with '.' or a space (it names the output directory), got {:?}",
+                raw.name
+            ),
+        ));
+    }
+    // The rotors must lift the vehicle with room to control it.
+    let weight = raw.vehicle.total_mass() * raw.vehicle.g;
+    let thrust = 2.0 * raw.controller.f_side_max;
+    if weight >= 0.9 * thrust {
+        return Err(src.invalid(
+            "vehicle.m_a",
+            format!(
+                "the vehicle weighs {weight:.4e} N, but its rotors give at most 2 × controller.f_side_max = {thrust} N \
+                 (hover must leave at least 10 % of the thrust for control)"
+            ),
+        ));
+    }
+
     // Limits, margin and obstacles: the scene checks them.
     raw.limits
         .validate()
@@ -185,6 +216,17 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
                 check.clearance.distance,
                 obstacle_name(&scene, check.clearance.obstacle),
                 scene.safety_margin
+            ),
+        ));
+    }
+
+    // Goal: not already reached at the start (there would be nothing to plan).
+    if goal.reached_by(fp.tip) {
+        return Err(src.invalid(
+            "goal.point",
+            format!(
+                "the start pose {pose} already puts the end effector within {} m of [{}, {}]: nothing to plan",
+                goal.tolerance, goal.point[0], goal.point[1]
             ),
         ));
     }

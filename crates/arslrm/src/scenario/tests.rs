@@ -277,3 +277,46 @@ fn io_error() {
     );
     assert_eq!((e.field(), e.line()), (None, None));
 }
+
+#[test]
+fn names_that_are_not_one_plain_path_component_are_refused() {
+    for bad in [
+        "",
+        "../../escaped",
+        "/abs/path",
+        ".hidden",
+        " lead",
+        "x/y",
+        "tab\t",
+    ] {
+        let e = err(&edit(r#"name = "unit""#, &format!("name = {bad:?}")));
+        assert_eq!(e.field(), Some("name"), "{bad:?}: {e}");
+        assert_eq!(e.line(), Some(1), "{bad:?}");
+    }
+    assert!(Scenario::from_toml_str(
+        &edit(r#"name = "unit""#, r#"name = "bridge 2.v1_a-x""#),
+        "t"
+    )
+    .is_ok());
+}
+
+#[test]
+fn polygons_are_bounded_and_steps_not_too_small() {
+    // A 2000-vertex circle: refused at once, before the quadratic checks.
+    let pts: Vec<String> = (0..2000)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / 2000.0;
+            format!("[{}, {}]", 0.5 * a.cos(), 3.0 + 0.5 * a.sin())
+        })
+        .collect();
+    let text = format!(
+        "{MINIMAL}\n[[obstacles]]\nname = \"disk\"\npolygon = [{}]\n",
+        pts.join(", ")
+    );
+    let e = err(&text);
+    assert_eq!(e.field(), Some("obstacles[1].polygon"), "{e}");
+    assert!(e.to_string().contains("at most 1024 vertices"), "{e}");
+    let e = err(&format!("{MINIMAL}\n[sim]\ndt = 1e-9\n"));
+    assert_eq!(e.field(), Some("sim.dt"), "{e}");
+    assert!(e.to_string().contains("1e-9"), "{e}");
+}

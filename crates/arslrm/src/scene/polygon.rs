@@ -52,9 +52,18 @@ fn segments_cross(p1: P2, p2: P2, q1: P2, q2: P2) -> bool {
     on(q1, q2, p1, d1) || on(q1, q2, p2, d2) || on(p1, p2, q1, d3) || on(p1, p2, q2, d4)
 }
 
+/// Most vertices of one obstacle polygon (the simplicity check is quadratic).
+pub(crate) const MAX_VERTICES: usize = 1024;
+
 /// Validates a simple polygon and returns it counter-clockwise, without a
 /// repeated closing vertex.
 pub fn normalise_polygon(polygon: &[P2]) -> Result<Vec<P2>, String> {
+    if polygon.len() > MAX_VERTICES {
+        return Err(format!(
+            "a polygon may have at most {MAX_VERTICES} vertices, got {} (simplify it)",
+            polygon.len()
+        ));
+    }
     let mut poly: Vec<P2> = polygon.to_vec();
     if poly.len() >= 2 && poly.first() == poly.last() {
         poly.pop();
