@@ -108,7 +108,7 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
             .run(&mut s, &reference, node.arrival(), None, None)
             .is_completed());
         assert_eq!(s, node.data[0], "node {i}, nominal member");
-        // Each perturbed member: its world flown whole, without lockstep.
+        // Each perturbed member: its world flown whole, from the root.
         for (m, w) in worlds.iter().enumerate() {
             let mut s = w.hover_state(&world.start);
             let mut sim = w.simulator();

@@ -103,8 +103,11 @@ impl<'a> Ensemble<'a> {
         true
     }
 
-    /// The same flights one member after another (the baseline the lockstep
-    /// flight is benchmarked against); same result as [`Ensemble::fly`].
+    /// The same flights one member after another, each to its first
+    /// violation; same result as [`Ensemble::fly`]. MP-ARM-RADA's edge check
+    /// uses this one: `plan bridge.toml --planner rada` plans in 6.8 s with it
+    /// against 8.0 s in lockstep (same plan), and `benches/sim.rs`
+    /// (`ensemble_1s`) measures it faster on a clean flight too.
     pub fn fly_sequential<R: ReferenceSource>(
         &self,
         states: &mut [SimState],

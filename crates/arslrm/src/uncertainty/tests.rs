@@ -236,3 +236,19 @@ fn a_steady_wind_pushes_the_hover_downwind_then_integral_action_returns_it() {
         x.last().unwrap()
     );
 }
+
+#[test]
+fn lockstep_and_sequential_ensemble_flights_agree() {
+    let w = world();
+    let worlds = ensemble_worlds(&w, 5, 4);
+    let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds);
+    assert_eq!(ens.len(), 5);
+    let r = moving();
+    for k_end in [1500, 4000, 6000] {
+        let (mut a, mut b) = (ens.root(&w), ens.root(&w));
+        let ok = ens.fly(&mut a, &r, k_end);
+        assert_eq!(ok, ens.fly_sequential(&mut b, &r, k_end));
+        assert!(ok, "the moving reference stays clear of the deck");
+        assert_eq!(a, b, "k_end {k_end}");
+    }
+}
