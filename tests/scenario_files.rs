@@ -304,3 +304,81 @@ fn goal_errors() {
         "must be > 0 m, got -0.05",
     );
 }
+
+#[test]
+fn the_corpus_of_bad_scenarios() {
+    // (file, field, line, what the message must say)
+    let invalid = [
+        (
+            "bad_limits_too_small.toml",
+            "start",
+            13,
+            "leaves the operational limits",
+        ),
+        (
+            "bad_start_in_ceiling_band.toml",
+            "start",
+            13,
+            "is in collision",
+        ),
+        (
+            "bad_uncertainty_mass.toml",
+            "uncertainty.mass_rel",
+            23,
+            "must be in [0, 0.9], got 1.5",
+        ),
+        (
+            "bad_uncertainty_negative_gust.toml",
+            "uncertainty.gust_max",
+            23,
+            "got -1",
+        ),
+        (
+            "bad_ensemble_zero.toml",
+            "planner.ensemble",
+            23,
+            "must be in [1, 64]",
+        ),
+        ("bad_dt_tiny.toml", "sim.dt", 23, "got 1e-9"),
+        ("bad_name_absolute.toml", "name", 2, "\"/abs/path\""),
+        (
+            "bad_goal_huge_tolerance.toml",
+            "goal.point",
+            19,
+            "within 1e308 m",
+        ),
+        ("bad_thrust_zero.toml", "controller.f_side_max", 23, "> 0 N"),
+        ("bad_k1_negative.toml", "aero.k1", 23, "got -6.9"),
+    ];
+    for (f, field, line, contains) in invalid {
+        let path = format!("{}/../../tests/data/{f}", env!("CARGO_MANIFEST_DIR"));
+        expect_invalid(&path, field, line, contains);
+    }
+    // Type errors name the field, in the words of the file format.
+    let path = format!(
+        "{}/../../tests/data/bad_iterations_nan.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    expect_parse(
+        &path,
+        23,
+        14,
+        "planner.iterations: invalid type: floating point `NaN`, expected a whole number >= 0",
+    );
+    let path = format!(
+        "{}/../../tests/data/bad_uncertainty_unknown.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    expect_parse(&path, 23, 1, "unknown field `gust_maxx`");
+    // Every bad file of the corpus is refused.
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data");
+    let bad: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("bad_"))
+        .collect();
+    assert!(bad.len() >= 40, "{} bad files", bad.len());
+    for p in bad {
+        assert!(Scenario::load(&p).is_err(), "{} loads", p.display());
+    }
+}

@@ -38,7 +38,7 @@ struct Cli {
 #[derive(Args)]
 struct RunOpts {
     /// Worker threads for edge validation (0: all cores, the default).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     threads: usize,
     /// Output directory (default: out/<scenario>-<planner or campaign>/).
     #[arg(long)]
@@ -67,13 +67,13 @@ enum Command {
         #[arg(long, value_parser = planner_arg, default_value = "ada")]
         planner: PlannerKind,
         /// Perturbed worlds per edge for rada (default: the scenario's planner.ensemble, 8).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         ensemble: Option<usize>,
         /// RNG seed (default: the scenario's planner.seed).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Iteration budget (default: the scenario's planner.iterations).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         iterations: Option<usize>,
         /// Wall-clock limit in seconds (a time-limited run is not reproducible).
         #[arg(long, allow_negative_numbers = true)]
@@ -87,16 +87,16 @@ enum Command {
         /// Scenario file (a bare name is also looked up in scenarios/).
         file: PathBuf,
         /// Seeds per planner (seeds first-seed .. first-seed + runs - 1).
-        #[arg(long, default_value_t = 10)]
+        #[arg(long, default_value_t = 10, allow_negative_numbers = true)]
         runs: u64,
         /// First seed.
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         first_seed: u64,
         /// Planners to run, comma-separated.
         #[arg(long, value_parser = planner_arg, value_delimiter = ',', default_value = "mp-arm,da,ada")]
         planners: Vec<PlannerKind>,
         /// Also fly each plan in this many perturbed worlds ([uncertainty]) and report its risk.
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         perturb: u64,
         #[command(flatten)]
         run: RunOpts,
@@ -118,13 +118,13 @@ enum Command {
         /// A plan.json written by `arslrm plan`.
         plan: PathBuf,
         /// Perturbed flights.
-        #[arg(long, default_value_t = 200)]
+        #[arg(long, default_value_t = 200, allow_negative_numbers = true)]
         runs: u64,
         /// Seed of the worlds (default: the plan's seed).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
         /// Worker threads (0: all cores, the default).
-        #[arg(long, default_value_t = 0)]
+        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         threads: usize,
         /// Output directory (default: next to the plan file).
         #[arg(long)]
@@ -204,17 +204,57 @@ fn cancel_flag() -> Arc<AtomicBool> {
     flag
 }
 
-fn bar(quiet: bool, len: u64, template: &str) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
+/// Progress on stderr: a bar on a terminal; otherwise (a log, CI) a plain
+/// line every [`PLAIN_EVERY`]; nothing with `--quiet`.
+struct Bar {
+    bar: ProgressBar,
+    plain: Option<std::sync::Mutex<std::time::Instant>>,
+    label: &'static str,
+    len: u64,
+}
+
+/// Interval between two plain progress lines.
+const PLAIN_EVERY: std::time::Duration = std::time::Duration::from_secs(5);
+
+impl Bar {
+    fn set(&self, pos: u64, msg: impl FnOnce() -> String) {
+        if let Some(last) = &self.plain {
+            let mut last = last.lock().unwrap_or_else(|e| e.into_inner());
+            if last.elapsed() >= PLAIN_EVERY {
+                *last = std::time::Instant::now();
+                eprintln!("{} {pos}/{} · {}", self.label, self.len, msg());
+            }
+        } else {
+            self.bar.set_position(pos);
+            self.bar.set_message(msg());
+        }
     }
-    let b = ProgressBar::new(len);
-    b.set_style(
-        ProgressStyle::with_template(template)
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    b
+
+    fn finish(&self) {
+        self.bar.finish();
+    }
+}
+
+fn bar(quiet: bool, len: u64, label: &'static str, template: &str) -> Bar {
+    use std::io::IsTerminal;
+    let plain = !quiet && !std::io::stderr().is_terminal();
+    let b = if quiet || plain {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::new(len);
+        b.set_style(
+            ProgressStyle::with_template(&template.replace("{label}", label))
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b
+    };
+    Bar {
+        bar: b,
+        plain: plain.then(|| std::sync::Mutex::new(std::time::Instant::now())),
+        label,
+        len,
+    }
 }
 
 /// Standard output could not be written (a closed pipe, a full disk).
@@ -282,15 +322,16 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let bar = bar(
                 run.quiet,
                 scn.planner.iterations as u64,
-                "{spinner} {prefix} [{bar:30}] {pos}/{len} it · {msg} · {elapsed}",
+                planner.name(),
+                "{spinner} {label} [{bar:30}] {pos}/{len} it · {msg} · {elapsed}",
             );
-            bar.set_prefix(planner.name());
             let on_progress = |p: &Progress| {
-                bar.set_position(p.iteration as u64);
-                bar.set_message(if p.best_cost.is_finite() {
-                    format!("{} nodes · best {:.1}", p.nodes, p.best_cost)
-                } else {
-                    format!("{} nodes · no solution yet", p.nodes)
+                bar.set(p.iteration as u64, || {
+                    if p.best_cost.is_finite() {
+                        format!("{} nodes · best {:.1}", p.nodes, p.best_cost)
+                    } else {
+                        format!("{} nodes · no solution yet", p.nodes)
+                    }
                 });
             };
             let hooks = Hooks {
@@ -298,7 +339,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 progress: Some(&on_progress),
             };
             let result = req.run(&hooks);
-            bar.finish_and_clear();
+            bar.finish();
             let planned = result.context("nothing written")?;
             if !planned.solved() {
                 say(format_args!("{}\n", planned.summary()))?;
@@ -340,18 +381,20 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let bar = bar(
                 run.quiet,
                 runs * req.planners.len() as u64,
-                "{spinner} campaign [{bar:30}] {pos}/{len} runs · {msg} · {elapsed}",
+                "campaign",
+                "{spinner} {label} [{bar:30}] {pos}/{len} runs · {msg} · {elapsed}",
             );
             let on_run = |done: usize, _total: usize, r: &RunSummary| {
-                bar.set_position(done as u64);
-                bar.set_message(format!("{} seed {}", r.planner.name(), r.seed));
+                bar.set(done as u64, || {
+                    format!("{} seed {}", r.planner.name(), r.seed)
+                });
             };
             let hooks = CampaignHooks {
                 cancel: Some(&cancel),
                 on_run: Some(&on_run),
             };
             let result = req.run(&hooks);
-            bar.finish_and_clear();
+            bar.finish();
             let campaign = result.context("nothing written")?;
             let wrote = write(&campaign.files(), &out)?;
             say(format_args!("{}{wrote}", campaign.table()))?;
@@ -387,11 +430,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let bar = bar(
                 quiet,
                 runs,
-                "{spinner} risk [{bar:30}] {pos}/{len} perturbed flights · {elapsed}",
+                "risk",
+                "{spinner} {label} [{bar:30}] {pos}/{len} perturbed flights · {elapsed}",
             );
-            let on_flight = |done: usize, _total: usize| bar.set_position(done as u64);
+            let on_flight =
+                |done: usize, _total: usize| bar.set(done as u64, || "perturbed flights".into());
             let result = req.run(Some(&cancel), Some(&on_flight));
-            bar.finish_and_clear();
+            bar.finish();
             let report = result.context("nothing written")?;
             let wrote = write(&report.files(), &dir)?;
             say(format_args!(

@@ -362,3 +362,46 @@ fn risk_reports_a_saved_plan_and_writes_its_files() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("runs"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_bad_scenario_is_refused_by_check_and_plan_with_a_line_and_no_output() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        if !p.file_name().unwrap().to_string_lossy().starts_with("bad_") {
+            continue;
+        }
+        n += 1;
+        let out_dir = tmp(&format!("corpus-{n}"));
+        for cmd in ["check", "plan"] {
+            let mut c = bin();
+            c.arg(cmd).arg(&p);
+            if cmd == "plan" {
+                c.args(["--quiet", "--out"]).arg(&out_dir);
+            }
+            let out = c.output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            let name = p.display();
+            assert_eq!(out.status.code(), Some(1), "{cmd} {name}: {err}");
+            assert!(
+                out.stdout.is_empty(),
+                "{cmd} {name}: printed {:?}",
+                out.stdout
+            );
+            assert!(!err.contains("panicked"), "{cmd} {name}: {err}");
+            // "file:line:" or "file:line:column:" — except an unreadable file.
+            let after = err.split(".toml:").nth(1).unwrap_or("");
+            assert!(
+                after.starts_with(|c: char| c.is_ascii_digit()),
+                "{cmd} {name}: no line in {err}"
+            );
+            assert!(
+                !out_dir.exists(),
+                "{cmd} {name}: wrote {}",
+                out_dir.display()
+            );
+        }
+    }
+    assert!(n >= 40, "{n} bad files");
+}

@@ -153,7 +153,11 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
     let nodes = ((raw.limits.x[1] - raw.limits.x[0]) / h + 2.0)
         * ((raw.limits.z[1] - raw.limits.z[0]) / h + 2.0);
     if nodes > MAX_MAP_NODES {
-        return Err(src.invalid(
+        // The line of map_resolution, or of the limits when it is not written.
+        let line = src
+            .line_of("aero.map_resolution")
+            .or_else(|| src.line_of("limits.x"));
+        let e = crate::error::FieldError::new(
             "aero.map_resolution",
             format!(
                 "the τ-map over limits {:?} × {:?} at {h} m would have {nodes:.3e} nodes (at most {}): \
@@ -162,7 +166,8 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
                 raw.limits.z,
                 MAX_MAP_NODES as u64
             ),
-        ));
+        );
+        return Err(src.with_line(e, line));
     }
     let mut obstacles = Vec::with_capacity(raw.obstacles.len());
     for (i, ob) in raw.obstacles.into_iter().enumerate() {
@@ -226,7 +231,9 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
             "goal.point",
             format!(
                 "the start pose {pose} already puts the end effector within {} m of [{}, {}]: nothing to plan",
-                goal.tolerance, goal.point[0], goal.point[1]
+                crate::error::num(goal.tolerance),
+                goal.point[0],
+                goal.point[1]
             ),
         ));
     }

@@ -230,8 +230,18 @@ impl Scenario {
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
         let doc = ImDocument::parse(text)
             .map_err(|e| parse_error(text, origin, e.span(), e.message()))?;
-        let raw: RawScenario =
-            toml::from_str(text).map_err(|e| parse_error(text, origin, e.span(), e.message()))?;
+        let raw: RawScenario = toml::from_str(text).map_err(|e| {
+            // Name the field whose value has the wrong type, in plain words.
+            let field = e
+                .span()
+                .and_then(|sp| source::key_at(doc.as_table(), "", sp.start));
+            let message = source::plain_types(e.message());
+            let message = match field {
+                Some(f) => format!("{f}: {message}"),
+                None => message,
+            };
+            parse_error(text, origin, e.span(), &message)
+        })?;
         let src = Source { text, doc, origin };
         build(raw, &src)
     }

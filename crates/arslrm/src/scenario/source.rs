@@ -143,6 +143,50 @@ impl Source<'_> {
     }
 }
 
+/// The dotted path of the deepest key whose value spans `offset` (for
+/// naming the field of a type error), e.g. `planner.iterations`.
+pub(super) fn key_at(table: &Table, path: &str, offset: usize) -> Option<String> {
+    table.iter().find_map(|(key, item)| {
+        let here = join(path, key);
+        match item {
+            Item::Table(t) => key_at(t, &here, offset),
+            Item::ArrayOfTables(a) => a
+                .iter()
+                .enumerate()
+                .find_map(|(i, t)| key_at(t, &format!("{here}[{i}]"), offset)),
+            Item::Value(v) => value_key_at(v, &here, offset),
+            Item::None => None,
+        }
+    })
+}
+
+fn value_key_at(v: &Value, path: &str, offset: usize) -> Option<String> {
+    if !v.span().is_some_and(|s| s.contains(&offset)) {
+        return None;
+    }
+    match v {
+        Value::InlineTable(t) => t
+            .iter()
+            .find_map(|(key, v)| value_key_at(v, &join(path, key), offset))
+            .or_else(|| Some(path.to_string())),
+        _ => Some(path.to_string()),
+    }
+}
+
+/// serde's type names in a message, in the words of the file format.
+pub(super) fn plain_types(message: &str) -> String {
+    [
+        ("struct RawRect", "a table `{ x = [x0, x1], z = [z0, z1] }`"),
+        ("struct RawObstacle", "an [[obstacles]] table"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected f64", "expected a number"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (a, b)| m.replace(a, b))
+}
+
 /// A non-finite float found in the document: field path, span, message.
 type NonFinite = (String, Option<Range<usize>>, String);
 
