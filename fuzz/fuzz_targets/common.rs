@@ -3,7 +3,7 @@
 // or a clean error, never a panic, and what loads must round-trip.
 
 /// A scenario file: load it; a loaded scenario written back loads again, equal.
-pub fn scenario(data: &[u8]) {
+pub(crate) fn scenario(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
@@ -16,7 +16,7 @@ pub fn scenario(data: &[u8]) {
 }
 
 /// A plan.json text: read it; a read document's scenario loads or errs cleanly.
-pub fn plan_json(data: &[u8]) {
+pub(crate) fn plan_json(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
