@@ -1,5 +1,5 @@
 //! Edge validators: how the planner decides an edge is safe (OMPL's motion
-//! validator). One trait, three strengths:
+//! validator). One trait, four strengths (the paper's three and one beyond it):
 //!
 //! * [`Geometric`] — MP-ARM: the footprint at configurations interpolated
 //!   along the edge (pitch 0), at a fixed resolution.

@@ -1,6 +1,6 @@
 //! The motion planner (section 4): one RRT* (`rrt_star.rs`, Algorithm 1)
 //! with a pluggable edge validator (`edge.rs`, after OMPL's motion
-//! validator) in three strengths ([`PlannerKind`]), the cost model
+//! validator) in four strengths ([`PlannerKind`]: the paper's three and MP-ARM-RADA), the cost model
 //! (`cost.rs`, Fig. 10), path simplification (`simplify.rs`) and the
 //! execution of a plan in the world with aerodynamics ([`Execution`]).
 //! A new strength is a new `EdgeValidator` and a [`PlannerKind`] variant.
@@ -34,7 +34,7 @@ use crate::world::World;
 use edge::{ClosedLoop, EdgeValidator, Geometric};
 use rrt_star::{search, SearchSpace, Tree};
 
-/// Which planner: one RRT* with three strengths of edge validation.
+/// Which planner: one RRT* with four strengths of edge validation (the paper's three, and MP-ARM-RADA).
 ///
 /// ```
 /// use arslrm::PlannerKind;
@@ -74,7 +74,7 @@ impl PlannerKind {
     /// The paper's three planners.
     pub const PAPER: [PlannerKind; 3] = [PlannerKind::MpArm, PlannerKind::Da, PlannerKind::Ada];
 
-    /// The paper's name in lower case (`mp-arm`, `mp-arm-da`, `mp-arm-ada`):
+    /// The paper's name in lower case (`mp-arm`, `mp-arm-da`, `mp-arm-ada`; `mp-arm-rada`):
     /// what `plan.json`, reports and output directories use.
     pub fn name(self) -> &'static str {
         match self {
@@ -85,7 +85,7 @@ impl PlannerKind {
         }
     }
 
-    /// The short name the CLI and Python take (`mp-arm`, `da`, `ada`).
+    /// The short name the CLI and Python take (`mp-arm`, `da`, `ada`, `rada`).
     pub fn short_name(self) -> &'static str {
         match self {
             PlannerKind::MpArm => "mp-arm",
