@@ -40,29 +40,56 @@ impl OutputSet {
         Ok(())
     }
 
-    /// Writes every file into `dir` (created if needed).
+    /// Writes every file into `dir` (created if needed), as a set: first
+    /// every file to its own temporary name (a failure, e.g. a full disk,
+    /// removes them all and leaves the old set untouched), then every rename
+    /// under an exclusive lock on `dir/.arslrm.lock`, so that two jobs writing
+    /// into one directory leave one whole set, never a mix.
     pub fn write_to(&self, dir: &Path) -> Result<(), Error> {
         Self::check_target(dir)?;
         std::fs::create_dir_all(dir).map_err(|e| io(dir, format!("cannot create: {e}")))?;
         static UNIQUE: AtomicU64 = AtomicU64::new(0);
+        let mut temps: Vec<(std::path::PathBuf, std::path::PathBuf)> = Vec::new();
+        let clean = |temps: &[(std::path::PathBuf, std::path::PathBuf)]| {
+            for (tmp, _) in temps {
+                let _ = std::fs::remove_file(tmp);
+            }
+        };
         for (name, contents) in &self.files {
             let path = dir.join(name);
+            if path.is_dir() {
+                clean(&temps);
+                return Err(io(&path, "is a directory, not a file"));
+            }
             let tmp = dir.join(format!(
                 ".{name}.{}.{}.tmp",
                 std::process::id(),
                 UNIQUE.fetch_add(1, Ordering::Relaxed)
             ));
-            let written = std::fs::write(&tmp, contents)
-                .map_err(|e| io(&path, format!("cannot write: {e}")))
-                .and_then(|()| {
-                    std::fs::rename(&tmp, &path)
-                        .map_err(|e| io(&path, format!("cannot write: {e}")))
-                });
-            if written.is_err() {
-                let _ = std::fs::remove_file(&tmp);
+            temps.push((tmp.clone(), path.clone()));
+            if let Err(e) = std::fs::write(&tmp, contents) {
+                clean(&temps);
+                return Err(io(&path, format!("cannot write: {e}")));
             }
-            written?;
         }
+        let lock_path = dir.join(".arslrm.lock");
+        let lock = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .and_then(|f| f.lock().map(|()| f))
+            .map_err(|e| {
+                clean(&temps);
+                io(&lock_path, format!("cannot lock: {e}"))
+            })?;
+        for (i, (tmp, path)) in temps.iter().enumerate() {
+            if let Err(e) = std::fs::rename(tmp, path) {
+                clean(&temps[i..]);
+                return Err(io(path, format!("cannot write: {e}")));
+            }
+        }
+        drop(lock);
         Ok(())
     }
 }
@@ -94,6 +121,74 @@ mod tests {
         assert_eq!(set.names(), "{a.txt, b.txt}");
         let file = dir.join("a.txt");
         assert!(matches!(set.write_to(&file), Err(Error::Io { .. })));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    fn tmp_files(dir: &Path) -> usize {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .unwrap()
+                    .file_name()
+                    .to_string_lossy()
+                    .ends_with(".tmp")
+            })
+            .count()
+    }
+
+    #[test]
+    fn a_set_that_cannot_be_written_leaves_the_old_set_whole() {
+        let dir = std::env::temp_dir().join(format!("arslrm-out-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut old = OutputSet::default();
+        old.add("plan.json", "old plan");
+        old.add("plan.svg", "old svg");
+        old.write_to(&dir).unwrap();
+        // The second file's place is taken by a directory: nothing is replaced.
+        std::fs::remove_file(dir.join("plan.svg")).unwrap();
+        std::fs::create_dir(dir.join("plan.svg")).unwrap();
+        let mut new = OutputSet::default();
+        new.add("plan.json", "new plan");
+        new.add("plan.svg", "new svg");
+        assert!(matches!(new.write_to(&dir), Err(Error::Io { .. })));
+        assert_eq!(
+            std::fs::read_to_string(dir.join("plan.json")).unwrap(),
+            "old plan"
+        );
+        assert_eq!(tmp_files(&dir), 0, "no leftover temporary file");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn concurrent_writers_leave_one_whole_set() {
+        let dir = std::env::temp_dir().join(format!("arslrm-out-conc-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let set = |tag: &str| {
+            let mut s = OutputSet::default();
+            for f in ["plan.json", "flight.csv", "plan.svg"] {
+                s.add(f, format!("{tag} {f} ").repeat(2000));
+            }
+            s
+        };
+        for round in 0..20 {
+            std::thread::scope(|sc| {
+                for tag in ["A", "B", "C"] {
+                    let s = set(tag);
+                    let d = &dir;
+                    sc.spawn(move || s.write_to(d).unwrap());
+                }
+            });
+            let tags: Vec<String> = ["plan.json", "flight.csv", "plan.svg"]
+                .iter()
+                .map(|f| std::fs::read_to_string(dir.join(f)).unwrap()[..1].to_string())
+                .collect();
+            assert!(
+                tags.iter().all(|t| *t == tags[0]),
+                "round {round}: a mixed set {tags:?}"
+            );
+        }
+        assert_eq!(tmp_files(&dir), 0);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -184,7 +184,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             if ticked {
                 to_tick = self.ctrl_every;
                 if let Some(c) = cancel {
-                    if s.k % (self.ctrl_every * 64) == 0 && c.load(Ordering::Relaxed) {
+                    if s.k.is_multiple_of(self.ctrl_every * 64) && c.load(Ordering::Relaxed) {
                         return Outcome::Cancelled { t: self.time(s) };
                     }
                 }
