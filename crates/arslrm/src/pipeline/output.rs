@@ -107,17 +107,7 @@ mod tests {
         set.write_to(&dir).unwrap();
         assert_eq!(std::fs::read_to_string(dir.join("a.txt")).unwrap(), "alpha");
         assert_eq!(std::fs::read(dir.join("b.txt")).unwrap(), vec![1, 2, 3]);
-        let leftovers = std::fs::read_dir(&dir)
-            .unwrap()
-            .filter(|e| {
-                e.as_ref()
-                    .unwrap()
-                    .file_name()
-                    .to_string_lossy()
-                    .ends_with(".tmp")
-            })
-            .count();
-        assert_eq!(leftovers, 0);
+        assert_eq!(tmp_files(&dir), 0);
         assert_eq!(set.names(), "{a.txt, b.txt}");
         let file = dir.join("a.txt");
         assert!(matches!(set.write_to(&file), Err(Error::Io { .. })));
