@@ -19,6 +19,17 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// Runs `cmd` and asserts it succeeded; returns its output.
+fn succeed(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 #[test]
 fn check_accepts_the_shipped_scenarios() {
     for s in ["bridge.toml", "corridor.toml", "pipe_rack.toml"] {
@@ -320,20 +331,11 @@ fn a_closed_stdout_loses_no_result_and_a_full_one_is_an_error() {
 #[test]
 fn risk_reports_a_saved_plan_and_writes_its_files() {
     let dir = tmp("risk");
-    let out = bin()
-        .args([
-            "plan",
-            data("planner_small.toml").to_str().unwrap(),
-            "--quiet",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        bin()
+            .args(["plan", data("planner_small.toml").to_str().unwrap()])
+            .args(["--quiet", "--out"])
+            .arg(&dir),
     );
     let plan = dir.join("plan.json");
     let out = bin()
@@ -404,4 +406,163 @@ fn every_bad_scenario_is_refused_by_check_and_plan_with_a_line_and_no_output() {
         }
     }
     assert!(n >= 40, "{n} bad files");
+}
+
+/// Files of `dir` whose name marks them temporary (what a failed write could leave).
+fn leftovers(dir: &std::path::Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect()
+}
+
+#[test]
+fn a_disk_that_fills_during_the_write_leaves_the_old_set_whole() {
+    // The file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored so writes fail with
+    // EFBIG instead of killing the process) stands for a disk that fills up
+    // while the set is written (the limit is per file, so the first large
+    // file fails; a failure after some files are written is covered by the
+    // output set's unit tests).
+    let dir = tmp("disk-full");
+    let scn = data("planner_small.toml");
+    let run = |limit_blocks: Option<u32>, seed: &str| {
+        let mut cmd = Command::new("bash");
+        let ulimit = limit_blocks.map_or(String::new(), |b| format!("ulimit -f {b}; "));
+        cmd.arg("-c")
+            .arg(format!("{ulimit}trap '' XFSZ; exec \"$0\" \"$@\""))
+            .arg(env!("CARGO_BIN_EXE_arslrm"))
+            .args([
+                "plan",
+                scn.to_str().unwrap(),
+                "--planner",
+                "mp-arm",
+                "--quiet",
+            ])
+            .args(["--seed", seed, "--out"])
+            .arg(&dir);
+        cmd.output().unwrap()
+    };
+    let first = run(None, "1");
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let read_set =
+        || ["plan.json", "flight.csv", "plan.svg"].map(|f| std::fs::read(dir.join(f)).unwrap());
+    let old = read_set();
+    assert!(
+        old[0].len() > 128 * 512,
+        "plan.json exceeds the limit below"
+    );
+    let failed = run(Some(128), "2");
+    let err = String::from_utf8_lossy(&failed.stderr);
+    assert_eq!(failed.status.code(), Some(1), "{err}");
+    assert!(err.contains("plan.json: cannot write"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(read_set(), old, "the old set is untouched");
+    assert_eq!(leftovers(&dir), Vec::<String>::new());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every key path of a JSON value: `a.b`, `a.list[].c` for lists of objects
+/// or lists (a list of scalars is a leaf); a non-null object is not a leaf,
+/// a null is.
+fn key_paths(v: &serde_json::Value, at: &str, out: &mut std::collections::BTreeSet<String>) {
+    use serde_json::Value;
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_owned()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match v {
+        Value::Object(m) => m.iter().for_each(|(k, x)| key_paths(x, &join(k), out)),
+        Value::Array(a) => match a.first() {
+            Some(Value::Object(_)) => a.iter().for_each(|x| key_paths(x, &format!("{at}[]"), out)),
+            Some(Value::Array(_)) => {
+                out.insert(format!("{at}[]"));
+            }
+            _ => {
+                out.insert(at.to_owned());
+            }
+        },
+        _ => {
+            out.insert(at.to_owned());
+        }
+    }
+}
+
+/// The field column of each table row under `## <heading>` of docs/output-files.md.
+fn documented_fields(doc: &str, heading: &str) -> std::collections::BTreeSet<String> {
+    let section = doc
+        .split("\n## ")
+        .find(|s| s.starts_with(heading))
+        .unwrap_or_else(|| panic!("no section {heading}"));
+    section
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .map(|l| l.split('`').next().unwrap().to_owned())
+        .collect()
+}
+
+#[test]
+fn the_output_files_are_documented_field_by_field() {
+    let dir = tmp("documented");
+    // MP-ARM on the bridge crashes, so the crash and violation fields are present.
+    succeed(
+        bin()
+            .args([
+                "plan",
+                "bridge.toml",
+                "--planner",
+                "mp-arm",
+                "--quiet",
+                "--out",
+            ])
+            .arg(&dir),
+    );
+    succeed(
+        bin()
+            .arg("risk")
+            .arg(dir.join("plan.json"))
+            .args(["--runs", "4", "--quiet", "--out"])
+            .arg(&dir),
+    );
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/output-files.md"),
+    )
+    .unwrap();
+    for (file, heading) in [("plan.json", "plan.json"), ("risk.json", "risk.json")] {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(file)).unwrap()).unwrap();
+        if file == "plan.json" {
+            assert!(!v["execution"]["crash"].is_null(), "the plan must crash");
+        }
+        let mut emitted = std::collections::BTreeSet::new();
+        key_paths(&v, "", &mut emitted);
+        let documented = documented_fields(&doc, heading);
+        let undocumented: Vec<_> = emitted.difference(&documented).collect();
+        assert!(
+            undocumented.is_empty(),
+            "{file}: not in the docs: {undocumented:?}"
+        );
+        // A documented field the file lacks is a container of emitted fields
+        // or lies under a container that is null here.
+        let stale: Vec<_> = documented
+            .difference(&emitted)
+            .filter(|d| {
+                let container = emitted.iter().any(|e| e.starts_with(&format!("{d}.")));
+                let under_null = emitted.iter().any(|e| d.starts_with(&format!("{e}.")));
+                !container && !under_null
+            })
+            .collect();
+        assert!(
+            stale.is_empty(),
+            "{file}: documented but never written: {stale:?}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

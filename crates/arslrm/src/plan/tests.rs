@@ -18,31 +18,29 @@ fn small() -> Scenario {
     .unwrap()
 }
 
-#[test]
-fn every_node_holds_the_flight_of_its_whole_path() {
+/// Grows a closed-loop (DA) tree on the small problem with `cfg` and checks
+/// that every node holds exactly the state a whole re-simulation of its
+/// root-to-node path gives; returns (nodes, rewires).
+fn check_closed_loop_tree(cfg: &crate::params::PlannerConfig) -> (usize, u64) {
     let scn = small();
     let world = World::new(&scn).unwrap();
     let sim = world.simulator(&NoAero).unwrap();
     let v = ClosedLoop { sim };
-    let mut cfg = scn.planner;
-    cfg.iterations = 250;
     let space = SearchSpace {
         params: &world.model.params,
         scene: &world.scene,
-        cost: CostModel::new(&world.model, &cfg, world.sim.dt, sim.ctrl_every()),
+        cost: CostModel::new(&world.model, cfg, world.sim.dt, sim.ctrl_every()),
         goal: scn.goal,
         hold_steps: 200,
     };
     let tree = search(
         &space,
-        &cfg,
+        cfg,
         &v,
         world.start.config(),
         world.start_state(),
         &Hooks::default(),
     );
-    assert!(tree.rewires > 0, "rewires must be exercised");
-    assert!(tree.nodes.len() > 50);
     for (i, node) in tree.nodes.iter().enumerate().skip(1) {
         let path = tree.path_to(i);
         let segments: Vec<Segment> = path.iter().skip(1).map(|&j| tree.nodes[j].seg).collect();
@@ -61,6 +59,47 @@ fn every_node_holds_the_flight_of_its_whole_path() {
             s, node.data,
             "node {i}: stored state differs from a re-simulation from the root"
         );
+    }
+    (tree.nodes.len(), tree.rewires)
+}
+
+#[test]
+fn every_node_holds_the_flight_of_its_whole_path() {
+    let mut cfg = small().planner;
+    cfg.iterations = 250;
+    let (nodes, rewires) = check_closed_loop_tree(&cfg);
+    assert!(rewires > 0, "rewires must be exercised");
+    assert!(nodes > 50);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 6, ..Default::default() })]
+    /// The same contract on random trees: any seed, tree size, step
+    /// lengths, neighbourhood and rewire limit (the shape of the tree and
+    /// the rewires it makes vary; the cached states must not drift).
+    #[test]
+    fn random_trees_hold_the_flight_of_every_whole_path(
+        seed in 0..=i64::MAX as u64,
+        iterations in 40usize..160,
+        step_xz in 0.3..1.5f64,
+        step_arm in 0.3..1.5f64,
+        k_rrt in 2.0..12.0f64,
+        goal_bias in 0.0..0.3f64,
+        rewire_subtree_max in 1usize..64,
+        batch in 1usize..48,
+    ) {
+        let mut cfg = small().planner;
+        cfg.seed = seed;
+        cfg.iterations = iterations;
+        cfg.step_xz = step_xz;
+        cfg.step_arm = step_arm;
+        cfg.k_rrt = k_rrt;
+        cfg.goal_bias = goal_bias;
+        cfg.rewire_subtree_max = rewire_subtree_max;
+        cfg.batch = batch;
+        cfg.validate().unwrap();
+        let (nodes, _) = check_closed_loop_tree(&cfg);
+        proptest::prop_assert!(nodes > 1, "the tree grew");
     }
 }
 
