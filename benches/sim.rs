@@ -98,8 +98,12 @@ fn bench_ensemble(c: &mut Criterion) {
     let world = common::bridge_world();
     let reference = common::hover_and_move(&world);
     let k_end = (1.0 / world.sim.dt).round() as u64;
-    let worlds = ensemble_worlds(&world, 1, 8);
-    let ens = Ensemble::new(world.simulator(&world.tau).expect("simulator"), &worlds);
+    let worlds = ensemble_worlds(&world, 1, 8, 4);
+    let ens = Ensemble::new(
+        world.simulator(&world.tau).expect("simulator"),
+        &worlds,
+        &world.scene,
+    );
     let root = ens.root(&world);
     let mut a = root.clone();
     let mut b = root.clone();

@@ -339,6 +339,18 @@ fn the_corpus_of_bad_scenarios() {
             23,
             "must be in [1, 64]",
         ),
+        (
+            "bad_ensemble_buffer.toml",
+            "planner.ensemble_buffer",
+            23,
+            "must be in [0, 1] m, got -0.01",
+        ),
+        (
+            "bad_ensemble_corners.toml",
+            "planner.ensemble_corners",
+            23,
+            "must be in [0, 64], got 65",
+        ),
         ("bad_dt_tiny.toml", "sim.dt", 23, "got 1e-9"),
         ("bad_name_absolute.toml", "name", 2, "\"/abs/path\""),
         (

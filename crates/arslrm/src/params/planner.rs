@@ -82,6 +82,15 @@ pub struct PlannerConfig {
     /// MP-ARM-RADA: perturbed worlds (from `[uncertainty]`) each edge is
     /// flown in besides the nominal one; default 8.
     pub ensemble: usize,
+    /// MP-ARM-RADA: clearance \[m\] each perturbed world must keep beyond
+    /// the safety margin (the nominal world keeps the margin): finitely
+    /// many sampled worlds leave worse ones unsampled, and the buffer covers
+    /// them; default 0.03.
+    pub ensemble_buffer: f64,
+    /// MP-ARM-RADA: how many of the `ensemble` worlds (at most all) are
+    /// corner worlds (strongest τ, periodic upward gusts, see
+    /// [`crate::uncertainty::Perturbation::corner`]); default 2.
+    pub ensemble_corners: usize,
 }
 
 impl Default for PlannerConfig {
@@ -112,6 +121,8 @@ impl Default for PlannerConfig {
             shortcut_attempts: 200,
             batch: 32,
             ensemble: 8,
+            ensemble_buffer: 0.03,
+            ensemble_corners: 2,
         }
     }
 }
@@ -179,6 +190,18 @@ impl PlannerConfig {
             return Err(FieldError::new(
                 "ensemble",
                 format!("must be in [1, 64] perturbed worlds, got {}", self.ensemble),
+            ));
+        }
+        if !(self.ensemble_buffer.is_finite() && (0.0..=1.0).contains(&self.ensemble_buffer)) {
+            return Err(FieldError::new(
+                "ensemble_buffer",
+                format!("must be in [0, 1] m, got {}", crate::error::num(self.ensemble_buffer)),
+            ));
+        }
+        if self.ensemble_corners > 64 {
+            return Err(FieldError::new(
+                "ensemble_corners",
+                format!("must be in [0, 64], got {}", self.ensemble_corners),
             ));
         }
         if self.p1 + self.p2 + self.p_time <= 0.0 {

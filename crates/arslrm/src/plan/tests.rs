@@ -110,8 +110,9 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
     let world = World::new(&scn).unwrap();
     let mut cfg = scn.planner;
     cfg.iterations = 120;
-    let worlds = ensemble_worlds(&world, cfg.seed, 3);
-    let v = Ensemble::new(world.simulator(&world.tau).unwrap(), &worlds);
+    let worlds = ensemble_worlds(&world, cfg.seed, 3, 1);
+    let members_scene = super::tightened(&world.scene, cfg.ensemble_buffer);
+    let v = Ensemble::new(world.simulator(&world.tau).unwrap(), &worlds, &members_scene);
     let space = SearchSpace {
         params: &world.model.params,
         scene: &world.scene,
@@ -151,6 +152,7 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
         for (m, w) in worlds.iter().enumerate() {
             let mut s = w.hover_state(&world.start);
             let mut sim = w.simulator();
+            sim.scene = &members_scene;
             sim.min_clearance_resolution = None;
             assert!(sim
                 .run(&mut s, &reference, node.arrival(), None, None)
@@ -158,4 +160,26 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
             assert_eq!(s, node.data[m + 1], "node {i}, member {m}");
         }
     }
+}
+
+#[test]
+fn the_members_scene_grows_the_margin_and_shrinks_the_limits_by_the_buffer() {
+    use crate::geometry::Footprint;
+    let scn = small();
+    let world = World::new(&scn).unwrap();
+    let b = 0.03;
+    let tight = super::tightened(&world.scene, b);
+    assert_eq!(tight.safety_margin, world.scene.safety_margin + b);
+    let p = &world.model.params;
+    // Level, arm down, the footprint's lowest point 0.02 m above the floor
+    // of the limits: inside them, but not by the buffer.
+    let z0 = world.scene.limits.z[0];
+    let probe = Footprint::new(p, &[0.0, 2.0, 0.0, std::f64::consts::FRAC_PI_2]);
+    let drop = 2.0 - world.scene.limit_slack(&probe) - z0;
+    let fp = Footprint::new(p, &[0.0, z0 + drop + 0.02, 0.0, std::f64::consts::FRAC_PI_2]);
+    let slack = world.scene.limit_slack(&fp);
+    assert!((slack - 0.02).abs() < 1e-9, "{slack}");
+    assert!((tight.limit_slack(&fp) - (0.02 - b)).abs() < 1e-9);
+    assert!(!world.scene.check(&fp).is_collision(world.scene.safety_margin));
+    assert!(tight.check(&fp).is_collision(tight.safety_margin));
 }

@@ -3,6 +3,7 @@
 
 use super::{mix64, Perturbation, PerturbedTau, PerturbedWorld};
 use crate::aero::map::TauMap;
+use crate::scene::Scene;
 use crate::sim::{SimState, Simulator};
 use crate::trajectory::ReferenceSource;
 use crate::world::World;
@@ -10,11 +11,22 @@ use crate::world::World;
 /// The perturbed worlds of an MP-ARM-RADA plan with seed `seed`: drawn from
 /// the world's `[uncertainty]` on a stream of their own (disjoint from the
 /// worlds `risk` flies a plan in with the same seed, which stay a test set).
-pub fn ensemble_worlds(world: &World, seed: u64, m: usize) -> Vec<PerturbedWorld<'_>> {
+pub fn ensemble_worlds(
+    world: &World,
+    seed: u64,
+    m: usize,
+    corners: usize,
+) -> Vec<PerturbedWorld<'_>> {
     let stream = mix64(seed ^ 0x5241_4441_454e_5345); // "RADAENSE"
-    (0..m as u64)
+    let (u, v) = (&world.uncertainty, &world.model.params);
+    let corners = corners.min(m);
+    (0..m)
         .map(|i| {
-            let p = Perturbation::sample(&world.uncertainty, &world.model.params, stream, i);
+            let p = if i < corners {
+                Perturbation::corner(u, v, stream, i as u64, i, corners)
+            } else {
+                Perturbation::sample(u, v, stream, i as u64)
+            };
             PerturbedWorld::new(world, p)
         })
         .collect()
@@ -33,12 +45,19 @@ pub struct Ensemble<'a> {
 }
 
 impl<'a> Ensemble<'a> {
-    /// The ensemble of `nominal` and `worlds`.
-    pub fn new(nominal: Simulator<'a, TauMap>, worlds: &'a [PerturbedWorld<'a>]) -> Self {
+    /// The ensemble of `nominal` and `worlds`; the perturbed members are
+    /// checked against `members_scene` (the scene with the margin the
+    /// members must keep, see `planner.ensemble_buffer`).
+    pub fn new(
+        nominal: Simulator<'a, TauMap>,
+        worlds: &'a [PerturbedWorld<'a>],
+        members_scene: &'a Scene,
+    ) -> Self {
         let members = worlds
             .iter()
             .map(|w| {
                 let mut s = w.simulator();
+                s.scene = members_scene;
                 // Only the margin matters for validation.
                 s.min_clearance_resolution = None;
                 s

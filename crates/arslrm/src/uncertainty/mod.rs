@@ -29,7 +29,7 @@ pub use ensemble::{ensemble_worlds, Ensemble, LOCKSTEP};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::atomic::AtomicBool;
-pub use wind::Wind;
+pub use wind::{Gusts, Wind};
 
 /// SplitMix64's finaliser: a well-mixed 64-bit hash of `z`.
 #[inline]
@@ -135,6 +135,7 @@ impl Perturbation {
             drag_factor: 0.5 * u.air_density * u.drag_area_m2,
             mass: plant.total_mass(),
             key: rng.next_u64(),
+            gusts: wind::Gusts::Random,
         };
         let (p, a, r) = (u.noise_position_m, u.noise_angle_rad, u.noise_rate);
         let noise = Noise {
@@ -151,6 +152,28 @@ impl Perturbation {
             wind,
             noise,
         }
+    }
+
+    /// Corner world `j` of `of` (MP-ARM-RADA's adversarial members): world
+    /// `index` of the study `seed` (its plant, τ coefficients and noise)
+    /// with no steady wind and the strongest, slowest gust pushing up
+    /// (towards a deck above) every `gust_interval_s`, the `of` corner
+    /// worlds' gusts spread evenly over that interval.
+    pub fn corner(
+        u: &UncertaintyConfig,
+        vehicle: &VehicleParams,
+        seed: u64,
+        index: u64,
+        j: usize,
+        of: usize,
+    ) -> Self {
+        let mut p = Self::sample(u, vehicle, seed, index);
+        p.wind.steady = [0.0, 0.0];
+        p.wind.gusts = wind::Gusts::Periodic {
+            direction: [0.0, 1.0],
+            phase_s: u.gust_interval_s * j as f64 / of as f64,
+        };
+        p
     }
 
     /// The per-rotor τ model of this world, from the nominal one.

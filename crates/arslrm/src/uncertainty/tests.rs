@@ -240,8 +240,8 @@ fn a_steady_wind_pushes_the_hover_downwind_then_integral_action_returns_it() {
 #[test]
 fn lockstep_and_sequential_ensemble_flights_agree() {
     let w = world();
-    let worlds = ensemble_worlds(&w, 5, 4);
-    let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds);
+    let worlds = ensemble_worlds(&w, 5, 4, 2);
+    let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds, &w.scene);
     assert_eq!(ens.len(), 5);
     let r = moving();
     for k_end in [1500, 4000, 6000] {
@@ -250,5 +250,68 @@ fn lockstep_and_sequential_ensemble_flights_agree() {
         assert_eq!(ok, ens.fly_sequential(&mut b, &r, k_end));
         assert!(ok, "the moving reference stays clear of the deck");
         assert_eq!(a, b, "k_end {k_end}");
+    }
+}
+
+#[test]
+fn perturbed_members_keep_the_buffer_beyond_the_margin_and_the_nominal_the_margin() {
+    let w = world();
+    let worlds = ensemble_worlds(&w, 5, 4, 2);
+    let r = moving();
+    let k_end = 6000;
+    // The clearance the moving reference keeps in every member.
+    let mut least = f64::INFINITY;
+    for pw in &worlds {
+        let mut sim = pw.simulator();
+        sim.min_clearance_resolution = Some(1e-4);
+        let mut s = pw.hover_state(&w.start);
+        assert!(sim.run(&mut s, &r, k_end, None, None).is_completed());
+        least = least.min(s.min_clearance);
+    }
+    let margin = w.scene.safety_margin;
+    assert!(least > margin + 0.01, "clear by {}", least - margin);
+    let fly = |buffer: f64| {
+        let mut tight = w.scene.clone();
+        tight.safety_margin += buffer;
+        let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds, &tight);
+        let mut s = ens.root(&w);
+        ens.fly_sequential(&mut s, &r, k_end)
+    };
+    assert!(fly(least - margin - 1e-3), "a buffer the members keep");
+    assert!(!fly(least - margin + 1e-3), "a buffer one member breaks");
+    // The nominal member is held to the margin alone: with every perturbed
+    // member removed, no buffer rejects the flight.
+    let mut tight = w.scene.clone();
+    tight.safety_margin += 1.0;
+    let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &[], &tight);
+    let mut s = ens.root(&w);
+    assert!(ens.fly_sequential(&mut s, &r, k_end));
+}
+
+#[test]
+fn corner_worlds_gust_straight_up_at_full_strength_spread_over_the_interval() {
+    let u = UncertaintyConfig::default();
+    let v = VehicleParams::default();
+    let of = 2;
+    for j in 0..of {
+        let p = Perturbation::corner(&u, &v, 9, j as u64, j, of);
+        let sampled = Perturbation::sample(&u, &v, 9, j as u64);
+        // Plant, τ and noise are the sampled world's; the steady wind is gone.
+        assert_eq!(p.plant, sampled.plant);
+        assert_eq!((p.k1_scale, p.noise), (sampled.k1_scale, sampled.noise));
+        assert_eq!(p.wind.steady, [0.0, 0.0]);
+        let phase = u.gust_interval_s * j as f64 / of as f64;
+        let tg = u.gust_time_s[1];
+        for n in 0..3 {
+            let peak = phase + n as f64 * u.gust_interval_s + tg;
+            let w = p.wind.velocity(peak);
+            assert!(w[0].abs() < 1e-12 && (w[1] - u.gust_max).abs() < 1e-12, "{w:?}");
+            // Calm between gusts, and nothing before the first one.
+            let calm = p.wind.velocity(peak + 1.5 * tg);
+            assert!(calm[1].abs() < 1e-12, "{calm:?}");
+        }
+        if phase > 0.0 {
+            assert_eq!(p.wind.velocity(0.5 * phase), [0.0, 0.0]);
+        }
     }
 }
