@@ -358,6 +358,12 @@ class Plan(Record):
         outcome, collided, min_clearance, first_violation and divergence."""
     @property
     def scenario_toml(self) -> str: ...
+    @property
+    def tree(self) -> Optional[FloatArray]:
+        """The planner's tree: float64 array of shape (n, 2, 3), edge i from parent
+        ``tree[i, 0]`` to child ``tree[i, 1]``, each ``(q1, q3, q7)``; one edge per
+        node but the root (the start). None for a Plan read from JSON (not in plan.json).
+        The plan's waypoints are tree nodes, except those a shortcut made."""
     def replay(self, aero: bool = True) -> Flight:
         """Flies the plan again in its embedded scenario (``arslrm simulate``)."""
     def risk(

@@ -3,6 +3,7 @@
 
 use std::str::FromStr;
 
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -74,14 +75,21 @@ fn document_dict<'py>(py: Python<'py>, doc: &mut PlanDocument) -> PyResult<Bound
 #[pyclass(module = "arslrm_rs._core", name = "Plan", extends = PyRecord, frozen)]
 pub(crate) struct PyPlan {
     doc: PlanDocument,
+    /// The planner's tree edges `(parent, child)` in `(q1, q3, q7)`, when
+    /// planned in this process (not part of plan.json).
+    tree: Option<Vec<[[f64; 3]; 2]>>,
 }
 
 impl PyPlan {
-    fn new(py: Python<'_>, mut doc: PlanDocument) -> PyResult<Bound<'_, PyPlan>> {
+    fn new(
+        py: Python<'_>,
+        mut doc: PlanDocument,
+        tree: Option<Vec<[[f64; 3]; 2]>>,
+    ) -> PyResult<Bound<'_, PyPlan>> {
         let data = document_dict(py, &mut doc)?;
         Bound::new(
             py,
-            PyClassInitializer::from(PyRecord::new(data)).add_subclass(PyPlan { doc }),
+            PyClassInitializer::from(PyRecord::new(data)).add_subclass(PyPlan { doc, tree }),
         )
     }
 }
@@ -94,7 +102,7 @@ impl PyPlan {
     fn from_json<'py>(py: Python<'py>, text: &str, origin: &str) -> PyResult<Bound<'py, PyPlan>> {
         let doc = guarded(|| Ok(py.allow_threads(|| PlanDocument::from_json(text, origin))))?
             .map_err(|e| document_error(py, &e))?;
-        Self::new(py, doc)
+        Self::new(py, doc, None)
     }
 
     /// The plan.json text (the CLI's file, byte for byte, for the same run).
@@ -142,6 +150,18 @@ impl PyPlan {
     #[getter]
     fn execution<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.as_super().get().require(slf.py(), "execution")
+    }
+    /// The planner's tree: float64 array of shape (n, 2, 3), edge i going
+    /// from parent `tree[i, 0]` to child `tree[i, 1]`, both `(q1, q3, q7)`;
+    /// None for a plan read from JSON.
+    #[getter]
+    fn tree<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(edges) = &self.tree else {
+            return Ok(None);
+        };
+        let flat: Vec<f64> = edges.iter().flatten().flatten().copied().collect();
+        let a = PyArray1::from_vec(py, flat).reshape([edges.len(), 2, 3])?;
+        Ok(Some(a.into_any()))
     }
     /// The resolved scenario as TOML.
     #[getter]
@@ -252,7 +272,8 @@ pub(crate) fn plan<'py>(
             progress: None,
         };
         let run = req.run(&hooks)?;
-        Ok(run.document())
+        let tree = run.plan.tree_edges.iter().map(|&(a, b)| [a, b]).collect();
+        Ok((run.document(), tree))
     })?;
-    PyPlan::new(py, doc)
+    PyPlan::new(py, doc.0, Some(doc.1))
 }

@@ -17,20 +17,24 @@ pub fn render_svg(
     exec: Option<&Execution>,
 ) -> String {
     let l = world.scene.limits;
-    let pad = 1.0;
-    let (x0, x1, z0, z1) = (l.x[0] - pad, l.x[1] + pad, l.z[0] - pad, l.z[1] + pad);
-    let scale = 900.0 / (x1 - x0);
-    let width = 900.0;
-    let height = (z1 - z0) * scale;
-    let px = |x: f64| (x - x0) * scale;
-    let pz = |z: f64| (z1 - z) * scale;
+    let f = Frame::new(l.x, l.z);
+    let (px, pz, scale) = (|x: f64| f.px(x), |z: f64| f.pz(z), f.scale);
+    let height = f.bottom() + LEGEND_H + SUMMARY_H;
     let mut s = String::new();
     s.push_str(&format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{:.0}\" viewBox=\"0 0 {width:.1} {:.1}\" font-family=\"sans-serif\">\n",
-        height + 66.0,
-        height + 66.0
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{height:.0}\" viewBox=\"0 0 {w:.1} {height:.1}\" font-family=\"sans-serif\">\n",
+        w = f.width()
     ));
     s.push_str("<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+    s.push_str(&f.axes());
+    // The scene, clipped to the frame (obstacles reach beyond it).
+    s.push_str(&format!(
+        "<clipPath id=\"scene\"><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\"/></clipPath>\n<g clip-path=\"url(#scene)\">\n",
+        px(f.x0),
+        pz(f.z1),
+        PLOT_W,
+        (f.z1 - f.z0) * scale
+    ));
     // Obstacles, with the safety margin drawn as a dashed offset outline.
     let m = world.scene.safety_margin;
     for ob in &world.scene.obstacles {
@@ -167,17 +171,20 @@ pub fn render_svg(
         .and_then(|e| e.crash.as_ref())
         .map(|c| c.line())
         .unwrap_or_default();
+    s.push_str("</g>\n");
+    s.push_str(&legend(f.bottom(), light, dark));
+    let y = f.bottom() + LEGEND_H;
     s.push_str(&format!(
-        "<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n<text x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n",
-        height + 20.0,
+        "<text class=\"summary\" x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n<text class=\"summary\" x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n",
+        y + 18.0,
         xml(&head),
-        height + 38.0,
+        y + 36.0,
         xml(&line2)
     ));
     if !line3.is_empty() {
         s.push_str(&format!(
-            "<text x=\"10\" y=\"{:.1}\" font-size=\"11\">{}</text>\n",
-            height + 56.0,
+            "<text class=\"summary\" x=\"10\" y=\"{:.1}\" font-size=\"11\">{}</text>\n",
+            y + 54.0,
             xml(&line3)
         ));
     }
@@ -185,8 +192,286 @@ pub fn render_svg(
     s
 }
 
+/// Left margin (z tick labels and axis title) \[px\].
+const LEFT: f64 = 62.0;
+/// Top margin \[px\].
+const TOP: f64 = 12.0;
+/// Width of the scene \[px\].
+const PLOT_W: f64 = 900.0;
+/// Below the scene: x tick labels and axis title \[px\].
+const X_AXIS_H: f64 = 42.0;
+/// The legend's row \[px\].
+const LEGEND_H: f64 = 26.0;
+/// The summary lines \[px\].
+const SUMMARY_H: f64 = 64.0;
+/// Scene padding around the operational limits \[m\].
+const PAD: f64 = 1.0;
+
+/// The map from metres to SVG pixels, equal in x and z (so a reader can
+/// measure on the drawing), and the axes that label it.
+struct Frame {
+    x0: f64,
+    x1: f64,
+    z0: f64,
+    z1: f64,
+    scale: f64,
+}
+
+impl Frame {
+    fn new(x: [f64; 2], z: [f64; 2]) -> Self {
+        let (x0, x1) = (x[0] - PAD, x[1] + PAD);
+        Self {
+            x0,
+            x1,
+            z0: z[0] - PAD,
+            z1: z[1] + PAD,
+            scale: PLOT_W / (x1 - x0),
+        }
+    }
+    fn px(&self, x: f64) -> f64 {
+        LEFT + (x - self.x0) * self.scale
+    }
+    fn pz(&self, z: f64) -> f64 {
+        TOP + (self.z1 - z) * self.scale
+    }
+    fn width(&self) -> f64 {
+        LEFT + PLOT_W + 16.0
+    }
+    /// Bottom of the x axis block \[px\].
+    fn bottom(&self) -> f64 {
+        self.pz(self.z0) + X_AXIS_H
+    }
+
+    /// Frame, ticks every `tick_step` metres with grid lines, axis titles and
+    /// a scale bar in the lower-left corner of the scene.
+    fn axes(&self) -> String {
+        let mut s = String::from("<g class=\"axes\" font-size=\"12\">\n");
+        let (left, right, top, bottom) = (
+            self.px(self.x0),
+            self.px(self.x1),
+            self.pz(self.z1),
+            self.pz(self.z0),
+        );
+        let step = tick_step((self.x1 - self.x0).max(self.z1 - self.z0));
+        for v in ticks(self.x0, self.x1, step) {
+            let x = self.px(v);
+            s.push_str(&format!(
+                "<line class=\"grid\" x1=\"{x:.1}\" y1=\"{top:.1}\" x2=\"{x:.1}\" y2=\"{bottom:.1}\" stroke=\"#e4e4e4\" stroke-width=\"0.6\"/>\n<line class=\"tick-x\" x1=\"{x:.1}\" y1=\"{bottom:.1}\" x2=\"{x:.1}\" y2=\"{:.1}\" stroke=\"black\"/>\n<text class=\"tick-x\" x=\"{x:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>\n",
+                bottom + 5.0,
+                bottom + 18.0,
+                num(v)
+            ));
+        }
+        for v in ticks(self.z0, self.z1, step) {
+            let z = self.pz(v);
+            s.push_str(&format!(
+                "<line class=\"grid\" x1=\"{left:.1}\" y1=\"{z:.1}\" x2=\"{right:.1}\" y2=\"{z:.1}\" stroke=\"#e4e4e4\" stroke-width=\"0.6\"/>\n<line class=\"tick-z\" x1=\"{:.1}\" y1=\"{z:.1}\" x2=\"{left:.1}\" y2=\"{z:.1}\" stroke=\"black\"/>\n<text class=\"tick-z\" x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>\n",
+                left - 5.0,
+                left - 8.0,
+                z + 4.0,
+                num(v)
+            ));
+        }
+        s.push_str(&format!(
+            "<rect class=\"frame\" x=\"{left:.1}\" y=\"{top:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"none\" stroke=\"black\" stroke-width=\"0.8\"/>\n",
+            right - left,
+            bottom - top
+        ));
+        s.push_str(&format!(
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"13\">x [m]</text>\n<text x=\"16\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"13\" transform=\"rotate(-90 16 {:.1})\">z [m]</text>\n",
+            0.5 * (left + right),
+            bottom + 34.0,
+            0.5 * (top + bottom),
+            0.5 * (top + bottom)
+        ));
+        // Scale bar: `step` metres, in the lower-left corner of the scene.
+        let (bx, by) = (left + 14.0, bottom - 14.0);
+        let len = step * self.scale;
+        s.push_str(&format!(
+            "<g class=\"scale-bar\"><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"26\" fill=\"white\" fill-opacity=\"0.85\"/><line x1=\"{bx:.1}\" y1=\"{by:.1}\" x2=\"{:.1}\" y2=\"{by:.1}\" stroke=\"black\" stroke-width=\"3\"/><line x1=\"{bx:.1}\" y1=\"{:.1}\" x2=\"{bx:.1}\" y2=\"{:.1}\" stroke=\"black\"/><line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\"/><text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{} m</text></g>\n",
+            bx - 6.0,
+            by - 18.0,
+            len + 12.0,
+            bx + len,
+            by - 5.0,
+            by + 5.0,
+            bx + len,
+            by - 5.0,
+            bx + len,
+            by + 5.0,
+            bx + 0.5 * len,
+            by - 6.0,
+            num(step)
+        ));
+        s.push_str("</g>\n");
+        s
+    }
+}
+
+/// A tick spacing of 1, 2 or 5 times a power of ten giving 5 to 12 ticks over `span` metres.
+fn tick_step(span: f64) -> f64 {
+    let raw = span / 10.0;
+    let p = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * p)
+        .find(|&s| s >= raw)
+        .unwrap_or(10.0 * p)
+}
+
+/// Multiples of `step` in `[lo, hi]`.
+fn ticks(lo: f64, hi: f64, step: f64) -> Vec<f64> {
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|i| i as f64 * step).collect()
+}
+
+/// A tick value without trailing zeros.
+fn num(v: f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.into()
+    }
+}
+
+/// The legend's row at `y`: what each stroke of the drawing is.
+fn legend(y: f64, light: &str, dark: &str) -> String {
+    let items: [(&str, &str, &str, f64); 7] = [
+        (light, "8 5", "planned UAV centre", 2.5),
+        (light, "2 4", "planned end effector", 2.0),
+        (dark, "none", "executed UAV centre", 2.0),
+        (dark, "1 2", "executed end effector", 1.5),
+        ("black", "4 3", "safety margin", 0.8),
+        ("red", "none", "operational limits", 1.5),
+        ("red", "none", "first violation (circle)", 2.5),
+    ];
+    let mut s =
+        format!("<g class=\"legend\" font-size=\"11\" transform=\"translate(0 {y:.1})\">\n");
+    let mut x = 10.0;
+    for (colour, dash, label, w) in items {
+        s.push_str(&format!(
+            "<line x1=\"{x:.1}\" y1=\"12\" x2=\"{:.1}\" y2=\"12\" stroke=\"{colour}\" stroke-width=\"{w}\" stroke-dasharray=\"{dash}\"/><text x=\"{:.1}\" y=\"16\">{label}</text>\n",
+            x + 26.0,
+            x + 30.0
+        ));
+        x += 36.0 + 5.6 * label.len() as f64;
+    }
+    s.push_str("</g>\n");
+    s
+}
+
 fn xml(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pipeline::PlanRequest;
+    use crate::plan::PlannerKind;
+
+    /// Every `<tag class="class" ...>` element's attribute `attr` and text.
+    fn elements(svg: &str, tag: &str, class: &str, attr: &str) -> Vec<(f64, String)> {
+        let open = format!("<{tag} class=\"{class}\"");
+        svg.match_indices(&open)
+            .map(|(i, _)| {
+                let rest = &svg[i..];
+                let end = rest.find('>').unwrap();
+                let head = &rest[..end];
+                let key = format!(" {attr}=\"");
+                let a = head.find(&key).unwrap() + key.len();
+                let v: f64 = head[a..a + head[a..].find('"').unwrap()].parse().unwrap();
+                let text = rest[end + 1..].split('<').next().unwrap().to_string();
+                (v, text)
+            })
+            .collect()
+    }
+
+    fn obstacle_points(svg: &str, name: &str) -> Vec<[f64; 2]> {
+        let title = format!("<title>{name}</title>");
+        let at = svg.find(&title).unwrap();
+        let start = svg[..at].rfind("points=\"").unwrap() + 8;
+        let pts = &svg[start..start + svg[start..].find('"').unwrap()];
+        pts.split_whitespace()
+            .map(|p| {
+                let (x, z) = p.split_once(',').unwrap();
+                [x.parse().unwrap(), z.parse().unwrap()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn tick_steps_are_round() {
+        assert_eq!(tick_step(12.0), 2.0);
+        assert_eq!(tick_step(8.0), 1.0);
+        assert_eq!(tick_step(40.0), 5.0);
+        assert_eq!(ticks(-2.5, 9.5, 2.0), vec![-2.0, 0.0, 2.0, 4.0, 6.0, 8.0]);
+        assert_eq!(num(-0.0), "0");
+        assert_eq!(num(2.5), "2.5");
+    }
+
+    #[test]
+    fn ticks_scale_bar_and_obstacles_share_one_transform() {
+        let scn = crate::scenario::Scenario::from_toml_str(
+            include_str!("../../../../scenarios/bridge.toml"),
+            "bridge.toml",
+        )
+        .unwrap();
+        let mut req = PlanRequest::new(scn, PlannerKind::MpArm);
+        req.iterations = Some(400);
+        let svg = req.run(&crate::Hooks::default()).unwrap().svg();
+        // The deck is x in [-3, 6], z in [8, 9]: its right edge lies on the
+        // tick labelled 6 and its soffit on the tick labelled 8.
+        let deck = obstacle_points(&svg, "deck");
+        let right = deck.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
+        let soffit = deck.iter().map(|p| p[1]).fold(f64::MIN, f64::max);
+        let xt = elements(&svg, "text", "tick-x", "x");
+        let zt = elements(&svg, "line", "tick-z", "y1");
+        let x6 = xt
+            .iter()
+            .find(|(_, t)| t == "6")
+            .expect("an x tick at 6 m")
+            .0;
+        assert!((x6 - right).abs() < 0.11, "{x6} vs {right}");
+        let labels: Vec<String> = elements(&svg, "text", "tick-z", "y")
+            .into_iter()
+            .map(|(_, t)| t)
+            .collect();
+        let i8 = labels
+            .iter()
+            .position(|t| t == "8")
+            .expect("a z tick at 8 m");
+        assert!((zt[i8].0 - soffit).abs() < 0.11, "{} vs {soffit}", zt[i8].0);
+        // Ticks are evenly spaced with equal metres per pixel in x and z.
+        let dx = xt[1].0 - xt[0].0;
+        let dz = zt[0].0 - zt[1].0;
+        assert!((dx - dz).abs() < 0.11, "{dx} vs {dz}");
+        // The scale bar is one tick step long.
+        let bar = &svg[svg.find("class=\"scale-bar\"").unwrap()..];
+        let bar = &bar[..bar.find("</g>").unwrap()];
+        let xs: Vec<f64> = ["x1=\"", "x2=\""]
+            .iter()
+            .map(|k| {
+                let a = bar.find(k).unwrap() + k.len();
+                bar[a..a + bar[a..].find('"').unwrap()].parse().unwrap()
+            })
+            .collect();
+        assert!(((xs[1] - xs[0]) - dx).abs() < 0.11);
+        assert!(bar.contains(">2 m</text>"));
+        for label in [
+            "x [m]",
+            "z [m]",
+            "planned UAV centre",
+            "executed UAV centre",
+            "safety margin",
+        ] {
+            assert!(svg.contains(&format!(">{label}</text>")), "{label}");
+        }
+        assert!(svg.contains("class=\"summary\""));
+    }
 }
