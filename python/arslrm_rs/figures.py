@@ -391,7 +391,12 @@ def run(argv: Sequence[str]) -> int:
     w.text("campaign.csv", _csv(rows),
            "one row per planner and seed: outcome, planning time [s], cost, UAV path length [m], "
            "arm displacement [rad], UAV and arm energy [J], risk.")
-    w.text("CAPTIONS.md", w.captions_md(f"# Figures of {scn.name} ({path})"))
+    shown = Path(path)
+    try:  # a path under the working directory is shown relative to it
+        shown = shown.resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        pass
+    w.text("CAPTIONS.md", w.captions_md(f"# Figures of {scn.name} ({shown})"))
     _log(f"done: {len(w.written)} files in {args.out}")
     return 0
 

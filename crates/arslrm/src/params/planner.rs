@@ -195,7 +195,10 @@ impl PlannerConfig {
         if !(self.ensemble_buffer.is_finite() && (0.0..=1.0).contains(&self.ensemble_buffer)) {
             return Err(FieldError::new(
                 "ensemble_buffer",
-                format!("must be in [0, 1] m, got {}", crate::error::num(self.ensemble_buffer)),
+                format!(
+                    "must be in [0, 1] m, got {}",
+                    crate::error::num(self.ensemble_buffer)
+                ),
             ));
         }
         if self.ensemble_corners > 64 {

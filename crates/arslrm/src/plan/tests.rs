@@ -112,7 +112,11 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
     cfg.iterations = 120;
     let worlds = ensemble_worlds(&world, cfg.seed, 3, 1);
     let members_scene = super::tightened(&world.scene, cfg.ensemble_buffer);
-    let v = Ensemble::new(world.simulator(&world.tau).unwrap(), &worlds, &members_scene);
+    let v = Ensemble::new(
+        world.simulator(&world.tau).unwrap(),
+        &worlds,
+        &members_scene,
+    );
     let space = SearchSpace {
         params: &world.model.params,
         scene: &world.scene,
@@ -176,10 +180,16 @@ fn the_members_scene_grows_the_margin_and_shrinks_the_limits_by_the_buffer() {
     let z0 = world.scene.limits.z[0];
     let probe = Footprint::new(p, &[0.0, 2.0, 0.0, std::f64::consts::FRAC_PI_2]);
     let drop = 2.0 - world.scene.limit_slack(&probe) - z0;
-    let fp = Footprint::new(p, &[0.0, z0 + drop + 0.02, 0.0, std::f64::consts::FRAC_PI_2]);
+    let fp = Footprint::new(
+        p,
+        &[0.0, z0 + drop + 0.02, 0.0, std::f64::consts::FRAC_PI_2],
+    );
     let slack = world.scene.limit_slack(&fp);
     assert!((slack - 0.02).abs() < 1e-9, "{slack}");
     assert!((tight.limit_slack(&fp) - (0.02 - b)).abs() < 1e-9);
-    assert!(!world.scene.check(&fp).is_collision(world.scene.safety_margin));
+    assert!(!world
+        .scene
+        .check(&fp)
+        .is_collision(world.scene.safety_margin));
     assert!(tight.check(&fp).is_collision(tight.safety_margin));
 }

@@ -305,7 +305,10 @@ fn corner_worlds_gust_straight_up_at_full_strength_spread_over_the_interval() {
         for n in 0..3 {
             let peak = phase + n as f64 * u.gust_interval_s + tg;
             let w = p.wind.velocity(peak);
-            assert!(w[0].abs() < 1e-12 && (w[1] - u.gust_max).abs() < 1e-12, "{w:?}");
+            assert!(
+                w[0].abs() < 1e-12 && (w[1] - u.gust_max).abs() < 1e-12,
+                "{w:?}"
+            );
             // Calm between gusts, and nothing before the first one.
             let calm = p.wind.velocity(peak + 1.5 * tg);
             assert!(calm[1].abs() < 1e-12, "{calm:?}");
