@@ -1,12 +1,10 @@
 //! Which part of the vehicle is nearest the scene: what a crash report names
 //! (off the hot path: the collision monitor only needs the distance).
 
+use super::fast::{contact_zero2, Probe, Seg};
 use super::Scene;
 use crate::geometry::{rotor_positions, Footprint, P2};
 use crate::params::VehicleParams;
-use parry2d_f64::math::{Isometry, Point, Vector};
-use parry2d_f64::query::{self, PointQuery};
-use parry2d_f64::shape::{Cuboid, Segment};
 
 /// A part of the vehicle, as a crash report names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -53,57 +51,77 @@ pub struct Contact {
 /// the box's top edge, the tip on the arm) go to the smaller part.
 const TIE: f64 = 1e-9;
 
+/// The distance to one piece and the part nearest it, from the distances of
+/// the body box, the arm, the tip and the two rotor disks (ties per [`TIE`]).
+fn nearest_part(d_body: f64, d_arm: f64, d_tip: f64, d_l: f64, d_r: f64) -> (f64, VehiclePart) {
+    if d_body <= d_arm {
+        let which = if d_l <= d_body + TIE && d_l <= d_r {
+            VehiclePart::LeftRotor
+        } else if d_r <= d_body + TIE {
+            VehiclePart::RightRotor
+        } else {
+            VehiclePart::Body
+        };
+        (d_body, which)
+    } else if d_tip <= d_arm + TIE {
+        (d_arm, VehiclePart::EndEffector)
+    } else {
+        (d_arm, VehiclePart::Arm)
+    }
+}
+
 impl Scene {
     /// The nearest contact of configuration `q`; without obstacles, the part
-    /// whose point has the least slack inside the limits.
+    /// whose point has the least slack inside the limits. Closed-form
+    /// distances (module `fast`, the numbers [`Scene::clearance`] uses, so the
+    /// contact's distance is the clearance).
     pub fn contact(&self, p: &VehicleParams, q: &[f64; 4]) -> Contact {
         let fp = Footprint::new(p, q);
+        let probe = Probe::new(&fp);
         let (left, right) = rotor_positions(p, q);
         let (s, c) = q[2].sin_cos();
         let half = [p.r * c, -p.r * s];
         let disk = |r: P2| {
-            Segment::new(
-                Point::new(r[0] - half[0], r[1] - half[1]),
-                Point::new(r[0] + half[0], r[1] + half[1]),
+            Seg::new(
+                [r[0] - half[0], r[1] - half[1]],
+                [r[0] + half[0], r[1] + half[1]],
             )
         };
         let (dl, dr) = (disk(left), disk(right));
-        let body = Cuboid::new(Vector::new(fp.half_extents[0], fp.half_extents[1]));
-        let body_pos = Isometry::new(Vector::new(fp.centre[0], fp.centre[1]), -fp.pitch);
-        let arm = Segment::new(
-            Point::new(fp.centre[0], fp.centre[1]),
-            Point::new(fp.tip[0], fp.tip[1]),
-        );
-        let tip = Point::new(fp.tip[0], fp.tip[1]);
-        let id = Isometry::identity();
+        let tip = Seg::new(fp.tip, fp.tip);
+        let all = f64::INFINITY;
+        let per_piece = self.pieces.pieces.iter().map(|part| {
+            let vs = self.pieces.verts(part);
+            let d = |d2: f64| contact_zero2(d2).sqrt();
+            let d_body = d(probe.box2(part, vs, all));
+            let d_arm = d(probe.arm.piece2(part, vs, all, false));
+            let d_tip = tip.piece2(part, vs, all, true).sqrt();
+            let (d_l, d_r) = (
+                d(dl.piece2(part, vs, all, true)),
+                d(dr.piece2(part, vs, all, true)),
+            );
+            (part.obstacle, [d_body, d_arm, d_tip, d_l, d_r])
+        });
+        self.nearest_contact(p, q, per_piece)
+    }
+
+    /// The nearest of the per-piece distances `(obstacle, [body, arm, tip,
+    /// left rotor, right rotor])`, in scene order (the first strictly nearest
+    /// wins); without pieces, [`Scene::limits_contact`].
+    pub(super) fn nearest_contact(
+        &self,
+        p: &VehicleParams,
+        q: &[f64; 4],
+        per_piece: impl Iterator<Item = (usize, [f64; 5])>,
+    ) -> Contact {
         let mut best: Option<Contact> = None;
-        for part in &self.parts {
-            let d = |g: &dyn parry2d_f64::shape::Shape, pos: &Isometry<f64>| {
-                query::distance(pos, g, &id, &part.shape).unwrap_or(0.0)
-            };
-            let d_body = d(&body, &body_pos);
-            let d_arm = d(&arm, &id);
-            let d_tip = part.shape.distance_to_point(&id, &tip, true);
-            let (d_l, d_r) = (d(&dl, &id), d(&dr, &id));
-            let (distance, which) = if d_body <= d_arm {
-                let which = if d_l <= d_body + TIE && d_l <= d_r {
-                    VehiclePart::LeftRotor
-                } else if d_r <= d_body + TIE {
-                    VehiclePart::RightRotor
-                } else {
-                    VehiclePart::Body
-                };
-                (d_body, which)
-            } else if d_tip <= d_arm + TIE {
-                (d_arm, VehiclePart::EndEffector)
-            } else {
-                (d_arm, VehiclePart::Arm)
-            };
+        for (obstacle, [d_body, d_arm, d_tip, d_l, d_r]) in per_piece {
+            let (distance, part) = nearest_part(d_body, d_arm, d_tip, d_l, d_r);
             if best.is_none_or(|b| distance < b.distance) {
                 best = Some(Contact {
                     distance,
-                    obstacle: Some(part.obstacle),
-                    part: which,
+                    obstacle: Some(obstacle),
+                    part,
                 });
             }
         }

@@ -2,18 +2,23 @@
 //!
 //! Clearance is the distance from the vehicle's [`Footprint`] (body box at the
 //! actual pitch, arm segment with the end effector at its tip) to the nearest
-//! obstacle, computed with parry2d. A state is a *collision* when that
+//! obstacle, 0 when they touch or overlap. A state is a *collision* when that
 //! clearance is below the safety margin or any part of the footprint leaves
 //! the operational limits (section 5, Fig. 14b).
+//!
+//! The queries are closed-form (`fast.rs`: separating axes, point–segment
+//! distances, bounding-box pruning); the parry2d implementation they replaced
+//! (`reference.rs`) is kept as the reference the tests compare them with.
 
 use crate::error::FieldError;
 use crate::geometry::{Footprint, P2};
-use parry2d_f64::math::{Isometry, Point, Vector};
-use parry2d_f64::query;
-use parry2d_f64::shape::{ConvexPolygon, Cuboid, Segment};
+use parry2d_f64::math::Point;
+use parry2d_f64::shape::ConvexPolygon;
 
 mod contact;
+mod fast;
 mod polygon;
+mod reference;
 
 pub use contact::{Contact, VehiclePart};
 
@@ -112,6 +117,7 @@ impl StateCheck {
     }
 }
 
+/// A convex piece as parry2d holds it (the reference implementation's).
 #[derive(Clone, Debug)]
 struct Part {
     obstacle: usize,
@@ -120,7 +126,8 @@ struct Part {
     hi: P2,
 }
 
-/// Obstacles, limits and margin, with the convex pieces parry2d queries.
+/// Obstacles, limits and margin, with their convex pieces (for the
+/// closed-form queries and for the parry2d reference).
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// Operational limits.
@@ -130,6 +137,7 @@ pub struct Scene {
     /// Safety margin \[m\]: a clearance below it is a collision.
     pub safety_margin: f64,
     parts: Vec<Part>,
+    pieces: fast::Pieces,
     floors: Vec<FacingEdge>,
     ceilings: Vec<FacingEdge>,
 }
@@ -169,6 +177,7 @@ impl Scene {
             }
         }
         let mut parts = Vec::new();
+        let mut pieces = fast::Pieces::default();
         let mut floors = Vec::new();
         let mut ceilings = Vec::new();
         for (index, ob) in obstacles.iter().enumerate() {
@@ -180,6 +189,10 @@ impl Scene {
                 let shape = ConvexPolygon::from_convex_polyline(pts)
                     .ok_or_else(|| err("degenerate (flat) piece".into()))?;
                 let (lo, hi) = bounds_of(&tri);
+                // The closed-form queries read the vertices parry2d kept (it
+                // drops nearly collinear ones), so both measure one shape.
+                let kept: Vec<P2> = shape.points().iter().map(|p| [p.x, p.y]).collect();
+                pieces.push(index, &kept);
                 parts.push(Part {
                     obstacle: index,
                     shape,
@@ -217,6 +230,7 @@ impl Scene {
             obstacles,
             safety_margin,
             parts,
+            pieces,
             floors,
             ceilings,
         })
@@ -232,41 +246,15 @@ impl Scene {
         &self.ceilings
     }
 
-    /// Exact clearance from a footprint to the obstacles (parry2d distance queries).
-    ///
-    /// Pieces whose bounding box is already farther than the best distance so
-    /// far are skipped: the result is the same, only cheaper.
-    pub fn clearance(&self, fp: &Footprint) -> Clearance {
-        let body = Cuboid::new(Vector::new(fp.half_extents[0], fp.half_extents[1]));
-        // parry's rotation angle maps x to (cos a, sin a); the body axis is (cos q5, -sin q5).
-        let body_pos = Isometry::new(Vector::new(fp.centre[0], fp.centre[1]), -fp.pitch);
-        let arm = Segment::new(
-            Point::new(fp.centre[0], fp.centre[1]),
-            Point::new(fp.tip[0], fp.tip[1]),
-        );
-        let id = Isometry::identity();
-        let (lo, hi) = fp.bounds();
-        let mut best = Clearance {
-            distance: f64::INFINITY,
-            obstacle: None,
-        };
-        for part in &self.parts {
-            let gap_x = (part.lo[0] - hi[0]).max(lo[0] - part.hi[0]).max(0.0);
-            let gap_z = (part.lo[1] - hi[1]).max(lo[1] - part.hi[1]).max(0.0);
-            if gap_x.hypot(gap_z) >= best.distance {
-                continue;
-            }
-            let d_body = query::distance(&body_pos, &body, &id, &part.shape).unwrap_or(0.0);
-            let d_arm = query::distance(&id, &arm, &id, &part.shape).unwrap_or(0.0);
-            let d = d_body.min(d_arm);
-            if d < best.distance {
-                best = Clearance {
-                    distance: d,
-                    obstacle: Some(part.obstacle),
-                };
-            }
-        }
-        best
+    /// The convex pieces the clearance measures, in scene order: the
+    /// obstacle's index and the piece's vertices (counter-clockwise; an
+    /// obstacle's polygon itself when convex, else its ear-clipped triangles,
+    /// nearly collinear vertices dropped as parry2d does).
+    pub fn convex_pieces(&self) -> impl Iterator<Item = (usize, Vec<P2>)> + '_ {
+        self.pieces
+            .pieces
+            .iter()
+            .map(|p| (p.obstacle, self.pieces.points(p).collect()))
     }
 
     /// Smallest slack of the footprint inside the operational limits.
@@ -276,19 +264,6 @@ impl Scene {
             s = s.min(self.limits.slack(c));
         }
         s
-    }
-
-    /// Clearance and limit slack of a footprint.
-    pub fn check(&self, fp: &Footprint) -> StateCheck {
-        StateCheck {
-            clearance: self.clearance(fp),
-            limit_slack: self.limit_slack(fp),
-        }
-    }
-
-    /// True when the footprint violates the safety margin or the limits.
-    pub fn is_collision(&self, fp: &Footprint) -> bool {
-        self.check(fp).is_collision(self.safety_margin)
     }
 }
 

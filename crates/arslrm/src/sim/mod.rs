@@ -8,7 +8,7 @@
 //!   the resulting `(F3, T2, T7)` are held with the command (or renewed every
 //!   step with `sim.aero_every_step`). A recorded row holds the state at `t`
 //!   and exactly the forces that act over `[t, t + dt)`.
-//! * Collisions: an exact footprint check (parry2d) gives a clearance budget;
+//! * Collisions: an exact footprint check (closed form, `scene/fast.rs`) gives a clearance budget;
 //!   each step spends `dt · v_max`, where `v_max` bounds the speed of every
 //!   footprint point, and a new exact check is made when it runs out. No
 //!   state between checks can come closer than the margin unnoticed.
