@@ -135,7 +135,7 @@ fn dot(a: P2, b: P2) -> f64 {
 #[inline(always)]
 fn point_segment2(x: P2, a: P2, e: P2, inv: f64) -> f64 {
     let d = sub(x, a);
-    let t = (dot(d, e) * inv).clamp(0.0, 1.0);
+    let t = mn(mx(dot(d, e) * inv, 0.0), 1.0);
     let r = [d[0] - t * e[0], d[1] - t * e[1]];
     dot(r, r)
 }
@@ -161,16 +161,16 @@ fn relax(b2: f64) -> f64 {
 /// Squared distance from `x` to piece `p`'s bounding box.
 #[inline(always)]
 fn point_box2(x: P2, p: &Piece) -> f64 {
-    let dx = (p.lo[0] - x[0]).max(x[0] - p.hi[0]).max(0.0);
-    let dz = (p.lo[1] - x[1]).max(x[1] - p.hi[1]).max(0.0);
+    let dx = mx(mx(p.lo[0] - x[0], x[0] - p.hi[0]), 0.0);
+    let dz = mx(mx(p.lo[1] - x[1], x[1] - p.hi[1]), 0.0);
     dx * dx + dz * dz
 }
 
 /// Squared gap between two axis-aligned boxes (0 when they overlap).
 #[inline(always)]
 fn box_gap2(lo: P2, hi: P2, p: &Piece) -> f64 {
-    let gx = (p.lo[0] - hi[0]).max(lo[0] - p.hi[0]).max(0.0);
-    let gz = (p.lo[1] - hi[1]).max(lo[1] - p.hi[1]).max(0.0);
+    let gx = mx(mx(p.lo[0] - hi[0], lo[0] - p.hi[0]), 0.0);
+    let gz = mx(mx(p.lo[1] - hi[1], lo[1] - p.hi[1]), 0.0);
     gx * gx + gz * gz
 }
 
@@ -378,19 +378,17 @@ impl Probe {
                 [zs[0] * a3[1], zs[1] * a3[1]],
             );
             let (hx, hz) = (self.hx, self.hz);
-            let separated = gap2 > 0.0
-                || mn(ux[0], ux[1]) + mn(uz[0], uz[1]) > hx
-                || mx(ux[0], ux[1]) + mx(uz[0], uz[1]) < -hx
-                || mn(wx[0], wx[1]) + mn(wz[0], wz[1]) > hz
-                || mx(wx[0], wx[1]) + mx(wz[0], wz[1]) < -hz;
-            if !separated {
-                return 0.0;
-            }
+            // `|`, not `||`: no branches to mispredict on random states.
+            let separated = (gap2 > 0.0)
+                | (mn(ux[0], ux[1]) + mn(uz[0], uz[1]) > hx)
+                | (mx(ux[0], ux[1]) + mx(uz[0], uz[1]) < -hx)
+                | (mn(wx[0], wx[1]) + mn(wz[0], wz[1]) > hz)
+                | (mx(wx[0], wx[1]) + mx(wz[0], wz[1]) < -hz);
             let d = |i: usize| {
                 let u = ux[i & 1] + uz[i >> 1];
                 let w = wx[i & 1] + wz[i >> 1];
-                let dx = (u.abs() - hx).max(0.0);
-                let dz = (w.abs() - hz).max(0.0);
+                let dx = mx(u.abs() - hx, 0.0);
+                let dz = mx(w.abs() - hz, 0.0);
                 dx * dx + dz * dz
             };
             let k = |i: usize| point_box2(self.corners[i], p);
@@ -398,17 +396,17 @@ impl Probe {
                 mn(mn(d(0), d(1)), mn(d(2), d(3))),
                 mn(mn(k(0), k(1)), mn(k(2), k(3))),
             );
+            if !separated {
+                return 0.0;
+            }
         }
         let gap2 = box_gap2(arm.lo, arm.hi, p);
         if gap2 <= cut2.min(relax(best)) {
             let m = [arm.e[1], -arm.e[0]];
             let (hx, hz) = ([xs[0] * m[0], xs[1] * m[0]], [zs[0] * m[1], zs[1] * m[1]]);
-            let separated = gap2 > 0.0
-                || mn(hx[0], hx[1]) + mn(hz[0], hz[1]) > 0.0
-                || mx(hx[0], hx[1]) + mx(hz[0], hz[1]) < 0.0;
-            if !separated {
-                return 0.0;
-            }
+            let separated = (gap2 > 0.0)
+                | (mn(hx[0], hx[1]) + mn(hz[0], hz[1]) > 0.0)
+                | (mx(hx[0], hx[1]) + mx(hz[0], hz[1]) < 0.0);
             let v = |i: usize| {
                 let q = [
                     if i & 1 == 0 { p.lo[0] } else { p.hi[0] },
@@ -420,22 +418,32 @@ impl Probe {
                 best,
                 mn(mn(v(0), v(1)), mn(mn(v(2), v(3)), point_box2(arm.b, p))),
             );
+            if !separated {
+                return 0.0;
+            }
         }
         best
     }
 
     /// Squared distance to a piece (0 on overlap or contact), exact when
     /// below `cut2`.
-    #[inline]
+    #[inline(always)]
     fn piece2(&self, p: &Piece, vs: &[Vertex], cut2: f64) -> f64 {
         let d2 = if p.rect {
             self.rect2(p, cut2)
         } else {
-            let b2 = self.box2(p, vs, cut2);
-            // The arm only counts where it is nearer than the box.
-            b2.min(self.arm.piece2(p, vs, cut2.min(relax(b2)), false))
+            self.convex2(p, vs, cut2)
         };
         contact_zero2(d2)
+    }
+
+    /// [`Probe::piece2`] for a piece that is not a rectangle (out of line:
+    /// the rectangles' loop stays small).
+    #[inline(never)]
+    fn convex2(&self, p: &Piece, vs: &[Vertex], cut2: f64) -> f64 {
+        let b2 = self.box2(p, vs, cut2);
+        // The arm only counts where it is nearer than the box.
+        b2.min(self.arm.piece2(p, vs, cut2.min(relax(b2)), false))
     }
 }
 
