@@ -510,8 +510,16 @@ impl Scene {
     }
 
     /// Exact clearance from a footprint to the obstacles (0 when touching or
-    /// overlapping), in closed form (module `fast`); equal to the parry2d
-    /// reference up to rounding.
+    /// overlapping, as parry2d's), in closed form (module `fast`).
+    ///
+    /// Equal to [`Scene::clearance_reference`] up to rounding (at most 6e-15 m
+    /// apart on the random states of `tests/footprint_fast.rs`), not to the
+    /// last bit: parry2d measures in the body frame through GJK. Where GJK
+    /// stops short at its relative tolerance `√(10 ε)` ≈ 4.7e-8 and returns an
+    /// upper bound, this is the exact distance (seen on random polygons, not on
+    /// the scenarios). Plans stay deterministic (same seed, same plan) and
+    /// equal the parry2d ones unless a clearance lies within that rounding of
+    /// the margin.
     pub fn clearance(&self, fp: &Footprint) -> Clearance {
         self.probe_clearance(&Probe::new(fp))
     }
