@@ -88,8 +88,9 @@ pub struct PlannerConfig {
     /// them; default 0.03.
     pub ensemble_buffer: f64,
     /// MP-ARM-RADA: how many of the `ensemble` worlds (at most all) are
-    /// corner worlds (strongest τ, periodic upward gusts, see
-    /// [`crate::uncertainty::Perturbation::corner`]); default 2.
+    /// corner worlds (the strongest gust straight up once per window, see
+    /// [`crate::uncertainty::Perturbation::corner`]); default 0: on the
+    /// bridge, two of eight leave 20 of 50 seeds unsolved at 2000 iterations.
     pub ensemble_corners: usize,
 }
 
@@ -122,7 +123,7 @@ impl Default for PlannerConfig {
             batch: 32,
             ensemble: 8,
             ensemble_buffer: 0.03,
-            ensemble_corners: 2,
+            ensemble_corners: 0,
         }
     }
 }
