@@ -202,7 +202,7 @@ pub struct PlanResult {
     pub reference: PathReference,
     /// Last step to fly: end of the motion plus the inspection hover.
     pub k_end: u64,
-    /// Edge validations run.
+    /// Edge validations run, speculative ones by idle threads included (varies with the thread schedule; the plan does not).
     pub validations: u64,
     /// Rewires applied / refused.
     pub rewires: (u64, u64),

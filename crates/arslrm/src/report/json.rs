@@ -78,7 +78,7 @@ pub struct PlanningDoc {
     pub e_uav: f64,
     /// Arm energy of the chosen path \[J\].
     pub e_arm: f64,
-    /// Edge validations run.
+    /// Edge validations run, speculative ones by idle threads included (varies with the thread schedule; the plan does not).
     pub validations: u64,
     /// Rewires applied.
     pub rewires: u64,
