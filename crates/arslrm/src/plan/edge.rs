@@ -12,7 +12,8 @@
 //!   clear. The members are flown one after another, each stopping at its
 //!   first violation (measured faster on the bridge than the lockstep
 //!   [`Ensemble::fly`](crate::uncertainty::Ensemble::fly): 6.8 s against 8.0 s
-//!   for `plan bridge.toml --planner rada`, same plan).
+//!   for `plan bridge.toml --planner rada`, same plan, measured before
+//!   `planner.ensemble_buffer`).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's

@@ -265,7 +265,7 @@ pub fn plan(
         }
         PlannerKind::Rada => {
             let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
-            let members_scene = tightened(&world.scene, cfg.ensemble_buffer);
+            let members_scene = world.scene.tightened(cfg.ensemble_buffer);
             let v = Ensemble::new(world.simulator(&world.tau)?, &worlds, &members_scene);
             let root = v.root(world);
             let tree = search(&space, cfg, &v, start, root, hooks);
@@ -277,18 +277,6 @@ pub fn plan(
         time_s: t0.elapsed().as_secs_f64(),
         ..result
     })
-}
-
-/// The scene MP-ARM-RADA's perturbed members are checked in: the safety
-/// margin grown and the operational limits shrunk by `buffer` \[m\]
-/// (`planner.ensemble_buffer`).
-pub(crate) fn tightened(scene: &crate::scene::Scene, buffer: f64) -> crate::scene::Scene {
-    let mut s = scene.clone();
-    s.safety_margin += buffer;
-    for r in [&mut s.limits.x, &mut s.limits.z] {
-        *r = [r[0] + buffer, r[1] - buffer];
-    }
-    s
 }
 
 fn finish<V: EdgeValidator>(

@@ -111,7 +111,7 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
     let mut cfg = scn.planner;
     cfg.iterations = 120;
     let worlds = ensemble_worlds(&world, cfg.seed, 3, 1);
-    let members_scene = super::tightened(&world.scene, cfg.ensemble_buffer);
+    let members_scene = world.scene.tightened(cfg.ensemble_buffer);
     let v = Ensemble::new(
         world.simulator(&world.tau).unwrap(),
         &worlds,
@@ -172,7 +172,7 @@ fn the_members_scene_grows_the_margin_and_shrinks_the_limits_by_the_buffer() {
     let scn = small();
     let world = World::new(&scn).unwrap();
     let b = 0.03;
-    let tight = super::tightened(&world.scene, b);
+    let tight = world.scene.tightened(b);
     assert_eq!(tight.safety_margin, world.scene.safety_margin + b);
     let p = &world.model.params;
     // Level, arm down, the footprint's lowest point 0.02 m above the floor

@@ -257,6 +257,18 @@ impl Scene {
             .map(|p| (p.obstacle, self.pieces.points(p).collect()))
     }
 
+    /// The same scene with the safety margin grown and the operational
+    /// limits shrunk by `buffer` \[m\]: where MP-ARM-RADA's perturbed members
+    /// are checked (`planner.ensemble_buffer`).
+    pub fn tightened(&self, buffer: f64) -> Scene {
+        let mut s = self.clone();
+        s.safety_margin += buffer;
+        for r in [&mut s.limits.x, &mut s.limits.z] {
+            *r = [r[0] + buffer, r[1] - buffer];
+        }
+        s
+    }
+
     /// Smallest slack of the footprint inside the operational limits.
     pub fn limit_slack(&self, fp: &Footprint) -> f64 {
         let mut s = self.limits.slack(fp.tip);

@@ -125,7 +125,8 @@ impl<'a> Ensemble<'a> {
     /// The same flights one member after another, each to its first
     /// violation; same result as [`Ensemble::fly`]. MP-ARM-RADA's edge check
     /// uses this one: `plan bridge.toml --planner rada` plans in 6.8 s with it
-    /// against 8.0 s in lockstep (same plan), and `benches/sim.rs`
+    /// against 8.0 s in lockstep (same plan; measured before
+    /// `planner.ensemble_buffer`), and `benches/sim.rs`
     /// (`ensemble_1s`) measures it faster on a clean flight too.
     pub fn fly_sequential<R: ReferenceSource>(
         &self,
