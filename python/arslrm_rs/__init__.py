@@ -12,7 +12,9 @@ start poses are ``(q1, q3, q7)`` with the pitch left to the controller.
 CLI, with numpy columns) and :func:`fly` a :class:`Flight`; both also allow
 dict-style access (``r["planning"]["solved"]``, ``f["q1"]``).
 
-Plotting helpers live in :mod:`arslrm_rs.plot` (needs matplotlib).
+Plotting helpers live in :mod:`arslrm_rs.plot` (needs matplotlib);
+:func:`campaign` runs the paper's validation, locally or on a Dask cluster
+(:mod:`arslrm_rs.campaign`).
 """
 
 from ._core import (
@@ -41,12 +43,14 @@ from ._core import (
     tau_ground,
     wrap_angle,
 )
+from .campaign import Campaign, campaign
 
 __all__ = [
     "PLANNER_COLOURS",
     "PLANNERS",
     "TRACE_COLUMNS",
     "ArslrmError",
+    "Campaign",
     "DocumentError",
     "Flight",
     "Model",
@@ -60,6 +64,7 @@ __all__ = [
     "__version__",
     "aero_apply",
     "aero_split",
+    "campaign",
     "end_effector",
     "fly",
     "plan",

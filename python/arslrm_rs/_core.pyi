@@ -163,6 +163,9 @@ class Scenario:
         """Reads and validates a file; ScenarioError names file:line: field."""
     @staticmethod
     def from_toml(text: str, origin: str = "<string>") -> Scenario: ...
+    def with_values(self, changes: Dict[str, Any], origin: Optional[str] = None) -> Scenario:
+        """This scenario with fields replaced by dotted path ({"aero.k1": 6.2});
+        validated again, ScenarioError names the field."""
     @property
     def name(self) -> str: ...
     @property
@@ -394,3 +397,14 @@ def plan(
     """
 
 def _scenario_from_toml(text: str, origin: str) -> Scenario: ...
+# (planners, runs, seed, perturb): the arguments of arslrm_rs.campaign that fix the runs.
+_CampaignSpec = Tuple[List[str], int, int, int]
+
+def _campaign_jobs(scenario: Scenario, spec: _CampaignSpec) -> List[Tuple[str, int]]: ...
+def _campaign_batch(
+    scenario: Scenario, spec: _CampaignSpec, jobs: List[Tuple[str, int]], threads: Optional[int] = None
+) -> str: ...
+def _campaign_report(
+    scenario: Scenario, spec: _CampaignSpec, batches: List[str], started_unix_s: float, total_time_s: float
+) -> Dict[str, str]: ...
+def _campaign_local(scenario: Scenario, spec: _CampaignSpec, threads: Optional[int] = None) -> Dict[str, str]: ...

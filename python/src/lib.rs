@@ -10,6 +10,7 @@
 //!   ([`interrupt::interruptible`]); Ctrl-C sets the core's cancel flag and
 //!   re-raises `KeyboardInterrupt`.
 
+mod campaign;
 mod convert;
 mod errors;
 mod flight;
@@ -47,6 +48,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::_scenario_from_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_jobs, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_report, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_local, m)?)?;
     m.add("TRACE_COLUMNS", PyTuple::new(py, Trace::COLUMNS)?)?;
     let names = PlannerKind::ALL.map(PlannerKind::name);
     m.add("PLANNERS", PyTuple::new(py, names)?)?;

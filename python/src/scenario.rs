@@ -7,6 +7,7 @@ use std::sync::OnceLock;
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -81,6 +82,32 @@ impl PyScenario {
         let r = guarded(|| Ok(Scenario::from_toml_str(text, origin)))?;
         match r {
             Ok(s) => Ok(Self::from_core(s, origin.to_string())),
+            Err(e) => Err(scenario_error(py, &e)),
+        }
+    }
+
+    /// This scenario with fields replaced, named by their dotted paths in the
+    /// file: `scn.with_values({"safety_margin": 0.25, "aero.k1": 6.2})`.
+    /// Validated again as a file is; raises ScenarioError naming the field.
+    #[pyo3(signature = (changes, origin=None))]
+    fn with_values(
+        &self,
+        py: Python<'_>,
+        changes: &Bound<'_, PyDict>,
+        origin: Option<&str>,
+    ) -> PyResult<Self> {
+        let mut list = Vec::with_capacity(changes.len());
+        for (k, v) in changes.iter() {
+            let key: String = k.extract().map_err(|_| {
+                PyTypeError::new_err("with_values: the keys are dotted field paths (str)")
+            })?;
+            list.push((key.clone(), toml_value(&v, &key)?));
+        }
+        let origin =
+            origin.map_or_else(|| format!("{} (with_values)", self.origin), str::to_string);
+        let r = guarded(|| Ok(self.scn.with_changes(&list, &origin)))?;
+        match r {
+            Ok(s) => Ok(Self::from_core(s, origin)),
             Err(e) => Err(scenario_error(py, &e)),
         }
     }
@@ -253,4 +280,39 @@ pub(crate) fn _scenario_from_toml(
     origin: &str,
 ) -> PyResult<PyScenario> {
     PyScenario::from_toml(py, text, origin)
+}
+
+/// A Python value as a TOML value: bool, int, float, str, or a list of them.
+fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    use pyo3::types::{PyBool, PyFloat, PyInt, PyList, PyString, PyTuple};
+    if v.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(v.extract()?));
+    }
+    if v.is_instance_of::<PyInt>() {
+        let i: i64 = v.extract().map_err(|_| {
+            PyValueError::new_err(format!("{key}: the integer does not fit in 64 bits"))
+        })?;
+        return Ok(toml::Value::Integer(i));
+    }
+    if v.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(v.extract()?));
+    }
+    if v.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(v.extract()?));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
+        let items = v
+            .try_iter()?
+            .map(|x| toml_value(&x?, key))
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(toml::Value::Array(items));
+    }
+    // numpy scalars and other numbers
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    Err(PyTypeError::new_err(format!(
+        "{key}: a value must be a bool, int, float, str or list, got {}",
+        v.get_type().name()?
+    )))
 }

@@ -4,7 +4,7 @@
 //! file parses arguments, shows progress and prints.
 
 use anyhow::{Context, Result};
-use arslrm::pipeline::{execution_summary, OutputSet};
+use arslrm::pipeline::{execution_summary, Host, OutputSet};
 use arslrm::{
     CampaignHooks, CampaignRequest, Hooks, PlanRequest, PlannerKind, Progress, ReplayRequest,
     RiskRequest, RunSummary, Scenario,
@@ -98,6 +98,10 @@ enum Command {
         /// Also fly each plan in this many perturbed worlds ([uncertainty]) and report its risk.
         #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
         perturb: u64,
+        /// Also write the campaign as an OMPL benchmark log to this file
+        /// (for ompl_benchmark_statistics.py and Planner Arena).
+        #[arg(long, value_name = "FILE")]
+        ompl_log: Option<PathBuf>,
         #[command(flatten)]
         run: RunOpts,
     },
@@ -273,6 +277,24 @@ fn say(text: impl std::fmt::Display) -> Result<()> {
         .map_err(|e| StdoutError(e).into())
 }
 
+/// The (directory, file name) of a file to write by itself, checked before any work.
+fn single_file_target(file: &Path) -> Result<(PathBuf, String)> {
+    let name = file
+        .file_name()
+        .and_then(|n| n.to_str())
+        .with_context(|| format!("{}: not a file name", file.display()))?
+        .to_string();
+    if file.is_dir() {
+        anyhow::bail!("{}: is a directory, not a file", file.display());
+    }
+    let dir = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    OutputSet::check_target(&dir)?;
+    Ok((dir, name))
+}
+
 /// Writes the files, then says so.
 fn write(set: &OutputSet, dir: &Path) -> Result<String> {
     set.write_to(dir)?;
@@ -361,6 +383,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             first_seed,
             planners,
             perturb,
+            ompl_log,
             run,
         } => {
             let scn = load(&file)?;
@@ -368,6 +391,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 .out
                 .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-campaign", scn.name)));
             OutputSet::check_target(&out)?;
+            let ompl_log = ompl_log.map(|f| single_file_target(&f)).transpose()?;
             let req = CampaignRequest {
                 scenario: scn,
                 planners,
@@ -396,7 +420,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let result = req.run(&hooks);
             bar.finish();
             let campaign = result.context("nothing written")?;
-            let wrote = write(&campaign.files(), &out)?;
+            let mut wrote = write(&campaign.files(), &out)?;
+            if let Some((dir, name)) = ompl_log {
+                let mut set = OutputSet::default();
+                set.add(&name, campaign.to_ompl_log(&Host::this_machine()));
+                wrote += &write(&set, &dir)?;
+            }
             say(format_args!("{}{wrote}", campaign.table()))?;
             Ok(ExitCode::SUCCESS)
         }

@@ -196,10 +196,21 @@ fn usage_errors_have_their_own_exit_code_and_options_are_checked_before_work() {
     }
     let r = bin().args(["--help"]).output().unwrap();
     assert_eq!(r.status.code(), Some(0));
-    let cases: [(&[&str], &str); 4] = [
+    let tmp_dir = std::env::temp_dir();
+    let cases: [(&[&str], &str); 5] = [
         (
             &["campaign", small, "--planners", "mp-arm,mp-arm", "--quiet"],
             "listed twice",
+        ),
+        (
+            &[
+                "campaign",
+                small,
+                "--ompl-log",
+                tmp_dir.to_str().unwrap(),
+                "--quiet",
+            ],
+            "is a directory",
         ),
         (&["plan", small, "--threads", "10000", "--quiet"], "threads"),
         (
@@ -263,8 +274,10 @@ fn campaign_runs_every_planner_and_writes_a_summary() {
             "--runs",
             "2",
             "--quiet",
-            "--out",
+            "--ompl-log",
         ])
+        .arg(dir.join("logs").join("bench.log"))
+        .arg("--out")
         .arg(&dir)
         .output()
         .unwrap();
@@ -282,6 +295,12 @@ fn campaign_runs_every_planner_and_writes_a_summary() {
     assert_eq!(doc["runs"].as_array().unwrap().len(), 6);
     let csv = std::fs::read_to_string(dir.join("campaign.csv")).unwrap();
     assert_eq!(csv.lines().count(), 7);
+    // The OMPL log: three planners of two runs (tests/ompl_log.rs reads it whole).
+    let log = std::fs::read_to_string(dir.join("logs").join("bench.log")).unwrap();
+    assert!(log.starts_with("arslrm version "), "{log}");
+    assert!(log.contains("\n3 planners\nMP-ARM\n"), "{log}");
+    assert_eq!(log.matches("\n2 runs\n").count(), 3, "{log}");
+    assert!(stdout.contains("bench.log"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -63,11 +63,14 @@ pub struct RunSummary {
     pub risk: Option<f64>,
     /// With `--perturb K`: the median minimum clearance of its perturbed flights \[m\].
     pub risk_median_clearance: Option<f64>,
+    /// Iterations of Algorithm 1 the planner ran.
+    #[serde(default)]
+    pub iterations: usize,
 }
 
 impl RunSummary {
     /// The CSV header of [`RunSummary::csv_row`].
-    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance";
+    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance,iterations";
 
     /// One CSV row (empty cells for missing values).
     pub fn csv_row(&self) -> String {
@@ -78,7 +81,7 @@ impl RunSummary {
             None => "",
         };
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.planner.name(),
             self.seed,
             self.solved,
@@ -102,6 +105,7 @@ impl RunSummary {
                 .map_or(String::new(), |k| k.to_string()),
             o(self.risk),
             o(self.risk_median_clearance),
+            self.iterations,
         )
     }
 }
@@ -352,6 +356,7 @@ impl CampaignRequest {
             risk_collisions: risk.as_ref().map(|r| r.collisions),
             risk: risk.as_ref().map(|r| r.probability),
             risk_median_clearance: risk.and_then(|r| r.min_clearance.map(|m| m.median)),
+            iterations: r.iterations,
         })
     }
 
@@ -363,11 +368,9 @@ impl CampaignRequest {
         use rayon::prelude::*;
         use std::sync::atomic::AtomicUsize;
         self.validate()?;
-        let jobs: Vec<(PlannerKind, u64)> = self
-            .planners
-            .iter()
-            .flat_map(|&k| (self.first_seed..self.first_seed + self.runs).map(move |s| (k, s)))
-            .collect();
+        let started = std::time::SystemTime::now();
+        let clock = std::time::Instant::now();
+        let jobs = self.jobs();
         let total = jobs.len();
         let done = AtomicUsize::new(0);
         let stop_if_cancelled = || match hooks.cancel {
@@ -392,19 +395,120 @@ impl CampaignRequest {
                 })
                 .collect()
         })?;
-        let runs = runs?;
+        Ok(self.collect(runs?, started, clock.elapsed().as_secs_f64()))
+    }
+
+    /// Runs some of the campaign's jobs one after the other on the request's
+    /// threads (each plan validates its edges in parallel): the unit a
+    /// cluster maps, in batches rather than one task per run. Errors if a
+    /// job is not one of [`CampaignRequest::jobs`].
+    pub fn run_batch(
+        &self,
+        jobs: &[(PlannerKind, u64)],
+        cancel: Option<&AtomicBool>,
+    ) -> Result<Vec<RunSummary>, Error> {
+        self.validate()?;
+        let all = self.jobs();
+        if let Some(&(k, s)) = jobs.iter().find(|j| !all.contains(j)) {
+            return Err(Error::Request(FieldError::new(
+                "jobs",
+                format!("{} seed {s} is not a run of this campaign", k.name()),
+            )));
+        }
+        let (runs, _) = with_threads(self.threads, || {
+            jobs.iter()
+                .map(|&(k, s)| {
+                    if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
+                        return Err(Error::Cancelled(format!("before {} seed {s}", k.name())));
+                    }
+                    self.run_one(k, s, cancel)
+                })
+                .collect::<Result<Vec<_>, Error>>()
+        })?;
+        runs
+    }
+
+    /// The (planner, seed) runs of the campaign, in table order: what
+    /// [`CampaignRequest::run`] spreads over threads, and what a cluster maps
+    /// in batches with [`CampaignRequest::run_one`].
+    pub fn jobs(&self) -> Vec<(PlannerKind, u64)> {
+        self.planners
+            .iter()
+            .flat_map(|&k| (self.first_seed..self.first_seed + self.runs).map(move |s| (k, s)))
+            .collect()
+    }
+
+    /// The campaign of runs made elsewhere (e.g. on a cluster), in any order:
+    /// sorted into table order and aggregated as [`CampaignRequest::run`]
+    /// does. `started` and `total_time_s` are the wall clock of the whole job.
+    /// Errors if the runs are not exactly [`CampaignRequest::jobs`].
+    pub fn collect_runs(
+        &self,
+        mut runs: Vec<RunSummary>,
+        started: std::time::SystemTime,
+        total_time_s: f64,
+    ) -> Result<Campaign, Error> {
+        self.validate()?;
+        let jobs = self.jobs();
+        let place = |r: &RunSummary| {
+            jobs.iter()
+                .position(|&(k, s)| k == r.planner && s == r.seed)
+        };
+        let mut seen = vec![false; jobs.len()];
+        for r in &runs {
+            match place(r) {
+                Some(i) if !seen[i] => seen[i] = true,
+                Some(_) => {
+                    return Err(Error::Request(FieldError::new(
+                        "runs",
+                        format!("{} seed {} is there twice", r.planner.name(), r.seed),
+                    )))
+                }
+                None => {
+                    return Err(Error::Request(FieldError::new(
+                        "runs",
+                        format!(
+                            "{} seed {} is not a run of this campaign",
+                            r.planner.name(),
+                            r.seed
+                        ),
+                    )))
+                }
+            }
+        }
+        if let Some(i) = seen.iter().position(|s| !s) {
+            return Err(Error::Request(FieldError::new(
+                "runs",
+                format!("{} seed {} is missing", jobs[i].0.name(), jobs[i].1),
+            )));
+        }
+        runs.sort_by_key(|r| place(r));
+        Ok(self.collect(runs, started, total_time_s))
+    }
+
+    fn collect(
+        &self,
+        runs: Vec<RunSummary>,
+        started: std::time::SystemTime,
+        total_time_s: f64,
+    ) -> Campaign {
         let aggregates = self
             .planners
             .iter()
             .map(|&k| Aggregate::of(k, &runs))
             .collect();
-        Ok(Campaign {
+        Campaign {
             scenario: self.scenario.clone(),
             first_seed: self.first_seed,
             runs_per_planner: self.runs,
+            perturb: self.perturb,
             runs,
             aggregates,
-        })
+            started_unix_s: started
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0.0, |d| d.as_secs_f64()),
+            total_time_s,
+        }
     }
 }
 
@@ -417,10 +521,16 @@ pub struct Campaign {
     pub first_seed: u64,
     /// Seeds per planner.
     pub runs_per_planner: u64,
+    /// Perturbed flights per plan (0: none).
+    pub perturb: u64,
     /// Every run, planner by planner.
     pub runs: Vec<RunSummary>,
     /// One aggregate per planner.
     pub aggregates: Vec<Aggregate>,
+    /// When the campaign started \[s since 1970-01-01 UTC\].
+    pub started_unix_s: f64,
+    /// Its wall time, start to end \[s\].
+    pub total_time_s: f64,
 }
 
 impl Campaign {
@@ -492,6 +602,9 @@ impl Campaign {
             "scenario": self.scenario.name,
             "first_seed": self.first_seed,
             "runs_per_planner": self.runs_per_planner,
+            "perturb": self.perturb,
+            "started_unix_s": self.started_unix_s,
+            "total_time_s": self.total_time_s,
             "runs": self.runs,
             "aggregates": self.aggregates,
             "scenario_toml": self.scenario.to_toml_string(),

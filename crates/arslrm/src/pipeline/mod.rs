@@ -12,6 +12,7 @@
 
 mod campaign;
 mod flight;
+mod ompl_log;
 mod output;
 mod risk;
 
@@ -19,6 +20,7 @@ pub use campaign::{
     Aggregate, Campaign, CampaignHooks, CampaignRequest, OnRun, RunSummary, Stats, MAX_RUNS,
 };
 pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S};
+pub use ompl_log::Host;
 pub use output::OutputSet;
 pub use risk::{
     assess, wilson_interval, OnFlight, Risk, RiskReport, RiskRequest, RiskRun, WorstCase,

@@ -225,6 +225,52 @@ impl Scenario {
         Self::from_toml_str(&text, &origin)
     }
 
+    /// This scenario with some fields replaced, each named by its dotted path
+    /// in the file (`"safety_margin"`, `"aero.k1"`, `"planner.iterations"`):
+    /// the resolved TOML with the values set, validated again as a file is
+    /// (an unknown field or a bad value is the usual error, naming the
+    /// field). `origin` prefixes the messages. For sweeps.
+    pub fn with_changes(
+        &self,
+        changes: &[(String, toml::Value)],
+        origin: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        let invalid = |field: &str, message: String| ScenarioError::Invalid {
+            origin: origin.to_string(),
+            field: field.to_string(),
+            line: None,
+            message,
+        };
+        let mut doc: toml::Table =
+            toml::from_str(&self.to_toml_string()).expect("a resolved scenario reads back");
+        for (path, value) in changes {
+            let keys: Vec<&str> = path.split('.').collect();
+            if keys.iter().any(|k| k.is_empty()) {
+                return Err(invalid(path, "not a dotted field path".into()));
+            }
+            let (last, tables) = keys.split_last().expect("split gives one key at least");
+            let mut table = &mut doc;
+            for (i, k) in tables.iter().enumerate() {
+                table = match table.get_mut(*k) {
+                    Some(toml::Value::Table(t)) => t,
+                    Some(_) => {
+                        return Err(invalid(
+                            &keys[..=i].join("."),
+                            "is a value, not a table".into(),
+                        ))
+                    }
+                    None => return Err(invalid(&keys[..=i].join("."), "no such table".into())),
+                };
+            }
+            if matches!(table.get(*last), Some(toml::Value::Table(_))) {
+                return Err(invalid(path, "is a table; name one of its fields".into()));
+            }
+            table.insert(last.to_string(), value.clone());
+        }
+        let text = toml::to_string(&doc).expect("a TOML table serialises");
+        Self::from_toml_str(&text, origin)
+    }
+
     /// Parses and validates a scenario from TOML text; `origin` (usually the
     /// file name) prefixes the error messages.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {

@@ -320,3 +320,70 @@ fn polygons_are_bounded_and_steps_not_too_small() {
     assert_eq!(e.field(), Some("sim.dt"), "{e}");
     assert!(e.to_string().contains("1e-9"), "{e}");
 }
+
+#[test]
+fn with_changes_sets_dotted_fields_and_validates_them_again() {
+    let s = Scenario::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/bridge.toml"
+    ))
+    .unwrap();
+    let set = |k: &str, v: toml::Value| vec![(k.to_string(), v)];
+    let c = s
+        .with_changes(
+            &[
+                ("safety_margin".into(), toml::Value::Float(0.25)),
+                ("aero.k1".into(), toml::Value::Float(6.0)),
+                ("planner.iterations".into(), toml::Value::Integer(900)),
+            ],
+            "sweep",
+        )
+        .unwrap();
+    assert_eq!(c.scene.safety_margin, 0.25);
+    assert_eq!(c.aero.k1, 6.0);
+    assert_eq!(c.planner.iterations, 900);
+    // Everything else is the scenario's own.
+    let back = c
+        .with_changes(
+            &[
+                (
+                    "safety_margin".into(),
+                    toml::Value::Float(s.scene.safety_margin),
+                ),
+                ("aero.k1".into(), toml::Value::Float(s.aero.k1)),
+                (
+                    "planner.iterations".into(),
+                    toml::Value::Integer(s.planner.iterations as i64),
+                ),
+            ],
+            "sweep",
+        )
+        .unwrap();
+    assert_eq!(back.to_toml_string(), s.to_toml_string());
+    // A bad value, an unknown field, a missing table, a table in place of a value.
+    let e = s
+        .with_changes(&set("aero.k1", toml::Value::Float(-1.0)), "sweep")
+        .unwrap_err();
+    assert_eq!(e.field(), Some("aero.k1"), "{e}");
+    assert!(e.to_string().starts_with("sweep:"), "{e}");
+    let e = s
+        .with_changes(&set("aero.k9", toml::Value::Float(1.0)), "sweep")
+        .unwrap_err();
+    assert!(e.to_string().contains("k9"), "{e}");
+    let e = s
+        .with_changes(&set("nope.k1", toml::Value::Float(1.0)), "sweep")
+        .unwrap_err();
+    assert_eq!(e.field(), Some("nope"), "{e}");
+    let e = s
+        .with_changes(&set("aero", toml::Value::Float(1.0)), "sweep")
+        .unwrap_err();
+    assert_eq!(e.field(), Some("aero"), "{e}");
+    let e = s
+        .with_changes(&set("aero..k1", toml::Value::Float(1.0)), "sweep")
+        .unwrap_err();
+    assert_eq!(e.field(), Some("aero..k1"), "{e}");
+    let e = s
+        .with_changes(&set("safety_margin.x", toml::Value::Float(1.0)), "sweep")
+        .unwrap_err();
+    assert_eq!(e.field(), Some("safety_margin"), "{e}");
+}
