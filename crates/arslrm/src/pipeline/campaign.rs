@@ -9,6 +9,7 @@ use crate::error::FieldError;
 use crate::plan::{CrashKind, Hooks, PlannerKind};
 use crate::scenario::Scenario;
 use crate::scene::VehiclePart;
+use crate::world::World;
 use std::fmt::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -314,13 +315,25 @@ impl CampaignRequest {
         seed: u64,
         cancel: Option<&AtomicBool>,
     ) -> Result<RunSummary, Error> {
+        self.run_one_in(&World::new(&self.scenario)?, planner, seed, cancel)
+    }
+
+    /// [`CampaignRequest::run_one`] in the campaign's world, built once
+    /// (`World::new(&self.scenario)`).
+    fn run_one_in(
+        &self,
+        world: &World,
+        planner: PlannerKind,
+        seed: u64,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<RunSummary, Error> {
         let mut req = PlanRequest::new(self.scenario.clone(), planner);
         req.seed = Some(seed);
         let hooks = Hooks {
             cancel,
             progress: None,
         };
-        let run = req.run(&hooks)?;
+        let run = req.run_in(world.clone(), &hooks)?;
         let r = &run.plan;
         let e = run.execution.as_ref();
         let crash = e.and_then(|e| e.crash.as_ref());
@@ -371,6 +384,7 @@ impl CampaignRequest {
         let started = std::time::SystemTime::now();
         let clock = std::time::Instant::now();
         let jobs = self.jobs();
+        let world = World::new(&self.scenario)?;
         let total = jobs.len();
         let done = AtomicUsize::new(0);
         let stop_if_cancelled = || match hooks.cancel {
@@ -385,7 +399,7 @@ impl CampaignRequest {
                 .with_max_len(1)
                 .map(|&(kind, seed)| {
                     stop_if_cancelled()?;
-                    let r = self.run_one(kind, seed, hooks.cancel)?;
+                    let r = self.run_one_in(&world, kind, seed, hooks.cancel)?;
                     stop_if_cancelled()?;
                     let n = done.fetch_add(1, Ordering::SeqCst) + 1;
                     if let Some(f) = hooks.on_run {
@@ -415,13 +429,14 @@ impl CampaignRequest {
                 format!("{} seed {s} is not a run of this campaign", k.name()),
             )));
         }
+        let world = World::new(&self.scenario)?;
         let (runs, _) = with_threads(self.threads, || {
             jobs.iter()
                 .map(|&(k, s)| {
                     if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
                         return Err(Error::Cancelled(format!("before {} seed {s}", k.name())));
                     }
-                    self.run_one(k, s, cancel)
+                    self.run_one_in(&world, k, s, cancel)
                 })
                 .collect::<Result<Vec<_>, Error>>()
         })?;

@@ -185,8 +185,16 @@ impl PlanRequest {
     /// Plans (on `threads` workers), then executes the plan when solved and
     /// asked to. A cancelled run is an error: nothing half-done comes back.
     pub fn run(&self, hooks: &Hooks<'_>) -> Result<PlanRun, Error> {
+        let world = World::new(&self.resolved()?)?;
+        self.run_in(world, hooks)
+    }
+
+    /// [`PlanRequest::run`] in a world already built from this request's
+    /// scenario (`World::new`; the overrides — seed, budget, ensemble — do
+    /// not change the world): what a campaign does, building the τ-map once
+    /// for all its runs.
+    pub fn run_in(&self, world: World, hooks: &Hooks<'_>) -> Result<PlanRun, Error> {
         let scenario = self.resolved()?;
-        let world = World::new(&scenario)?;
         let (planned, threads) = with_threads(self.threads, || {
             plan(
                 &world,
