@@ -186,8 +186,10 @@ impl Campaign {
     /// The campaign as an OMPL benchmark log: the experiment is the scenario,
     /// its setup the resolved scenario TOML, its random seed the first seed;
     /// one planner entry per strength (common properties: its `[planner]`
-    /// table but the seed, which is the run's), one run per seed with the [`PROPERTIES`] (empty where a run
-    /// has no value, e.g. the cost of an unsolved run). The time limit is
+    /// table but the seed, which is the run's); one run per seed with its
+    /// properties (`time`, `solved`, `status`, `cost`, `iterations`, `graph
+    /// states`, the flight's and the risk's measures; empty where a run has
+    /// no value, e.g. the cost of an unsolved run). The time limit is
     /// `planner.time_limit_s` (`inf` when none; the iteration budget is an
     /// experiment property); no memory limit (`inf`).
     pub fn to_ompl_log(&self, host: &Host) -> String {
