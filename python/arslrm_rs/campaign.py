@@ -125,7 +125,10 @@ def campaign(
     each plan with aerodynamics (and in ``perturb`` perturbed worlds), and
     aggregates the runs.
 
-    ``client``: a ``distributed.Client`` to map the runs over; ``None`` starts
+    ``planners``: names (``"mp-arm"``, ``"da"``, ``"ada"``, ``"rada"`` or the
+    full names), as a list or one comma-separated string.
+    ``client``: a ``distributed.Client`` to map the runs over, or a scheduler
+    address (``"tcp://host:8786"``, connected for this call); ``None`` starts
     a ``LocalCluster`` (one single-threaded worker process per core) for this
     call; ``False`` runs everything in this process on the core's threads, as
     ``arslrm campaign`` does (no Dask needed).
@@ -139,6 +142,8 @@ def campaign(
     widget in a notebook); the tasks are also on the cluster's dashboard.
     Ctrl-C cancels the tasks not yet started and raises ``KeyboardInterrupt``.
     """
+    if isinstance(planners, str):
+        planners = [p.strip() for p in planners.split(",")]
     spec = ([str(p) for p in planners], runs, seed, perturb)
     jobs = [tuple(j) for j in _core._campaign_jobs(scenario, spec)]
     if client is False:
@@ -153,11 +158,16 @@ def campaign(
         raise ImportError("arslrm_rs.campaign needs dask's `distributed` "
                           "(pip install distributed), or pass client=False") from e
     own = None
-    if client is None:
+    if isinstance(client, str):
+        client = own = distributed.Client(client)
+    elif client is None:
         cores = os.cpu_count() or 1
-        own = distributed.LocalCluster(n_workers=cores, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0")
-        client = distributed.Client(own)
+        cluster = distributed.LocalCluster(n_workers=cores, threads_per_worker=1,
+                                           processes=True, dashboard_address=":0")
+        client = own = distributed.Client(cluster)
+    elif not hasattr(client, "submit") or not hasattr(client, "nthreads"):
+        raise TypeError("client: a distributed.Client, a scheduler address, None (a "
+                        f"LocalCluster) or False (this process), got {type(client).__name__}")
     try:
         started = time.time()
         clock = time.perf_counter()
@@ -181,6 +191,8 @@ def campaign(
         return _from_report(_core._campaign_report(scenario, spec, done, started, total))
     finally:
         if own is not None:
-            client.close()
+            cluster = own.cluster if isinstance(own.cluster, distributed.LocalCluster) else None
             own.close()
+            if cluster is not None:
+                cluster.close()
 

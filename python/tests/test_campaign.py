@@ -73,9 +73,17 @@ def test_a_dask_campaign_equals_the_local_one(small, local, cluster, workers, ba
 
 
 def test_client_none_starts_and_stops_its_own_cluster(small, local):
-    got = ar.campaign(small, runs=3, planners=["mp-arm"], seed=2, perturb=3)
+    got = ar.campaign(small, runs=3, planners="mp-arm", seed=2, perturb=3)
     want = [r for r in local.runs if r["planner"] == "mp-arm"]
     assert _without_clock(got.runs) == _without_clock(want)
+
+
+def test_a_scheduler_address_is_connected_for_the_call(small, local, cluster):
+    got = ar.campaign(small, runs=3, planners="mp-arm, da", seed=2, perturb=3,
+                      client=cluster.scheduler_address)
+    assert _without_clock(got.runs) == _without_clock(local.runs)
+    with pytest.raises(TypeError, match="client"):
+        ar.campaign(small, runs=1, planners="mp-arm", client=42)
 
 
 def test_results_and_scenarios_pickle(small, local):

@@ -550,15 +550,40 @@ fn the_output_files_are_documented_field_by_field() {
             .args(["--runs", "4", "--quiet", "--out"])
             .arg(&dir),
     );
+    // A campaign with a crash (MP-ARM on the bridge, seed 1) and perturbed flights.
+    succeed(
+        bin()
+            .args([
+                "campaign",
+                "bridge.toml",
+                "--planners",
+                "mp-arm",
+                "--runs",
+                "1",
+                "--perturb",
+                "2",
+                "--quiet",
+                "--out",
+            ])
+            .arg(&dir),
+    );
     let doc = std::fs::read_to_string(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/output-files.md"),
     )
     .unwrap();
-    for (file, heading) in [("plan.json", "plan.json"), ("risk.json", "risk.json")] {
+    for (file, heading) in [
+        ("plan.json", "plan.json"),
+        ("risk.json", "risk.json"),
+        ("campaign.json", "campaign.json"),
+    ] {
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join(file)).unwrap()).unwrap();
         if file == "plan.json" {
             assert!(!v["execution"]["crash"].is_null(), "the plan must crash");
+        }
+        if file == "campaign.json" {
+            assert!(!v["runs"][0]["crash"].is_null(), "the run must crash");
+            assert!(!v["aggregates"][0]["mean_risk"].is_null(), "with risk");
         }
         let mut emitted = std::collections::BTreeSet::new();
         key_paths(&v, "", &mut emitted);
