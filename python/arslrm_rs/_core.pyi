@@ -163,6 +163,10 @@ class Scenario:
         """Reads and validates a file; ScenarioError names file:line: field."""
     @staticmethod
     def from_toml(text: str, origin: str = "<string>") -> Scenario: ...
+    def state_valid(self, q: Sequence[float]) -> bool:
+        """MP-ARM's state check at (x, z, q7): the level footprint keeps the margin and limits."""
+    def motion_valid(self, a: Sequence[float], b: Sequence[float]) -> bool:
+        """MP-ARM's edge check from a to b, each (x, z, q7), at planner.resolution."""
     def with_values(self, changes: Dict[str, Any], origin: Optional[str] = None) -> Scenario:
         """This scenario with fields replaced by dotted path ({"aero.k1": 6.2});
         validated again, ScenarioError names the field."""

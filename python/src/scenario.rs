@@ -255,6 +255,22 @@ impl PyScenario {
         guarded(|| Ok(self.scn.scene.is_collision(&fp)))
     }
 
+    /// MP-ARM's state check at q = (x, z, q7): the level footprint (pitch 0)
+    /// keeps the margin and the limits (for an OMPL state validity checker).
+    fn state_valid(&self, q: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let q = fixed::<3>(q, "q")?;
+        guarded(|| Ok(arslrm::plan::geometric_state_valid(&self.scn, q)))
+    }
+
+    /// MP-ARM's edge check from a to b, each (x, z, q7): the level footprint
+    /// at both ends and every planner.resolution of travel in between, the
+    /// arm the short way, as the planner checks its edges (for an OMPL motion validator).
+    fn motion_valid(&self, a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let a = fixed::<3>(a, "a")?;
+        let b = fixed::<3>(b, "b")?;
+        guarded(|| Ok(arslrm::plan::geometric_edge_valid(&self.scn, a, b)))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Scenario(name={:?}, obstacles={}, origin={:?})",

@@ -139,3 +139,50 @@ def test_clearance_and_collision(bridge):
         bridge.clearance([1.5, 10.0, 0.0])
     with pytest.raises(ValueError):
         bridge.is_collision([1.5, float("nan"), 0.0, 0.0])
+
+
+def test_state_and_motion_checks_are_mp_arm_s(bridge):
+    """Scenario.state_valid / motion_valid are the planner's own checks: the
+    level footprint, and an edge checked at planner.resolution of travel."""
+    import math
+    import random
+
+    rng = random.Random(5)
+    lim = bridge.limits
+    l_b = bridge.vehicle.l_b
+    res = bridge.planner["resolution"]
+
+    def state(x, z, q7):
+        return not bridge.is_collision((x, z, 0.0, q7))
+
+    def rand():
+        return (rng.uniform(*lim["x"]), rng.uniform(*lim["z"]), rng.uniform(-math.pi, math.pi))
+
+    for _ in range(300):
+        q = rand()
+        assert bridge.state_valid(q) == state(*q)
+    agree = valid = 0
+    for _ in range(300):
+        a = rand()
+        b = (a[0] + rng.uniform(-1.5, 1.5), a[1] + rng.uniform(-1.5, 1.5), rng.uniform(-math.pi, math.pi))
+        # The same edge resampled here: n steps over position + l_b x arm angle (short way).
+        d7 = ar.wrap_angle(b[2] - a[2])
+        dx, dz = b[0] - a[0], b[1] - a[1]
+        n = max(1, math.ceil((math.hypot(dx, dz) + abs(d7) * l_b) / res))
+        want = all(state(a[0] + i / n * dx, a[1] + i / n * dz, a[2] + i / n * d7)
+                   for i in range(n + 1))
+        got = bridge.motion_valid(a, b)
+        agree += got == want
+        valid += got
+    assert agree == 300
+    assert 0 < valid < 300, "the sample has valid and invalid edges"
+    # Through the deck is invalid; a short hop in free air under it is valid.
+    assert not bridge.motion_valid((1.5, 10.0, 0.0), (1.5, 7.0, 0.0))
+    assert bridge.motion_valid((1.5, 10.0, 0.0), (3.0, 10.0, 0.0))
+    # Every edge of an MP-ARM plan passes.
+    p = ar.plan(bridge, planner="mp-arm", seed=1, execute=False)
+    w = p["planning"]["waypoints"]
+    assert len(w) >= 2
+    assert all(bridge.motion_valid(u, v) for u, v in zip(w, w[1:]))
+    with pytest.raises(ValueError, match=r"a\[0\]"):
+        bridge.motion_valid((float("nan"), 10.0, 0.0), (1.0, 10.0, 0.0))
