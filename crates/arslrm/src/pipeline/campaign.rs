@@ -422,8 +422,7 @@ impl CampaignRequest {
         cancel: Option<&AtomicBool>,
     ) -> Result<Vec<RunSummary>, Error> {
         self.validate()?;
-        let all = self.jobs();
-        if let Some(&(k, s)) = jobs.iter().find(|j| !all.contains(j)) {
+        if let Some(&(k, s)) = jobs.iter().find(|&&(k, s)| self.job_index(k, s).is_none()) {
             return Err(Error::Request(FieldError::new(
                 "jobs",
                 format!("{} seed {s} is not a run of this campaign", k.name()),
@@ -453,6 +452,16 @@ impl CampaignRequest {
             .collect()
     }
 
+    /// Where the run (planner, seed) stands in [`CampaignRequest::jobs`]
+    /// (None: not a run of this campaign).
+    fn job_index(&self, planner: PlannerKind, seed: u64) -> Option<usize> {
+        let p = self.planners.iter().position(|&k| k == planner)?;
+        let s = seed
+            .checked_sub(self.first_seed)
+            .filter(|&s| s < self.runs)?;
+        Some(p * self.runs as usize + s as usize)
+    }
+
     /// The campaign of runs made elsewhere (e.g. on a cluster), in any order:
     /// sorted into table order and aggregated as [`CampaignRequest::run`]
     /// does. `started` and `total_time_s` are the wall clock of the whole job.
@@ -465,10 +474,7 @@ impl CampaignRequest {
     ) -> Result<Campaign, Error> {
         self.validate()?;
         let jobs = self.jobs();
-        let place = |r: &RunSummary| {
-            jobs.iter()
-                .position(|&(k, s)| k == r.planner && s == r.seed)
-        };
+        let place = |r: &RunSummary| self.job_index(r.planner, r.seed);
         let mut seen = vec![false; jobs.len()];
         for r in &runs {
             match place(r) {
@@ -649,6 +655,34 @@ impl Campaign {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_job_s_index_is_its_place_in_the_jobs() {
+        let scenario = Scenario::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../tests/data/planner_small.toml"
+        ))
+        .unwrap();
+        let req = CampaignRequest {
+            scenario,
+            planners: vec![PlannerKind::Ada, PlannerKind::MpArm],
+            runs: 3,
+            first_seed: 5,
+            threads: None,
+            perturb: 0,
+        };
+        for (i, &(k, s)) in req.jobs().iter().enumerate() {
+            assert_eq!(req.job_index(k, s), Some(i), "{k:?} {s}");
+        }
+        for (k, s) in [
+            (PlannerKind::Ada, 4),
+            (PlannerKind::Ada, 8),
+            (PlannerKind::Da, 5),
+            (PlannerKind::MpArm, 0),
+        ] {
+            assert_eq!(req.job_index(k, s), None, "{k:?} {s}");
+        }
+    }
 
     #[test]
     fn stats_are_order_statistics() {

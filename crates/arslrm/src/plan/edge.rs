@@ -42,6 +42,13 @@ pub(crate) trait EdgeValidator: Sync {
     fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data>;
 }
 
+/// The level footprint (pitch 0) at `q = (x, z, q7)` keeps the margin and
+/// the limits: MP-ARM's state check, used along its edges, on every steered
+/// sample of the tree and by [`geometric_state_valid`](super::geometric_state_valid).
+pub(crate) fn level_pose_valid(params: &VehicleParams, scene: &Scene, q: &[f64; 3]) -> bool {
+    !scene.is_collision(&Footprint::new(params, &[q[0], q[1], 0.0, q[2]]))
+}
+
 /// MP-ARM: geometric interpolation of the footprint along an edge.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Geometric<'a> {
@@ -66,10 +73,9 @@ impl EdgeValidator for Geometric<'_> {
             let q = [
                 seg.from[0] + s * d[0],
                 seg.from[1] + s * d[1],
-                0.0,
                 seg.from[2] + s * d[2],
             ];
-            if self.scene.is_collision(&Footprint::new(self.params, &q)) {
+            if !level_pose_valid(self.params, self.scene, &q) {
                 return None;
             }
         }

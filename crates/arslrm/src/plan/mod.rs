@@ -20,40 +20,6 @@ mod simplify;
 mod tests;
 
 pub use execute::{verdict, Crash, CrashKind, Divergence, Execution, ViolationReport};
-
-/// MP-ARM's state check (Algorithm 1's state validity): the level footprint
-/// (pitch 0) at `q = (x, z, q7)` keeps the safety margin and the limits. For
-/// peers that plan on this project's problem (an OMPL state validity checker).
-pub fn geometric_state_valid(scn: &crate::scenario::Scenario, q: [f64; 3]) -> bool {
-    !scn.scene.is_collision(&crate::geometry::Footprint::new(
-        &scn.vehicle,
-        &[q[0], q[1], 0.0, q[2]],
-    ))
-}
-
-/// MP-ARM's edge check (Algorithm 1's COLLISIONFREE for MP-ARM, the
-/// `Geometric` edge validator): the level footprint along the straight
-/// edge from `a` to `b` (`(x, z, q7)`, the arm the short way), checked at
-/// both ends and every `planner.resolution` of travel (position plus
-/// `l_b` × arm angle) in between, exactly as the planner checks its edges.
-/// For peers (an OMPL motion validator).
-pub fn geometric_edge_valid(scn: &crate::scenario::Scenario, a: [f64; 3], b: [f64; 3]) -> bool {
-    use edge::EdgeValidator;
-    let v = edge::Geometric {
-        params: &scn.vehicle,
-        scene: &scn.scene,
-        resolution: scn.planner.resolution,
-    };
-    let from = [a[0], a[1], crate::angles::wrap_angle(a[2])];
-    let seg = crate::trajectory::Segment {
-        k0: 0,
-        n: 0,
-        from,
-        delta: crate::trajectory::delta(&from, &b),
-    };
-    v.check_edge(&(), &seg).is_some()
-}
-
 pub use rrt_star::{CostSample, Hooks, Progress, StopReason};
 
 use crate::aero::NoAero;
@@ -67,6 +33,35 @@ use crate::uncertainty::{ensemble_worlds, Ensemble};
 use crate::world::World;
 use edge::{ClosedLoop, EdgeValidator, Geometric};
 use rrt_star::{search, SearchSpace, Tree};
+
+/// MP-ARM's state check (Algorithm 1's state validity): the level footprint
+/// (pitch 0) at `q = (x, z, q7)` keeps the safety margin and the limits. For
+/// peers that plan on this project's problem (an OMPL state validity checker).
+pub fn geometric_state_valid(scn: &crate::scenario::Scenario, q: [f64; 3]) -> bool {
+    edge::level_pose_valid(&scn.vehicle, &scn.scene, &q)
+}
+
+/// MP-ARM's edge check (Algorithm 1's COLLISIONFREE for MP-ARM, the
+/// `Geometric` edge validator): the level footprint along the straight
+/// edge from `a` to `b` (`(x, z, q7)`, the arm the short way), checked at
+/// both ends and every `planner.resolution` of travel (position plus
+/// `l_b` × arm angle) in between, exactly as the planner checks its edges.
+/// For peers (an OMPL motion validator).
+pub fn geometric_edge_valid(scn: &crate::scenario::Scenario, a: [f64; 3], b: [f64; 3]) -> bool {
+    let v = Geometric {
+        params: &scn.vehicle,
+        scene: &scn.scene,
+        resolution: scn.planner.resolution,
+    };
+    let from = [a[0], a[1], crate::angles::wrap_angle(a[2])];
+    let seg = crate::trajectory::Segment {
+        k0: 0,
+        n: 0,
+        from,
+        delta: crate::trajectory::delta(&from, &b),
+    };
+    v.check_edge(&(), &seg).is_some()
+}
 
 /// Which planner: one RRT* with four strengths of edge validation (the paper's three, and MP-ARM-RADA).
 ///

@@ -3,7 +3,6 @@
 
 use super::{Node, SearchSpace};
 use crate::angles::wrap_angle;
-use crate::geometry::Footprint;
 use crate::params::PlannerConfig;
 use crate::trajectory::delta as edge_delta;
 use rand_chacha::ChaCha8Rng;
@@ -66,9 +65,7 @@ impl Rng {
 
 /// A valid state: the level footprint at `q` is clear of the scene.
 pub(super) fn state_valid(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
-    !space
-        .scene
-        .is_collision(&Footprint::new(space.params, &[q[0], q[1], 0.0, q[2]]))
+    crate::plan::edge::level_pose_valid(space.params, space.scene, q)
 }
 
 /// SAMPLE: uniform in the limits and the arm circle, or a goal pose.
