@@ -29,6 +29,7 @@ use crate::angles::wrap_angle;
 use crate::dynamics::{Model, State};
 use crate::params::ControllerConfig;
 use crate::trajectory::Reference;
+use crate::trig::sin_cos;
 
 /// PID gains of one loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,7 +128,7 @@ impl Controller {
     /// Integrator values that make a still hover at configuration `q` an
     /// exact equilibrium of the closed loop (a bumpless start in flight).
     pub fn hover_state(&self, q: &[f64; 4]) -> ControllerState {
-        let t7 = -self.k1 * self.g * (q[2] + q[3]).cos();
+        let t7 = -self.k1 * self.g * sin_cos(q[2] + q[3]).1;
         ControllerState {
             i5: t7 / (self.ia * self.g5.ki),
             ..Default::default()
@@ -156,7 +157,7 @@ impl Controller {
         } else {
             0.0
         };
-        let c5 = q[2].cos().max(0.5);
+        let c5 = sin_cos(q[2]).1.max(0.5);
         let f_max = 2.0 * self.cfg.f_side_max;
         let f3_raw = self.m * vert / c5;
         let f3 = f3_raw.clamp(0.0, f_max);
@@ -182,7 +183,7 @@ impl Controller {
         // Arm loop (D7⁻¹), error wrapped for the full 360° range.
         let e7 = wrap_angle(r.q[2] - q[3]);
         let alpha = r.a[2] + self.g7.kd * (r.v[2] - u[3]) + self.g7.kp * e7 + self.g7.ki * st.i7;
-        let t7_raw = self.j77 * alpha - self.k1 * self.g * (q[2] + q[3]).cos();
+        let t7_raw = self.j77 * alpha - self.k1 * self.g * sin_cos(q[2] + q[3]).1;
         let t7 = t7_raw.clamp(-self.cfg.t7_max, self.cfg.t7_max);
         let sat_7 = if t7_raw > self.cfg.t7_max {
             1.0

@@ -6,6 +6,7 @@
 //! `(u̇1, u̇3, ω̇)` with `ω = u5 + u7`, eliminated by hand. No LU, no heap.
 
 use crate::params::VehicleParams;
+use crate::trig::{sin_cos, sin_cos_lanes};
 use nalgebra::{Matrix4, Vector4};
 
 /// Generalized coordinates and speeds `(q, u)`.
@@ -86,7 +87,7 @@ impl Model {
 
     /// Mass matrix `A(q)` of eq. (4).
     pub fn mass_matrix(&self, q: &[f64; 4]) -> Matrix4<f64> {
-        let (s, c) = (q[2] + q[3]).sin_cos();
+        let (s, c) = sin_cos(q[2] + q[3]);
         let a = -self.k1 * s;
         let b = -self.k1 * c;
         let j = self.j77;
@@ -113,8 +114,8 @@ impl Model {
     /// Forcing vector `B(q, u, F3, T2, T7)` of eq. (5).
     #[inline]
     pub fn forcing(&self, q: &[f64; 4], u: &[f64; 4], inp: &Inputs) -> [f64; 4] {
-        let (s5, c5) = q[2].sin_cos();
-        let (s57, c57) = (q[2] + q[3]).sin_cos();
+        let (s5, c5) = sin_cos(q[2]);
+        let (s57, c57) = sin_cos(q[2] + q[3]);
         let w = u[2] + u[3];
         let w2 = w * w;
         let kc = self.k1 * c57;
@@ -134,7 +135,7 @@ impl Model {
     /// Generalized accelerations `u̇ = A⁻¹ B` (eq. 3), in closed form.
     #[inline]
     pub fn accelerations(&self, q: &[f64; 4], u: &[f64; 4], inp: &Inputs) -> [f64; 4] {
-        self.accelerations_trig(q[2].sin_cos(), (q[2] + q[3]).sin_cos(), u, inp)
+        self.accelerations_trig(sin_cos(q[2]), sin_cos(q[2] + q[3]), u, inp)
     }
 
     /// Eq. (3) with `sin_cos(q5)` and `sin_cos(q5 + q7)` already known.
@@ -164,7 +165,7 @@ impl Model {
 
     /// Kinetic energy `½ uᵀ A u` \[J\].
     pub fn kinetic_energy(&self, q: &[f64; 4], u: &[f64; 4]) -> f64 {
-        let (s, c) = (q[2] + q[3]).sin_cos();
+        let (s, c) = sin_cos(q[2] + q[3]);
         let w = u[2] + u[3];
         0.5 * self.m * (u[0] * u[0] + u[1] * u[1]) - self.k1 * w * (s * u[0] + c * u[1])
             + 0.5 * self.j77 * w * w
@@ -173,7 +174,7 @@ impl Model {
 
     /// Potential energy `g (m q3 - l_b ξ1 sin θ)` \[J\], `θ = q5 + q7`.
     pub fn potential_energy(&self, q: &[f64; 4]) -> f64 {
-        self.g * (self.m * q[1] - self.k1 * (q[2] + q[3]).sin())
+        self.g * (self.m * q[1] - self.k1 * sin_cos(q[2] + q[3]).0)
     }
 
     /// Total mechanical energy \[J\]: conserved when `F3 = T2 = T7 = 0`.
@@ -184,7 +185,7 @@ impl Model {
     /// Lift that holds the vehicle still with pitch 0 and the arm at absolute
     /// angle `θ`: hover needs `F3 = m g`, `T7 = -l_b ξ1 g cos θ`, `T2 = T7`.
     pub fn hover_inputs(&self, theta: f64) -> Inputs {
-        let t7 = -self.k1 * self.g * theta.cos();
+        let t7 = -self.k1 * self.g * sin_cos(theta).1;
         Inputs {
             f3: self.m * self.g,
             t2: t7,
@@ -210,7 +211,7 @@ impl Model {
     /// two `sin_cos` per step instead of eight.
     #[inline]
     pub fn rk4_step(&self, s: &State, inp: &Inputs, dt: f64) -> State {
-        self.rk4_step_trig(s, inp, dt, s.q[2].sin_cos())
+        self.rk4_step_trig(s, inp, dt, sin_cos(s.q[2]))
     }
 
     /// [`Model::rk4_step`] with `sin_cos(q5)` of `s` already known.
@@ -218,7 +219,7 @@ impl Model {
     pub fn rk4_step_trig(&self, s: &State, inp: &Inputs, dt: f64, t5: (f64, f64)) -> State {
         let a5 = s.q[2];
         let a57 = s.q[2] + s.q[3];
-        let t57 = a57.sin_cos();
+        let t57 = sin_cos(a57);
         let stage = |x: &State| {
             let d5 = x.q[2] - a5;
             let d57 = x.q[2] + x.q[3] - a57;
@@ -244,12 +245,234 @@ impl Model {
     }
 }
 
+/// The constants of `W` models side by side, for [`rk4_lanes`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LaneModels<const W: usize> {
+    m: [f64; W],
+    k1: [f64; W],
+    g: [f64; W],
+    inv_m: [f64; W],
+    inv_ia: [f64; W],
+    inv_schur: [f64; W],
+}
+
+impl<const W: usize> LaneModels<W> {
+    /// Every lane holding `model`.
+    pub(crate) fn splat(model: &Model) -> Self {
+        let mut out = Self {
+            m: [0.0; W],
+            k1: [0.0; W],
+            g: [0.0; W],
+            inv_m: [0.0; W],
+            inv_ia: [0.0; W],
+            inv_schur: [0.0; W],
+        };
+        for l in 0..W {
+            out.set(l, model);
+        }
+        out
+    }
+
+    /// Lane `l` holds `model`.
+    #[inline]
+    pub(crate) fn set(&mut self, l: usize, model: &Model) {
+        self.m[l] = model.m;
+        self.k1[l] = model.k1;
+        self.g[l] = model.g;
+        self.inv_m[l] = model.inv_m;
+        self.inv_ia[l] = model.inv_ia;
+        self.inv_schur[l] = model.inv_schur;
+    }
+}
+
+/// `W` lanes of `f64`, one per flight.
+type Lane<const W: usize> = [f64; W];
+
+/// The inputs of `W` flights, lane by lane.
+#[derive(Clone, Copy)]
+struct LaneInputs<const W: usize> {
+    f3: Lane<W>,
+    t2: Lane<W>,
+    t7: Lane<W>,
+    fx: Lane<W>,
+    fz: Lane<W>,
+}
+
+/// Eq. (3) in `W` lanes: the same operations in the same order as
+/// `Model::accelerations_trig`, so each lane is bit-identical to it.
+#[inline(always)]
+fn accelerations_lanes<const W: usize>(
+    p: &LaneModels<W>,
+    inp: &LaneInputs<W>,
+    (s5, c5): (&Lane<W>, &Lane<W>),
+    (s57, c57): (&Lane<W>, &Lane<W>),
+    u: &[Lane<W>; 4],
+) -> [Lane<W>; 4] {
+    let mut out = [[0.0; W]; 4];
+    for l in 0..W {
+        let w = u[2][l] + u[3][l];
+        let w2 = w * w;
+        let ks = p.k1[l] * s57[l];
+        let kc = p.k1[l] * c57[l];
+        let b1 = inp.f3[l] * s5[l] + kc * w2 + inp.fx[l];
+        let b2 = inp.f3[l] * c5[l] - p.m[l] * p.g[l] - ks * w2 + inp.fz[l];
+        let b4 = inp.t7[l] + kc * p.g[l];
+        let u5d = (inp.t2[l] - inp.t7[l]) * p.inv_ia[l];
+        let wd = (b4 + (ks * b1 + kc * b2) * p.inv_m[l]) * p.inv_schur[l];
+        out[0][l] = (b1 + ks * wd) * p.inv_m[l];
+        out[1][l] = (b2 + kc * wd) * p.inv_m[l];
+        out[2][l] = u5d;
+        out[3][l] = wd - u5d;
+    }
+    out
+}
+
+/// [`shifted`] in `W` lanes: the series of [`series_shift`] in every lane,
+/// then `sin_cos` in the (rare) lanes whose increment is too large for it.
+#[inline(always)]
+fn shifted_lanes<const W: usize>(
+    (s, c): (&Lane<W>, &Lane<W>),
+    a: &Lane<W>,
+    d: &Lane<W>,
+) -> (Lane<W>, Lane<W>) {
+    let (mut so, mut co) = ([0.0; W], [0.0; W]);
+    let mut far = false;
+    for l in 0..W {
+        let d = d[l];
+        let d2 = d * d;
+        let sd =
+            d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+        let cd = 1.0
+            - d2 * 0.5
+                * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
+        so[l] = s[l] * cd + c[l] * sd;
+        co[l] = c[l] * cd - s[l] * sd;
+        far |= d.abs() > 0.02;
+    }
+    if far {
+        for l in 0..W {
+            if d[l].abs() > 0.02 {
+                (so[l], co[l]) = sin_cos(a[l] + d[l]);
+            }
+        }
+    }
+    (so, co)
+}
+
+/// One RK4 stage at `(xq, xu)` in `W` lanes (`Model::rk4_step_trig`'s `stage`).
+#[inline(always)]
+fn stage_lanes<const W: usize>(
+    p: &LaneModels<W>,
+    inp: &LaneInputs<W>,
+    base: (&Lane<W>, &Lane<W>, &Lane<W>),
+    base57: (&Lane<W>, &Lane<W>, &Lane<W>),
+    xq: &[Lane<W>; 4],
+    xu: &[Lane<W>; 4],
+) -> [Lane<W>; 4] {
+    let (mut d5, mut d57) = ([0.0; W], [0.0; W]);
+    for l in 0..W {
+        d5[l] = xq[2][l] - base.0[l];
+        d57[l] = xq[2][l] + xq[3][l] - base57.0[l];
+    }
+    let t5 = shifted_lanes((base.1, base.2), base.0, &d5);
+    let t57 = shifted_lanes((base57.1, base57.2), base57.0, &d57);
+    accelerations_lanes(p, inp, (&t5.0, &t5.1), (&t57.0, &t57.1), xu)
+}
+
+/// `o = x + h k`, lane by lane.
+#[inline(always)]
+fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [Lane<W>; 4] {
+    let mut o = *x;
+    for i in 0..4 {
+        for l in 0..W {
+            o[i][l] += h * k[i][l];
+        }
+    }
+    o
+}
+
+/// `W` flights' [`Model::rk4_step_trig`] side by side: lane `l` moves `x[l]`
+/// under `inp[l]` with the model in lane `l` of `p`, bit-identical to the
+/// one-flight step (same operations, same order), but the lanes' independent
+/// chains overlap instead of waiting on each other's latency.
+#[inline]
+pub(crate) fn rk4_lanes<const W: usize>(
+    p: &LaneModels<W>,
+    x: &mut [State; W],
+    inp: &[Inputs; W],
+    t5: &[(f64, f64); W],
+    dt: f64,
+) {
+    let mut q = [[0.0; W]; 4];
+    let mut u = [[0.0; W]; 4];
+    let mut li = LaneInputs {
+        f3: [0.0; W],
+        t2: [0.0; W],
+        t7: [0.0; W],
+        fx: [0.0; W],
+        fz: [0.0; W],
+    };
+    let (mut s5, mut c5, mut a5, mut a57) = ([0.0; W], [0.0; W], [0.0; W], [0.0; W]);
+    for l in 0..W {
+        for i in 0..4 {
+            q[i][l] = x[l].q[i];
+            u[i][l] = x[l].u[i];
+        }
+        li.f3[l] = inp[l].f3;
+        li.t2[l] = inp[l].t2;
+        li.t7[l] = inp[l].t7;
+        li.fx[l] = inp[l].fx;
+        li.fz[l] = inp[l].fz;
+        (s5[l], c5[l]) = t5[l];
+        a5[l] = q[2][l];
+        a57[l] = q[2][l] + q[3][l];
+    }
+    let (s57, c57) = sin_cos_lanes(&a57);
+    let base = (&a5, &s5, &c5);
+    let base57 = (&a57, &s57, &c57);
+    let k1q = u;
+    let k1u = accelerations_lanes(p, &li, (&s5, &c5), (&s57, &c57), &u);
+    let (x2q, x2u) = (
+        axpy_lanes(&q, &k1q, 0.5 * dt),
+        axpy_lanes(&u, &k1u, 0.5 * dt),
+    );
+    let k2u = stage_lanes(p, &li, base, base57, &x2q, &x2u);
+    let (x3q, x3u) = (
+        axpy_lanes(&q, &x2u, 0.5 * dt),
+        axpy_lanes(&u, &k2u, 0.5 * dt),
+    );
+    let k3u = stage_lanes(p, &li, base, base57, &x3q, &x3u);
+    let (x4q, x4u) = (axpy_lanes(&q, &x3u, dt), axpy_lanes(&u, &k3u, dt));
+    let k4u = stage_lanes(p, &li, base, base57, &x4q, &x4u);
+    let (k2q, k3q, k4q) = (x2u, x3u, x4u);
+    let h6 = dt / 6.0;
+    for i in 0..4 {
+        for l in 0..W {
+            q[i][l] += h6 * (k1q[i][l] + 2.0 * k2q[i][l] + 2.0 * k3q[i][l] + k4q[i][l]);
+            u[i][l] += h6 * (k1u[i][l] + 2.0 * k2u[i][l] + 2.0 * k3u[i][l] + k4u[i][l]);
+        }
+    }
+    for l in 0..W {
+        for i in 0..4 {
+            x[l].q[i] = q[i][l];
+            x[l].u[i] = u[i][l];
+        }
+    }
+}
+
 /// `sin_cos(a + d)` from `(sin a, cos a)`.
 #[inline]
 fn shifted((s, c): (f64, f64), a: f64, d: f64) -> (f64, f64) {
     if d.abs() > 0.02 {
-        return (a + d).sin_cos();
+        return sin_cos(a + d);
     }
+    series_shift((s, c), d)
+}
+
+/// `sin_cos(a + d)` from `(sin a, cos a)` by the series of `d` (exact to
+/// rounding for `|d| ≤ 0.02`).
+#[inline(always)]
+fn series_shift((s, c): (f64, f64), d: f64) -> (f64, f64) {
     let d2 = d * d;
     // Horner forms of the sine and cosine series, multiplications only.
     let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));

@@ -36,6 +36,7 @@ pub mod scenario;
 pub mod scene;
 pub mod sim;
 pub mod trajectory;
+pub mod trig;
 pub mod uncertainty;
 pub mod world;
 

@@ -52,6 +52,13 @@ pub trait ReferenceSource {
     fn at(&self, k: u64) -> Reference;
 }
 
+impl<R: ReferenceSource + ?Sized> ReferenceSource for &R {
+    #[inline]
+    fn at(&self, k: u64) -> Reference {
+        (**self).at(k)
+    }
+}
+
 /// Minimum-jerk rest-to-rest motion from `from` to `from + delta` over steps
 /// `[k0, k0 + n]` along [`min_jerk`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -10,10 +10,11 @@
 //! * [`Ensemble`](crate::uncertainty::Ensemble) — MP-ARM-RADA (beyond the paper): the MP-ARM-ADA flight
 //!   plus the same edge flown in M perturbed worlds; valid only if all stay
 //!   clear. The members are flown one after another, each stopping at its
-//!   first violation (measured faster on the bridge than the lockstep
-//!   [`Ensemble::fly`](crate::uncertainty::Ensemble::fly): 6.8 s against 8.0 s
-//!   for `plan bridge.toml --planner rada`, same plan, measured before
-//!   `planner.ensemble_buffer`).
+//!   first violation: `plan bridge.toml --planner rada` gives the same plan
+//!   in 13.4 s wall and 21.7 CPU-s this way, against 13.1 s and 23.3 CPU-s
+//!   with the members side by side in lanes
+//!   ([`Ensemble::fly`](crate::uncertainty::Ensemble::fly)), which fly every
+//!   member up to the first crash (2026-12-14, side by side).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's

@@ -21,10 +21,12 @@
 //!   flight can be stopped at a tree node and continued bit-for-bit.
 
 mod disturbance;
+mod lanes;
 mod state;
 mod trace;
 
 pub use disturbance::{Calm, Disturbance};
+pub use lanes::{fly_lanes, LaneFeed, LaneFlight};
 pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
 
@@ -171,80 +173,119 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         mut trace: Option<&mut Trace>,
         cancel: Option<&AtomicBool>,
     ) -> Outcome {
-        let dt = self.cfg.dt;
-        let d1 = self.model.params.d1;
-        let margin = self.scene.safety_margin;
-        let recording = trace.is_some();
-        // Steps until the next controller sample (k ≡ 0 mod ctrl_every), kept
-        // as a countdown so the loop needs no division per step.
-        let mut to_tick = (self.ctrl_every - s.k % self.ctrl_every) % self.ctrl_every;
-        let mut v_now = self.speed_bound(&s.x);
+        let mut cur = self.cursor(s);
         while s.k < k_end {
-            let ticked = to_tick == 0;
-            if ticked {
-                to_tick = self.ctrl_every;
-                if let Some(c) = cancel {
-                    if s.k.is_multiple_of(self.ctrl_every * 64) && c.load(Ordering::Relaxed) {
-                        return Outcome::Cancelled { t: self.time(s) };
-                    }
-                }
-                let fed = self.disturbance.feedback(s.k, &s.x);
-                s.cmd = self
-                    .controller
-                    .update(&mut s.ctrl, &fed, &reference.at(s.k));
+            let t5 = match self.before_plant(s, &mut cur, reference, trace.as_deref_mut(), cancel) {
+                Ok(t5) => t5,
+                Err(o) => return o,
+            };
+            s.x = self.model.rk4_step_trig(&s.x, &s.inp, self.cfg.dt, t5);
+            if let Some(o) = self.after_plant(s, &mut cur) {
+                return o;
             }
-            // Collision monitor (before the step: the state at time k).
-            let need_exact = recording || s.budget < 0.0;
-            let mut clearance = f64::NAN;
-            if need_exact {
-                let (c, violation) = self.exact_update(s, margin);
-                clearance = c;
-                if let Some(v) = violation {
-                    if let Some(tr) = trace.as_deref_mut() {
-                        tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
-                    }
-                    return Outcome::Collision(v);
-                }
-            }
-            let t5 = s.x.q[2].sin_cos();
-            if ticked || self.cfg.aero_every_step {
-                (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, d1, t5);
-                [s.inp.fx, s.inp.fz] = self.disturbance.force(self.time(s), &s.x);
-            }
-            if let Some(tr) = trace.as_deref_mut() {
-                tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
-            }
-            let v0 = v_now;
-            s.x = self.model.rk4_step_trig(&s.x, &s.inp, dt, t5);
-            s.k += 1;
-            to_tick -= 1;
-            let v1 = self.speed_bound(&s.x);
-            v_now = v1;
-            if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
-                return Outcome::Divergence {
-                    t: self.time(s),
-                    reason: if v1.is_nan() {
-                        DivergenceReason::StateNan
-                    } else {
-                        DivergenceReason::SpeedRunaway
-                    },
-                };
-            }
-            let fastest = s.x.u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if fastest > self.cfg.max_speed {
-                return Outcome::Divergence {
-                    t: self.time(s),
-                    reason: DivergenceReason::SpeedRunaway,
-                };
-            }
-            s.budget -= dt * v0.max(v1);
         }
-        // The final state is covered by the budget (a lower bound on its slack);
-        // a recorded flight also gets its exact clearance in the last row. The
-        // check schedule depends only on the states, never on where a run was
-        // split, so a flight continued from a stored state is bit-identical.
+        self.finish(s, trace)
+    }
+
+    /// The loop state of a flight starting at `s` (see [`Cursor`]).
+    #[inline(always)]
+    pub(crate) fn cursor(&self, s: &SimState) -> Cursor {
+        Cursor {
+            // Steps until the next controller sample (k ≡ 0 mod ctrl_every),
+            // kept as a countdown so the loop needs no division per step.
+            to_tick: (self.ctrl_every - s.k % self.ctrl_every) % self.ctrl_every,
+            v_now: self.speed_bound(&s.x),
+        }
+    }
+
+    /// The part of step `k` before the plant: controller sample, collision
+    /// monitor, aerodynamic block, disturbance force, trace row. Returns
+    /// `sin_cos(q5)` for the plant step, or how the flight ended.
+    #[inline(always)]
+    pub(crate) fn before_plant<R: ReferenceSource>(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        trace: Option<&mut Trace>,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<(f64, f64), Outcome> {
+        let ticked = cur.to_tick == 0;
+        if ticked {
+            cur.to_tick = self.ctrl_every;
+            if let Some(c) = cancel {
+                if s.k.is_multiple_of(self.ctrl_every * 64) && c.load(Ordering::Relaxed) {
+                    return Err(Outcome::Cancelled { t: self.time(s) });
+                }
+            }
+            let fed = self.disturbance.feedback(s.k, &s.x);
+            s.cmd = self
+                .controller
+                .update(&mut s.ctrl, &fed, &reference.at(s.k));
+        }
+        // Collision monitor (before the step: the state at time k).
+        let recording = trace.is_some();
+        let mut clearance = f64::NAN;
+        if recording || s.budget < 0.0 {
+            let (c, violation) = self.exact_update(s, self.scene.safety_margin);
+            clearance = c;
+            if let Some(v) = violation {
+                if let Some(tr) = trace {
+                    tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
+                }
+                return Err(Outcome::Collision(v));
+            }
+        }
+        let t5 = crate::trig::sin_cos(s.x.q[2]);
+        if ticked || self.cfg.aero_every_step {
+            (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, t5);
+            [s.inp.fx, s.inp.fz] = self.disturbance.force(self.time(s), &s.x);
+        }
         if let Some(tr) = trace {
-            let (c, violation) = self.exact_update(s, margin);
+            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
+        }
+        Ok(t5)
+    }
+
+    /// The part of a step after the plant has moved `s.x` to step `k + 1`:
+    /// the step counter, divergence checks and the clearance budget.
+    #[inline(always)]
+    pub(crate) fn after_plant(&self, s: &mut SimState, cur: &mut Cursor) -> Option<Outcome> {
+        s.k += 1;
+        cur.to_tick -= 1;
+        let v0 = cur.v_now;
+        let v1 = self.speed_bound(&s.x);
+        cur.v_now = v1;
+        if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
+            return Some(Outcome::Divergence {
+                t: self.time(s),
+                reason: if v1.is_nan() {
+                    DivergenceReason::StateNan
+                } else {
+                    DivergenceReason::SpeedRunaway
+                },
+            });
+        }
+        let fastest = s.x.u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if fastest > self.cfg.max_speed {
+            return Some(Outcome::Divergence {
+                t: self.time(s),
+                reason: DivergenceReason::SpeedRunaway,
+            });
+        }
+        s.budget -= self.cfg.dt * v0.max(v1);
+        None
+    }
+
+    /// The end of a flight that reached its last step.
+    ///
+    /// The final state is covered by the budget (a lower bound on its slack);
+    /// a recorded flight also gets its exact clearance in the last row. The
+    /// check schedule depends only on the states, never on where a run was
+    /// split, so a flight continued from a stored state is bit-identical.
+    pub(crate) fn finish(&self, s: &mut SimState, trace: Option<&mut Trace>) -> Outcome {
+        if let Some(tr) = trace {
+            let (c, violation) = self.exact_update(s, self.scene.safety_margin);
             tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
             if let Some(v) = violation {
                 return Outcome::Collision(v);
@@ -278,6 +319,16 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             (tl, tr),
         )
     }
+}
+
+/// What a flight's loop carries between steps besides its [`SimState`]
+/// (both are derived from the state, so a flight may stop and go on).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Cursor {
+    /// Steps until the next controller sample.
+    to_tick: u64,
+    /// Speed bound of the current state (`Simulator::speed_bound`).
+    v_now: f64,
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! continuation and the held aerodynamic block.
 
 use super::*;
+use crate::aero::TauField;
 use crate::aero::{NoAero, UniformTau};
 use crate::params::{ControllerConfig, VehicleParams};
 use crate::scene::Limits;
@@ -227,4 +228,156 @@ fn bad_period_is_an_error() {
         Simulator::new(&m, &c, &s, &NoAero, cfg),
         Err(SimError::Config(FieldError { .. }))
     ));
+}
+
+/// A feed of prepared flights that records how each ended.
+struct Recorder<'s, T: TauField> {
+    flights: Vec<LaneFlight<'s, T, Calm, PathReference>>,
+    ends: Vec<Option<(Outcome, SimState)>>,
+    stop_at_first_failure: bool,
+}
+
+impl<'s, T: TauField> LaneFeed<'s, T, Calm, PathReference> for Recorder<'s, T> {
+    fn next(&mut self) -> Option<LaneFlight<'s, T, Calm, PathReference>> {
+        let i = self.ends.len();
+        let f = self.flights.get(i)?.clone();
+        self.ends.push(None);
+        Some(f)
+    }
+    fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool {
+        assert!(self.ends[tag].is_none(), "flight {tag} ended twice");
+        self.ends[tag] = Some((outcome, *state));
+        !self.stop_at_first_failure || outcome.is_completed()
+    }
+}
+
+/// Flights of every kind over and into a slab, in three plants (and a fourth
+/// simulator with a low speed limit): clear ones,
+/// collisions, a speed runaway, starts between controller samples, and one
+/// already at its end.
+fn mixed_flights<'s>(
+    sims: &'s [Simulator<'s, UniformTau>],
+) -> Vec<LaneFlight<'s, UniformTau, Calm, PathReference>> {
+    let mut out = Vec::new();
+    for i in 0..23u64 {
+        // The last simulator allows only slow flight: flight 11 runs away in it.
+        let sim = &sims[if i == 11 { 3 } else { i as usize % 3 }];
+        let from = [-2.0 + 0.2 * i as f64, 1.0, 0.3 * i as f64];
+        let k0 = [0, 3, 7, 1000][i as usize % 4];
+        // Every third flight climbs into the slab at z = 2.4; one is far too fast.
+        let climb = if i % 3 == 0 { 1.6 } else { 0.3 };
+        let n = if i == 11 { 40 } else { 900 + 173 * (i % 5) };
+        let delta = if i == 11 {
+            [8.0, -1.0, 0.0]
+        } else {
+            [0.8 - 0.1 * i as f64, climb, 2.0 - 0.4 * i as f64]
+        };
+        let mut st = sim.hover_start(from[0], from[1], from[2]);
+        st.k = k0;
+        let reference = PathReference {
+            dt: 1e-3,
+            segments: vec![Segment { k0, n, from, delta }],
+        };
+        let k_end = if i == 5 { k0 } else { k0 + n + 200 * (i % 3) };
+        out.push(LaneFlight {
+            sim,
+            state: st,
+            reference,
+            k_end,
+            tag: out.len(),
+        });
+    }
+    out
+}
+
+#[test]
+fn flights_in_lanes_end_bit_for_bit_as_alone() {
+    use crate::scene::Obstacle;
+    let models: Vec<Model> = [1.0, 1.04, 0.95]
+        .iter()
+        .map(|f| {
+            let mut p = VehicleParams::default();
+            p.m_a *= f;
+            p.i_a *= 2.0 - f;
+            Model::new(p)
+        })
+        .collect();
+    let c = Controller::new(&models[0], ControllerConfig::default());
+    let slab = Obstacle {
+        name: "slab".into(),
+        polygon: vec![[-10.0, 2.4], [10.0, 2.4], [10.0, 3.0], [-10.0, 3.0]],
+    };
+    let scene = Scene::new(
+        Limits {
+            x: [-20.0, 20.0],
+            z: [-20.0, 20.0],
+        },
+        vec![slab],
+        0.2,
+    )
+    .unwrap();
+    let tau = UniformTau(1.03);
+    let mut sims: Vec<_> = models
+        .iter()
+        .map(|m| Simulator::new(m, &c, &scene, &tau, SimConfig::default()).unwrap())
+        .collect();
+    let slow = SimConfig {
+        max_speed: 1.0,
+        ..SimConfig::default()
+    };
+    sims.push(Simulator::new(&models[1], &c, &scene, &tau, slow).unwrap());
+    let flights = mixed_flights(&sims);
+    let alone: Vec<(Outcome, SimState)> = flights
+        .iter()
+        .map(|f| {
+            let mut s = f.state;
+            (f.sim.run(&mut s, &f.reference, f.k_end, None, None), s)
+        })
+        .collect();
+    let kinds: Vec<_> = alone.iter().map(|(o, _)| o.kind()).collect();
+    for k in [
+        OutcomeKind::Completed,
+        OutcomeKind::Collision,
+        OutcomeKind::Divergence,
+    ] {
+        assert!(kinds.contains(&k), "the fixture has a {k:?}: {kinds:?}");
+    }
+    fn lanes<'s, const W: usize>(
+        flights: &[LaneFlight<'s, UniformTau, Calm, PathReference>],
+        stop: bool,
+    ) -> Vec<Option<(Outcome, SimState)>> {
+        let mut feed = Recorder {
+            flights: flights.to_vec(),
+            ends: Vec::new(),
+            stop_at_first_failure: stop,
+        };
+        fly_lanes::<W, _, _, _, _>(&mut feed);
+        feed.ends
+    }
+    for (w, ends) in [
+        (1, lanes::<1>(&flights, false)),
+        (4, lanes::<4>(&flights, false)),
+        (8, lanes::<8>(&flights, false)),
+    ] {
+        assert_eq!(ends.len(), flights.len(), "W = {w}: every flight flown");
+        for (i, (got, want)) in ends.iter().zip(&alone).enumerate() {
+            assert_eq!(got.as_ref(), Some(want), "W = {w}, flight {i}");
+        }
+    }
+    // Stopping at the first failure: what ended before it is still exact,
+    // and nothing starts after it.
+    let ends = lanes::<4>(&flights, true);
+    let first_bad = ends
+        .iter()
+        .position(|e| e.is_some_and(|(o, _)| !o.is_completed()))
+        .expect("a failure");
+    assert!(ends.len() < flights.len(), "the feed stopped early");
+    for (got, want) in ends.iter().zip(&alone) {
+        if let Some(got) = got {
+            if got.0.is_completed() {
+                assert_eq!(got, want);
+            }
+        }
+    }
+    assert_eq!(ends[first_bad].unwrap(), alone[first_bad]);
 }

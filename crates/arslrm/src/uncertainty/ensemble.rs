@@ -4,7 +4,7 @@
 use super::{mix64, Perturbation, PerturbedTau, PerturbedWorld};
 use crate::aero::map::TauMap;
 use crate::scene::Scene;
-use crate::sim::{SimState, Simulator};
+use crate::sim::{fly_lanes, LaneFeed, LaneFlight, Outcome, SimState, Simulator};
 use crate::trajectory::ReferenceSource;
 use crate::world::World;
 
@@ -32,9 +32,9 @@ pub fn ensemble_worlds(
         .collect()
 }
 
-/// Steps the perturbed members fly between two looks at each other: a crash
-/// anywhere stops them all within this many steps.
-pub const LOCKSTEP: u64 = 100;
+/// Lanes the perturbed members are flown in (`sim::fly_lanes`): the default
+/// ensemble of 8 fills them once.
+pub const LANES: usize = 8;
 
 /// The nominal world with aerodynamics and M perturbed worlds. A state of the
 /// ensemble is one [`SimState`] per member, the nominal first.
@@ -95,13 +95,12 @@ impl<'a> Ensemble<'a> {
 
     /// Flies every member from `states` to step `k_end`: the nominal member
     /// first, over the whole span (most rejections end there), then the
-    /// perturbed members in lockstep, [`LOCKSTEP`] steps at a time, so the
-    /// first crash anywhere stops them all. True when every member stayed
-    /// clear; `states` then hold the members' states at `k_end` (each equal
-    /// to its member's flight made whole, bit for bit).
+    /// perturbed members side by side in [`LANES`] lanes (`sim::fly_lanes`),
+    /// so the first crash anywhere stops them all. True when every member
+    /// stayed clear; `states` then hold the members' states at `k_end` (each
+    /// equal to its member's flight made whole, bit for bit).
     pub fn fly<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
         debug_assert_eq!(states.len(), self.len());
-        let k0 = states[0].k;
         if !self
             .nominal
             .run(&mut states[0], r, k_end, None, None)
@@ -109,25 +108,21 @@ impl<'a> Ensemble<'a> {
         {
             return false;
         }
-        let mut k = k0;
-        while k < k_end {
-            let next = (k + LOCKSTEP).min(k_end);
-            for (sim, s) in self.members.iter().zip(states[1..].iter_mut()) {
-                if !sim.run(s, r, next, None, None).is_completed() {
-                    return false;
-                }
-            }
-            k = next;
-        }
-        true
+        let mut feed = Members {
+            sims: &self.members,
+            states: &mut states[1..],
+            next: 0,
+            reference: r,
+            k_end,
+            clear: true,
+        };
+        fly_lanes::<LANES, _, _, _, _>(&mut feed);
+        feed.clear
     }
 
     /// The same flights one member after another, each to its first
     /// violation; same result as [`Ensemble::fly`]. MP-ARM-RADA's edge check
-    /// uses this one: `plan bridge.toml --planner rada` plans in 6.8 s with it
-    /// against 8.0 s in lockstep (same plan; measured before
-    /// `planner.ensemble_buffer`), and `benches/sim.rs`
-    /// (`ensemble_1s`) measures it faster on a clean flight too.
+    /// uses this one: it plans as fast and with less CPU (see `plan::edge`).
     pub fn fly_sequential<R: ReferenceSource>(
         &self,
         states: &mut [SimState],
@@ -145,5 +140,42 @@ impl<'a> Ensemble<'a> {
             .iter()
             .zip(states[1..].iter_mut())
             .all(|(sim, s)| sim.run(s, r, k_end, None, None).is_completed())
+    }
+}
+
+/// The perturbed members as a lane feed: each starts from its state, and the
+/// first that fails stops them all.
+struct Members<'s, 'm, T: crate::aero::TauField, D: crate::sim::Disturbance, R> {
+    sims: &'s [Simulator<'s, T, D>],
+    states: &'m mut [SimState],
+    next: usize,
+    reference: &'s R,
+    k_end: u64,
+    clear: bool,
+}
+
+impl<'s, T, D, R> LaneFeed<'s, T, D, &'s R> for Members<'s, '_, T, D, R>
+where
+    T: crate::aero::TauField,
+    D: crate::sim::Disturbance,
+    R: ReferenceSource,
+{
+    fn next(&mut self) -> Option<LaneFlight<'s, T, D, &'s R>> {
+        let i = self.next;
+        let sim = self.sims.get(i)?;
+        self.next += 1;
+        Some(LaneFlight {
+            sim,
+            state: self.states[i],
+            reference: self.reference,
+            k_end: self.k_end,
+            tag: i,
+        })
+    }
+
+    fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool {
+        self.states[tag] = *state;
+        self.clear &= outcome.is_completed();
+        self.clear
     }
 }

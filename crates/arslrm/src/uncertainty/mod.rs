@@ -24,8 +24,9 @@ use crate::params::{UncertaintyConfig, VehicleParams};
 use crate::scenario::Start;
 use crate::sim::{Disturbance, Outcome, SimState, Simulator, Trace};
 use crate::trajectory::ReferenceSource;
+use crate::trig::sin_cos;
 use crate::world::World;
-pub use ensemble::{ensemble_worlds, Ensemble, LOCKSTEP};
+pub use ensemble::{ensemble_worlds, Ensemble, LANES};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::atomic::AtomicBool;
@@ -50,7 +51,7 @@ pub(crate) fn unit(bits: u64) -> f64 {
 #[inline]
 fn gauss_pair(a: u64, b: u64) -> (f64, f64) {
     let r = (-2.0 * (1.0 - unit(a)).ln()).sqrt();
-    let (s, c) = (std::f64::consts::TAU * unit(b)).sin_cos();
+    let (s, c) = sin_cos(std::f64::consts::TAU * unit(b));
     (r * c, r * s)
 }
 
@@ -350,7 +351,7 @@ pub(crate) fn hover_integrators(
 ) -> crate::control::ControllerState {
     let mut st = c.hover_state(q);
     let g = nominal.params.g;
-    let th = (q[2] + q[3]).cos();
+    let th = sin_cos(q[2] + q[3]).1;
     // z loop: m_nom (g + ki iz) = m_plant g.
     st.iz = g * (plant.total_mass() / nominal.total_mass() - 1.0) / c.gz.ki;
     // Arm loop: j77 ki i7 - k1_nom g cos θ = -k1_plant g cos θ.

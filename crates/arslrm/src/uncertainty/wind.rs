@@ -61,7 +61,7 @@ pub struct Wind {
 #[inline]
 fn one_minus_cosine(amp: f64, tg: f64, tau: f64) -> f64 {
     if (0.0..=2.0 * tg).contains(&tau) {
-        0.5 * amp * (1.0 - (std::f64::consts::PI * tau / tg).cos())
+        0.5 * amp * (1.0 - crate::trig::sin_cos(std::f64::consts::PI * tau / tg).1)
     } else {
         0.0
     }
@@ -97,7 +97,7 @@ impl Wind {
         let w = (t / self.gust_interval_s).floor();
         let h = mix64(self.key ^ (w as u64).wrapping_mul(0xA076_1D64_78BD_642F));
         let amp = self.gust_max * unit(mix64(h ^ 1));
-        let (s, c) = (std::f64::consts::TAU * unit(mix64(h ^ 2))).sin_cos();
+        let (s, c) = crate::trig::sin_cos(std::f64::consts::TAU * unit(mix64(h ^ 2)));
         let [lo, hi] = self.gust_time_s;
         let tg = lo + (hi - lo) * unit(mix64(h ^ 3));
         let start = (self.gust_interval_s - 2.0 * tg) * unit(mix64(h ^ 4));
