@@ -111,3 +111,30 @@ fn a_campaign_is_the_same_at_one_and_two_threads() {
     assert!(one.iter().all(|r| r.risk_flights == Some(6)));
     assert_eq!(one, run(2));
 }
+
+#[test]
+fn the_first_solution_is_recorded_at_the_sample_that_found_it() {
+    // A budget that ends at the recorded sample still finds a path (the
+    // same samples against the same tree); one sample less finds none.
+    let scn = small();
+    for kind in [PlannerKind::MpArm, PlannerKind::Da] {
+        let (_, a) = plan_scenario(&scn, kind, None);
+        let first = a.history[0];
+        assert!(
+            first.iteration > 1,
+            "the fixture needs more than one sample"
+        );
+        assert!(first.time_s <= a.history.last().unwrap().time_s);
+        let budget = |n: usize| {
+            let mut s = scn.clone();
+            s.planner.iterations = n;
+            plan_scenario(&s, kind, None).1
+        };
+        let at = budget(first.iteration);
+        assert_eq!(at.status, PlanStatus::Solved, "{kind:?}");
+        assert_eq!(at.history[0].iteration, first.iteration);
+        assert_eq!(at.history[0].cost, first.cost);
+        let before = budget(first.iteration - 1);
+        assert_ne!(before.status, PlanStatus::Solved, "{kind:?}");
+    }
+}

@@ -461,7 +461,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
 }
 
 /// `sin_cos(a + d)` from `(sin a, cos a)`.
-#[inline]
+#[inline(always)]
 fn shifted((s, c): (f64, f64), a: f64, d: f64) -> (f64, f64) {
     if d.abs() > 0.02 {
         return sin_cos(a + d);

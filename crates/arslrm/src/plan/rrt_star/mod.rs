@@ -77,10 +77,13 @@ impl<D> Node<D> {
     }
 }
 
-/// Best cost found so far, over time (anytime behaviour).
+/// Best cost found so far, over time (anytime behaviour). The first solution
+/// is recorded at the sample that found it (its iteration, and the time its
+/// edge and goal hover were validated); later improvements at the end of the
+/// batch that made them (insertions and rewires).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CostSample {
-    /// Iteration at which it was found.
+    /// Iteration (samples drawn, 1-based) at which it was found.
     pub iteration: usize,
     /// Planning time \[s\].
     pub time_s: f64,
@@ -173,13 +176,16 @@ impl<D> Tree<D> {
 /// One sample of a batch: the steered configuration, its near nodes and the
 /// parent candidates sorted by the cost through them.
 struct Job {
+    /// Index of the sample in its batch.
+    sample: usize,
     q: [f64; 3],
     near: Vec<usize>,
     cands: Vec<(f64, usize, Segment, EdgeCost)>,
 }
 
-/// A sample's chosen parent: `(parent, edge, price, data, goal hover)`.
-type Added<D> = (usize, Segment, EdgeCost, D, Option<D>);
+/// A sample's chosen parent: `(parent, edge, price, data, goal hover, time
+/// the validations ended [s])`.
+type Added<D> = (usize, Segment, EdgeCost, D, Option<D>, f64);
 
 /// Runs RRT* from `root` with validator `v`.
 pub(crate) fn search<V: EdgeValidator>(
@@ -239,10 +245,12 @@ pub(crate) fn search<V: EdgeValidator>(
         let draws: Vec<[f64; 3]> = (0..batch.min(cfg.iterations - it))
             .map(|_| sample(space, cfg, &mut rng))
             .collect();
+        let it0 = it;
         it += draws.len();
         let jobs: Vec<Job> = draws
             .par_iter()
-            .filter_map(|q_rand| {
+            .enumerate()
+            .filter_map(|(sample, q_rand)| {
                 let nearest = index.k_nearest(&nodes, q_rand, 1)[0];
                 let q_new = steer(&nodes[nearest].q, q_rand, cfg);
                 if !state_valid(space, &q_new) {
@@ -263,6 +271,7 @@ pub(crate) fn search<V: EdgeValidator>(
                     .collect();
                 cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 Some(Job {
+                    sample,
                     q: q_new,
                     near,
                     cands,
@@ -296,13 +305,13 @@ pub(crate) fn search<V: EdgeValidator>(
                 } else {
                     None
                 };
-                Some((p, seg, ec, d, hold))
+                Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
             })
             .collect();
         // Insert in sample order.
         let mut fresh: Vec<(usize, Vec<usize>)> = Vec::new();
         for (job, a) in jobs.into_iter().zip(added) {
-            let Some((parent, seg, ec, data, hold)) = a else {
+            let Some((parent, seg, ec, data, hold, t_done)) = a else {
                 continue;
             };
             let new = nodes.len();
@@ -321,6 +330,14 @@ pub(crate) fn search<V: EdgeValidator>(
             index.insert(&job.q, new);
             if is_goal {
                 goals.push(new);
+                if history.is_empty() {
+                    // The first solution, at the sample that found it.
+                    history.push(CostSample {
+                        iteration: it0 + job.sample + 1,
+                        time_s: t_done,
+                        cost: nodes[new].cost,
+                    });
+                }
             }
             fresh.push((new, job.near));
         }
