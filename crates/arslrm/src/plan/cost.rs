@@ -61,6 +61,7 @@
 use crate::dynamics::Model;
 use crate::params::{EnergyModel, PlannerConfig};
 use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
+use crate::trig::sin_cos_lanes;
 
 /// Priced pieces of one edge.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -91,6 +92,31 @@ pub(crate) struct CostModel {
     ctrl_every: u64,
     /// Rotor-power model (`None`: the mechanical-work model).
     rotor: Option<RotorPower>,
+    /// The min-jerk profile at the quadrature nodes.
+    quad: Quadrature,
+}
+
+/// `(σ, σ', σ'')` of [`min_jerk`] at the midpoint nodes `s = (i + ½) / QUAD`,
+/// computed once: every edge is priced at the same nodes.
+#[derive(Clone, Copy, Debug)]
+struct Quadrature {
+    sig: [f64; QUAD],
+    ds: [f64; QUAD],
+    dds: [f64; QUAD],
+}
+
+impl Quadrature {
+    fn new() -> Self {
+        let mut q = Self {
+            sig: [0.0; QUAD],
+            ds: [0.0; QUAD],
+            dds: [0.0; QUAD],
+        };
+        for i in 0..QUAD {
+            (q.sig[i], q.ds[i], q.dds[i]) = min_jerk((i as f64 + 0.5) / QUAD as f64);
+        }
+        q
+    }
 }
 
 /// Constants of the `"rotor_power"` model.
@@ -124,6 +150,7 @@ impl CostModel {
             k1: model.arm_moment(),
             dt,
             ctrl_every,
+            quad: Quadrature::new(),
             rotor: match cfg.energy_model {
                 EnergyModel::MechanicalWork => None,
                 EnergyModel::RotorPower => Some(RotorPower {
@@ -144,15 +171,13 @@ impl CostModel {
     /// Electrical power \[W\] of the rotors giving lift `f` (N, ≥ 0) with axial
     /// speed `vc` through the disks (> 0 climbing), by momentum theory with the
     /// hover-induced floor in descent (see the module docs).
+    #[inline(always)]
     fn rotor_power(rp: &RotorPower, f: f64, vc: f64) -> f64 {
         let vh2 = f / rp.two_rho_a;
-        let p = if vc > 0.0 {
-            let h = 0.5 * vc;
-            f * (h + (h * h + vh2).sqrt())
-        } else {
-            f * vh2.sqrt()
-        };
-        p * rp.inv_eff
+        // Climbing: `h + sqrt(h² + v_h²)`; otherwise `h = 0` gives the floor
+        // `sqrt(v_h²)` exactly (a select, not a branch).
+        let h = if vc > 0.0 { 0.5 * vc } else { 0.0 };
+        f * (h + (h * h + vh2).sqrt()) * rp.inv_eff
     }
 
     /// Power \[W\] the UAV draws (or, in the mechanical-work model, the
@@ -189,40 +214,62 @@ impl CostModel {
         periods * self.ctrl_every
     }
 
-    /// Prices an edge starting at arm angle `q7` with displacement `delta` over `n` steps.
+    /// Prices an edge starting at arm angle `q7` with displacement `delta`
+    /// over `n` steps: the midpoint rule on [`QUAD`] nodes, written as
+    /// branch-free loops over the nodes (the planner prices every candidate
+    /// and rewire edge, so this is MP-ARM's inner loop).
+    #[allow(clippy::needless_range_loop)] // node `i` indexes several arrays
     pub(crate) fn price(&self, q7: f64, delta: &[f64; 3], n: u64) -> EdgeCost {
         let tt = n as f64 * self.dt;
-        let mut e_uav = 0.0;
-        let mut e_arm = 0.0;
+        let inv_t = 1.0 / tt;
+        let inv_t2 = inv_t * inv_t;
+        let qd = &self.quad;
+        // The arm's angle, rate and torque at the nodes.
+        let mut th = [0.0; QUAD];
         for i in 0..QUAD {
-            let s = (i as f64 + 0.5) / QUAD as f64;
-            let (sig, ds, dds) = min_jerk(s);
-            let (dsig, ddsig) = (ds / tt, dds / (tt * tt));
-            let (vx, vz) = (delta[0] * dsig, delta[1] * dsig);
-            let (ax, az) = (delta[0] * ddsig, delta[1] * ddsig);
-            let th = q7 + delta[2] * sig;
-            let w = delta[2] * dsig;
-            let t7 = self.j77 * delta[2] * ddsig - self.k1 * self.g * th.cos();
-            match &self.rotor {
-                None => {
-                    let p_uav = self.m * (ax * vx + (az + self.g) * vz);
-                    e_uav += p_uav.max(0.0);
-                    e_arm += (t7 * w).max(0.0);
+            th[i] = q7 + delta[2] * qd.sig[i];
+        }
+        let (_, cos_th) = sin_cos_lanes(&th);
+        // The powers at the nodes (independent: the loops vectorise), then
+        // their sums in node order.
+        let mut p_uav = [0.0; QUAD];
+        let mut p_arm = [0.0; QUAD];
+        let (mut t7, mut w) = ([0.0; QUAD], [0.0; QUAD]);
+        let (mut vx, mut vz, mut ax, mut az) = ([0.0; QUAD], [0.0; QUAD], [0.0; QUAD], [0.0; QUAD]);
+        for i in 0..QUAD {
+            let (dsig, ddsig) = (qd.ds[i] * inv_t, qd.dds[i] * inv_t2);
+            (vx[i], vz[i]) = (delta[0] * dsig, delta[1] * dsig);
+            (ax[i], az[i]) = (delta[0] * ddsig, delta[1] * ddsig);
+            w[i] = delta[2] * dsig;
+            t7[i] = self.j77 * delta[2] * ddsig - self.k1 * self.g * cos_th[i];
+        }
+        match &self.rotor {
+            None => {
+                for i in 0..QUAD {
+                    p_uav[i] = (self.m * (ax[i] * vx[i] + (az[i] + self.g) * vz[i])).max(0.0);
+                    p_arm[i] = (t7[i] * w[i]).max(0.0);
                 }
-                Some(rp) => {
+            }
+            Some(rp) => {
+                for i in 0..QUAD {
                     // Thrust axis n = (a + g n3) / |a + g n3|, lift F = m |a + g n3|.
-                    let (nx, nz) = (ax, az + self.g);
-                    let an = nx.hypot(nz);
+                    let (nx, nz) = (ax[i], az[i] + self.g);
+                    let an = (nx * nx + nz * nz).sqrt();
                     let f = self.m * an;
                     let vc = if an > 0.0 {
-                        (vx * nx + vz * nz) / an
+                        (vx[i] * nx + vz[i] * nz) / an
                     } else {
                         0.0
                     };
-                    e_uav += Self::rotor_power(rp, f, vc);
-                    e_arm += (t7 * w).abs() * rp.inv_eta_arm + rp.copper * t7 * t7;
+                    p_uav[i] = Self::rotor_power(rp, f, vc);
+                    p_arm[i] = (t7[i] * w[i]).abs() * rp.inv_eta_arm + rp.copper * t7[i] * t7[i];
                 }
             }
+        }
+        let (mut e_uav, mut e_arm) = (0.0, 0.0);
+        for i in 0..QUAD {
+            e_uav += p_uav[i];
+            e_arm += p_arm[i];
         }
         let h = tt / QUAD as f64;
         e_uav *= h;
