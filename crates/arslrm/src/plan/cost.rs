@@ -103,6 +103,8 @@ struct Quadrature {
     sig: [f64; QUAD],
     ds: [f64; QUAD],
     dds: [f64; QUAD],
+    /// `Σ σ''(s_i) / QUAD` (the midpoint rule's mean of `σ''`, near 0).
+    dds_mean: f64,
 }
 
 impl Quadrature {
@@ -111,10 +113,12 @@ impl Quadrature {
             sig: [0.0; QUAD],
             ds: [0.0; QUAD],
             dds: [0.0; QUAD],
+            dds_mean: 0.0,
         };
         for i in 0..QUAD {
             (q.sig[i], q.ds[i], q.dds[i]) = min_jerk((i as f64 + 0.5) / QUAD as f64);
         }
+        q.dds_mean = q.dds.iter().sum::<f64>() / QUAD as f64;
         q
     }
 }
@@ -212,6 +216,30 @@ impl CostModel {
         let period = self.ctrl_every as f64 * self.dt;
         let periods = (t / period - 1e-9).ceil().max(1.0) as u64;
         periods * self.ctrl_every
+    }
+
+    /// A lower bound on `price(_, delta, n).total`, in a few operations: the
+    /// rewire step skips edges this already rules out.
+    ///
+    /// Rotor power: every node draws at least the hover-induced power of its
+    /// lift, `c f^{3/2}` (`c = 1 / (sqrt(2 ρ A) FoM η)`), so by Jensen's
+    /// inequality (`f^{3/2}` is convex) and the triangle inequality the
+    /// midpoint sum is at least `T c (m |ā + g n3|)^{3/2}`, with `ā` the
+    /// nodes' mean acceleration; the arm's energy is at least 0. The
+    /// mechanical-work model's energies are at least 0. A relative `1e-6` is
+    /// taken off for rounding (the sums round at ~1e-14).
+    pub(crate) fn lower_bound(&self, delta: &[f64; 3], n: u64) -> f64 {
+        let tt = n as f64 * self.dt;
+        let uav = match &self.rotor {
+            None => 0.0,
+            Some(rp) => {
+                let a = self.quad.dds_mean / (tt * tt);
+                let (nx, nz) = (delta[0] * a, delta[1] * a + self.g);
+                let f = self.m * (nx * nx + nz * nz).sqrt();
+                tt * f * (f / rp.two_rho_a).sqrt() * rp.inv_eff
+            }
+        };
+        (self.p1 * uav + self.p_time * tt) * (1.0 - 1e-6)
     }
 
     /// Prices an edge starting at arm angle `q7` with displacement `delta`
@@ -411,5 +439,57 @@ mod tests {
             assert!(1.875 * d[0].hypot(d[1]) / t <= 0.8 + 1e-9);
             assert!(1.875 * d[2].abs() / t <= 0.8 + 1e-9);
         }
+    }
+
+    #[test]
+    fn the_lower_bound_never_exceeds_the_price_and_holds_the_hover_energy() {
+        let m = Model::new(VehicleParams::default());
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for model in [EnergyModel::RotorPower, EnergyModel::MechanicalWork] {
+            for _ in 0..3000 {
+                let cfg = PlannerConfig {
+                    energy_model: model,
+                    p1: 2.0 * next(),
+                    p2: 2.0 * next(),
+                    p_time: if next() < 0.5 { 0.0 } else { 10.0 * next() },
+                    ..Default::default()
+                };
+                let c = CostModel::new(&m, &cfg, 1e-3, 5);
+                let d = [
+                    3.0 * (next() - 0.5),
+                    3.0 * (next() - 0.5),
+                    6.0 * (next() - 0.5),
+                ];
+                // The planner's durations, and longer (slower) ones.
+                let n = c.steps(&d) * (1 + (next() * 3.0) as u64);
+                let q7 = 6.0 * (next() - 0.5);
+                let (lb, price) = (c.lower_bound(&d, n), c.price(q7, &d, n).total);
+                assert!(
+                    lb >= 0.0 && lb <= price,
+                    "{model:?} {d:?} n {n}: {lb} > {price}"
+                );
+            }
+        }
+        // Pure hover: the bound is the hover energy, which is all the UAV pays.
+        let c = rp();
+        let n = 1000;
+        let hover = c.price(0.3, &[0.0, 0.0, 0.0], n);
+        let lb = c.lower_bound(&[0.0, 0.0, 0.0], n);
+        assert!(
+            (lb - hover.e_uav).abs() <= 2e-6 * hover.e_uav,
+            "{lb} vs {}",
+            hover.e_uav
+        );
+        assert!(lb < hover.total);
+        // A slow UAV move costs little more than hovering for as long.
+        let d = [0.5, -0.3, 0.0];
+        let slow = c.price(0.0, &d, 4 * c.steps(&d));
+        assert!(c.lower_bound(&d, 4 * c.steps(&d)) > 0.97 * slow.total);
     }
 }

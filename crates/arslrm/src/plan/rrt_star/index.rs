@@ -35,14 +35,31 @@ impl Index {
         self.tree.insert(GeomWithData::new(self.key(q), i));
     }
 
-    /// The `k` nearest nodes to `q` under the periodic metric, nearest first.
+    /// The `k` nearest nodes to `q` under the periodic metric, nearest first
+    /// (ties by index): the `k` nearest keys to `q`'s and to its copies one
+    /// turn up and down, merged. The copies are searched only when they can
+    /// matter: every key's arm coordinate is within `w π` of 0, so a copy is
+    /// at least `w (π - |q7|)` from every key, and when the `k`-th nearest
+    /// key to `q` is nearer than that, no copy's neighbour can enter.
     pub(super) fn k_nearest<D>(&self, nodes: &[Node<D>], q: &[f64; 3], k: usize) -> Vec<usize> {
         let mut found: Vec<(f64, usize)> = Vec::with_capacity(3 * k);
-        for shift in [0.0, TAU, -TAU] {
-            let mut key = self.key(q);
-            key[2] += self.w * shift;
-            for p in self.tree.nearest_neighbor_iter(&key).take(k) {
-                found.push((self.dist2(&nodes[p.data].q, q), p.data));
+        let key = self.key(q);
+        let mut kth2 = 0.0f64;
+        for p in self.tree.nearest_neighbor_iter(&key).take(k) {
+            let g = p.geom();
+            let e2 = (g[0] - key[0]).powi(2) + (g[1] - key[1]).powi(2) + (g[2] - key[2]).powi(2);
+            kth2 = kth2.max(e2);
+            found.push((self.dist2(&nodes[p.data].q, q), p.data));
+        }
+        let gap = self.w * (PI - q[2].abs());
+        let copies_matter = found.len() < k || !(gap > 0.0 && kth2 < gap * gap * (1.0 - 1e-9));
+        if copies_matter {
+            for shift in [TAU, -TAU] {
+                let mut key = key;
+                key[2] += self.w * shift;
+                for p in self.tree.nearest_neighbor_iter(&key).take(k) {
+                    found.push((self.dist2(&nodes[p.data].q, q), p.data));
+                }
             }
         }
         found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));

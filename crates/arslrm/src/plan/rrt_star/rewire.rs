@@ -56,6 +56,13 @@ pub(super) fn rewire_batch<V: EdgeValidator>(
                 if p == ro[new].parent || ancestors.contains(&p) {
                     return None;
                 }
+                // An edge whose lower bound already cannot improve `p` is
+                // not priced (the bound never exceeds the price).
+                let delta = crate::trajectory::delta(&ro[new].q, &ro[p].q);
+                let lb = space.cost.lower_bound(&delta, space.cost.steps(&delta));
+                if ro[new].cost + lb >= ro[p].cost - 1e-9 {
+                    return None;
+                }
                 let (seg, ec) = edge_from(space, &ro[new], &ro[p].q);
                 (ro[new].cost + ec.total < ro[p].cost - 1e-9).then_some((new, p, seg, ec))
             })
