@@ -122,3 +122,68 @@ pub(super) fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64
         wrap_angle(from[2] + s * d[2]),
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::cost::EdgeCost;
+    use crate::trajectory::Segment;
+
+    fn node(q: [f64; 3]) -> Node<()> {
+        Node {
+            q,
+            parent: 0,
+            seg: Segment {
+                k0: 0,
+                n: 0,
+                from: q,
+                delta: [0.0; 3],
+            },
+            edge: EdgeCost::default(),
+            cost: 0.0,
+            data: (),
+            children: Vec::new(),
+            goal_hold: None,
+        }
+    }
+
+    #[test]
+    fn k_nearest_is_the_brute_force_k_nearest_on_the_circle() {
+        let mut rng = Rng(<ChaCha8Rng as rand_core::SeedableRng>::seed_from_u64(5));
+        let w = 0.5;
+        let mut index = Index {
+            tree: RTree::new(),
+            w,
+        };
+        let mut nodes = Vec::new();
+        for i in 0..600 {
+            let q = [
+                rng.range(-4.0, 4.0),
+                rng.range(0.0, 3.0),
+                rng.range(-PI, PI),
+            ];
+            let q = [q[0], q[1], wrap_angle(q[2])];
+            nodes.push(node(q));
+            index.insert(&q, i);
+        }
+        for t in 0..400 {
+            // Arm angles everywhere, many near the ±π seam.
+            let a = if t % 2 == 0 {
+                rng.range(-PI, PI)
+            } else {
+                PI - rng.range(0.0, 0.3) * if t % 4 == 1 { 1.0 } else { -1.0 }
+            };
+            let q = [rng.range(-4.0, 4.0), rng.range(0.0, 3.0), wrap_angle(a)];
+            for k in [1, 7, 30] {
+                let mut all: Vec<(f64, usize)> = nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, n)| (index.dist2(&n.q, &q), i))
+                    .collect();
+                all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
+                assert_eq!(index.k_nearest(&nodes, &q, k), want, "q {q:?}, k {k}");
+            }
+        }
+    }
+}
