@@ -395,8 +395,44 @@ fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [La
 /// under `inp[l]` with the model in lane `l` of `p`, bit-identical to the
 /// one-flight step (same operations, same order), but the lanes' independent
 /// chains overlap instead of waiting on each other's latency.
+///
+/// On x86-64 with AVX2 (detected at run time) the same code is compiled for
+/// 4-wide, three-operand vectors; Rust never fuses a multiply and an add,
+/// so both builds give the same bits.
 #[inline]
 pub(crate) fn rk4_lanes<const W: usize>(
+    p: &LaneModels<W>,
+    x: &mut [State; W],
+    inp: &[Inputs; W],
+    t5: &[(f64, f64); W],
+    dt: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { rk4_lanes_avx2(p, x, inp, t5, dt) };
+            return;
+        }
+    }
+    rk4_lanes_generic(p, x, inp, t5, dt)
+}
+
+/// [`rk4_lanes_generic`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rk4_lanes_avx2<const W: usize>(
+    p: &LaneModels<W>,
+    x: &mut [State; W],
+    inp: &[Inputs; W],
+    t5: &[(f64, f64); W],
+    dt: f64,
+) {
+    rk4_lanes_generic(p, x, inp, t5, dt)
+}
+
+#[inline(always)]
+fn rk4_lanes_generic<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
@@ -506,6 +542,58 @@ mod tests {
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn lanes_step_like_one_flight_bit_for_bit_in_both_builds() {
+        // Eight plants, states and inputs, some turning fast enough for the
+        // stages' sin_cos fallback; the generic build and (where the CPU has
+        // it) the AVX2 build against eight one-flight steps.
+        let mut seed = 19;
+        let mut models = Vec::new();
+        for _ in 0..8 {
+            let mut p = VehicleParams::default();
+            p.m_a *= 1.0 + 0.1 * lcg(&mut seed);
+            p.i_b *= 1.0 + 0.1 * lcg(&mut seed);
+            models.push(Model::new(p));
+        }
+        let mut lm = LaneModels::<8>::splat(&models[0]);
+        for (l, m) in models.iter().enumerate() {
+            lm.set(l, m);
+        }
+        for round in 0..200 {
+            let fast = if round % 10 == 0 { 60.0 } else { 3.0 };
+            let mut x = [State::default(); 8];
+            let mut inp = [Inputs::default(); 8];
+            for l in 0..8 {
+                for i in 0..4 {
+                    x[l].q[i] = 3.0 * lcg(&mut seed);
+                    x[l].u[i] = fast * lcg(&mut seed);
+                }
+                inp[l] = Inputs {
+                    f3: 52.0 + 10.0 * lcg(&mut seed),
+                    t2: lcg(&mut seed),
+                    t7: 2.0 * lcg(&mut seed),
+                    fx: lcg(&mut seed),
+                    fz: lcg(&mut seed),
+                };
+            }
+            let t5 = x.map(|s| sin_cos(s.q[2]));
+            let want: Vec<State> = (0..8)
+                .map(|l| models[l].rk4_step_trig(&x[l], &inp[l], 1e-3, t5[l]))
+                .collect();
+            let mut generic = x;
+            rk4_lanes_generic(&lm, &mut generic, &inp, &t5, 1e-3);
+            let mut dispatched = x;
+            rk4_lanes(&lm, &mut dispatched, &inp, &t5, 1e-3);
+            for l in 0..8 {
+                assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
+                assert_eq!(
+                    dispatched[l], want[l],
+                    "dispatched, round {round}, lane {l}"
+                );
+            }
+        }
     }
 
     #[test]

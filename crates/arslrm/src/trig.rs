@@ -47,7 +47,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if near(x) {
         reduced(x)
     } else {
-        x.sin_cos()
+        far_sin_cos(x)
     }
 }
 
@@ -64,11 +64,20 @@ pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
     if far {
         for l in 0..W {
             if !near(x[l]) {
-                (s[l], c[l]) = x[l].sin_cos();
+                (s[l], c[l]) = far_sin_cos(x[l]);
             }
         }
     }
     (s, c)
+}
+
+/// The C library's `sin_cos`, out of line: LLVM treats `f64::sin_cos` as
+/// free of side effects and would otherwise compute it on every call and
+/// select, so the fast path would pay for both.
+#[cold]
+#[inline(never)]
+fn far_sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
 }
 
 /// True when `x` is reduced here (false for NaN and infinities too).

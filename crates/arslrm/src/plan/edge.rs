@@ -11,10 +11,10 @@
 //!   plus the same edge flown in M perturbed worlds; valid only if all stay
 //!   clear. The members are flown one after another, each stopping at its
 //!   first violation: `plan bridge.toml --planner rada` gives the same plan
-//!   in 13.4 s wall and 21.7 CPU-s this way, against 13.1 s and 23.3 CPU-s
+//!   in 13.4 s wall and 19.6 CPU-s this way, against 16.8 s and 19.4 CPU-s
 //!   with the members side by side in lanes
 //!   ([`Ensemble::fly`](crate::uncertainty::Ensemble::fly)), which fly every
-//!   member up to the first crash (2026-12-14, side by side).
+//!   member up to the first crash (2026-12-14, one after the other).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's
