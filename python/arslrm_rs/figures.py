@@ -36,6 +36,8 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
+import numpy as np
+
 from . import _core as core
 from . import plot
 
@@ -235,9 +237,14 @@ def _tau_figures(w: Writer, scn: core.Scenario) -> None:
              "obstacles grey.")
     fig = Figure(figsize=(10, 7), layout="constrained")
     plot.plot_tau_surface(scn, fig.add_subplot(projection="3d"))
-    w.figure(fig, "fig15-tau-surface",
-             f"Fig. 15 (Fig. 9 for the bridge): the τ-map of {scn.name} as a 3-D surface over "
-             "(x, z); non-flyable cells are left out.")
+    # matplotlib#32272: a surface with left-out cells becomes a ragged
+    # Poly3DCollection whose padding is uninitialised memory, projected before
+    # it is masked; whatever is in it may overflow the projection's dot
+    # product (a warning, now and then, about values never drawn).
+    with np.errstate(over="ignore", invalid="ignore"):
+        w.figure(fig, "fig15-tau-surface",
+                 f"Fig. 15 (Fig. 9 for the bridge): the τ-map of {scn.name} as a 3-D surface over "
+                 "(x, z); non-flyable cells are left out.")
 
 
 def _risk(plan: core.Plan, perturb: int, seed: int) -> float:
