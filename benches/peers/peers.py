@@ -227,7 +227,7 @@ def ompl_worker(spec: dict) -> dict:
     space.setLongestValidSegmentFraction(cfg["resolution"] / r2_extent)
     si = ob.SpaceInformation(space)
 
-    tm = {"validity_s": 0.0, "validity_n": 0, "goal_s": 0.0, "goal_n": 0, "ptc_s": 0.0, "objective_s": 0.0, "objective_n": 0}
+    tm = {"validity_s": 0.0, "validity_n": 0, "motion_n": 0, "goal_s": 0.0, "goal_n": 0, "ptc_s": 0.0, "objective_s": 0.0, "objective_n": 0}
     pc = time.perf_counter
     is_collision = scn.is_collision
 
@@ -241,24 +241,18 @@ def ompl_worker(spec: dict) -> dict:
     si.setStateValidityChecker(valid)
     res_m = cfg["resolution"]
 
+    motion_valid = scn.motion_valid
+
     class EdgeRsMotionValidator(ob.MotionValidator):
-        """edge.rs `Geometric::check_edge`: n = ceil((|dxz| + l_b |dq7|) / resolution) steps,
-        the configurations at s = i / n (the arm the short way), pitch 0. OMPL has checked the
-        start already, so i = 1..n (edge.rs also checks i = 0)."""
+        """edge.rs `Geometric::check_edge`, in one call (`Scenario.motion_valid`): the
+        configurations at s = i / n, n = ceil((|dxz| + l_b |dq7|) / resolution), i = 0..n (the
+        arm the short way), pitch 0 -- MP-ARM's own edge check, so the problems are identical."""
 
         def checkMotion(self, s1, s2):
             t = pc()
-            x0, z0, a0 = s1.getX(), s1.getY(), s1.getYaw()
-            dx, dz, da = s2.getX() - x0, s2.getY() - z0, wrap(s2.getYaw() - a0)
-            n = max(1, math.ceil((math.hypot(dx, dz) + abs(da) * l_b) / res_m))
-            ok = True
-            for i in range(1, n + 1):
-                f = i / n
-                if is_collision((x0 + f * dx, z0 + f * dz, 0.0, a0 + f * da)):
-                    ok = False
-                    break
+            ok = motion_valid((s1.getX(), s1.getY(), s1.getYaw()), (s2.getX(), s2.getY(), s2.getYaw()))
             tm["validity_s"] += pc() - t
-            tm["validity_n"] += i
+            tm["motion_n"] += 1
             return ok
 
     if spec.get("motion_check", "edge-rs") == "edge-rs":
