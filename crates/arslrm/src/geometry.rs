@@ -29,7 +29,7 @@ pub fn rotor_positions_trig(p: &VehicleParams, q: &[f64; 4], (s5, c5): (f64, f64
 /// End-effector position: `(q1 + l_b cos θ, q3 - l_b sin θ)`, `θ = q5 + q7`.
 #[inline]
 pub fn end_effector(p: &VehicleParams, q: &[f64; 4]) -> P2 {
-    let (s, c) = sin_cos(q[2] + q[3]);
+    let (s, c) = (q[2] + q[3]).sin_cos();
     [q[0] + p.l_b * c, q[1] - p.l_b * s]
 }
 
@@ -60,7 +60,7 @@ impl Footprint {
 
     /// Corners of the body box, counter-clockwise in the (x, z) plane.
     pub fn corners(&self) -> [P2; 4] {
-        let (s, c) = sin_cos(self.pitch);
+        let (s, c) = self.pitch.sin_cos();
         // Body axes: a1 = (c, -s) (longitudinal), a3 = (s, c) (up).
         let [hx, hz] = self.half_extents;
         let mk = |u: f64, v: f64| {
@@ -74,7 +74,7 @@ impl Footprint {
 
     /// Axis-aligned bounds `([xmin, zmin], [xmax, zmax])` of the whole footprint.
     pub fn bounds(&self) -> (P2, P2) {
-        let (s, c) = sin_cos(self.pitch);
+        let (s, c) = self.pitch.sin_cos();
         let [hx, hz] = self.half_extents;
         let ex = hx * c.abs() + hz * s.abs();
         let ez = hx * s.abs() + hz * c.abs();
