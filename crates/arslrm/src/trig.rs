@@ -6,9 +6,13 @@
 //! the degree-13/14 kernels on `[-π/4, π/4]`, accurate to about one ulp,
 //! branch-free up to `|x| < 2^19·π/2` (larger or non-finite arguments go
 //! to the C library). Because it is plain arithmetic, [`sin_cos_lanes`]
-//! computes `W` of them side by side, each bit-identical to [`sin_cos`], and
-//! the results are the same on every platform (the C library's differ in
-//! the last bit between versions).
+//! computes `W` of them side by side, each bit-identical to [`sin_cos`].
+//!
+//! Used by the plant step (`dynamics`), the step's pitch and the rotor
+//! positions of the aerodynamic block (`sim`, `geometry::rotor_positions`),
+//! the perturbed worlds' noise and wind, and the edge pricing (`plan::cost`).
+//! The footprint and the collision checks keep the C library's, which has
+//! FMA kernels and is a little faster one call at a time.
 
 // fdlibm's constants, digit for digit as published.
 #![allow(clippy::excessive_precision)]
