@@ -394,15 +394,29 @@ pub(crate) fn edge_between(
     k0: u64,
     to: &[f64; 3],
 ) -> (Segment, EdgeCost) {
+    let seg = timed_segment(space, from, k0, to);
+    (seg, price_segment(space, &seg))
+}
+
+/// The timed edge from `from` (reached at step `k0`) to `to`, unpriced.
+pub(super) fn timed_segment(
+    space: &SearchSpace<'_>,
+    from: &[f64; 3],
+    k0: u64,
+    to: &[f64; 3],
+) -> Segment {
     let delta = edge_delta(from, to);
-    let n = space.cost.steps(&delta);
-    let seg = Segment {
+    Segment {
         k0,
-        n,
+        n: space.cost.steps(&delta),
         from: *from,
         delta,
-    };
-    (seg, space.cost.price(from[2], &delta, n))
+    }
+}
+
+/// The price of a timed edge.
+pub(super) fn price_segment(space: &SearchSpace<'_>, seg: &Segment) -> EdgeCost {
+    space.cost.price(seg.from[2], &seg.delta, seg.n)
 }
 
 fn ee_in_goal(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {

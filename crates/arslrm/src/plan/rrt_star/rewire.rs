@@ -4,7 +4,7 @@
 //! parallel); candidates are validated in parallel and applied in a fixed
 //! order, so the tree does not depend on the thread count.
 
-use super::{edge_from, Node, SearchSpace, NO_PARENT};
+use super::{price_segment, timed_segment, Node, SearchSpace, NO_PARENT};
 use crate::params::PlannerConfig;
 use crate::plan::cost::EdgeCost;
 use crate::plan::edge::EdgeValidator;
@@ -58,12 +58,12 @@ pub(super) fn rewire_batch<V: EdgeValidator>(
                 }
                 // An edge whose lower bound already cannot improve `p` is
                 // not priced (the bound never exceeds the price).
-                let delta = crate::trajectory::delta(&ro[new].q, &ro[p].q);
-                let lb = space.cost.lower_bound(&delta, space.cost.steps(&delta));
+                let seg = timed_segment(space, &ro[new].q, ro[new].arrival(), &ro[p].q);
+                let lb = space.cost.lower_bound(&seg.delta, seg.n);
                 if ro[new].cost + lb >= ro[p].cost - 1e-9 {
                     return None;
                 }
-                let (seg, ec) = edge_from(space, &ro[new], &ro[p].q);
+                let ec = price_segment(space, &seg);
                 (ro[new].cost + ec.total < ro[p].cost - 1e-9).then_some((new, p, seg, ec))
             })
         })
