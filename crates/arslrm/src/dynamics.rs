@@ -139,7 +139,7 @@ impl Model {
     }
 
     /// Eq. (3) with `sin_cos(q5)` and `sin_cos(q5 + q7)` already known.
-    #[inline]
+    #[inline(always)]
     fn accelerations_trig(
         &self,
         (s5, c5): (f64, f64),
@@ -220,21 +220,14 @@ impl Model {
         let a5 = s.q[2];
         let a57 = s.q[2] + s.q[3];
         let t57 = sin_cos(a57);
-        let stage = |x: &State| {
-            let d5 = x.q[2] - a5;
-            let d57 = x.q[2] + x.q[3] - a57;
-            State {
-                q: x.u,
-                u: self.accelerations_trig(shifted(t5, a5, d5), shifted(t57, a57, d57), &x.u, inp),
-            }
-        };
         let k1 = State {
             q: s.u,
             u: self.accelerations_trig(t5, t57, &s.u, inp),
         };
-        let k2 = stage(&axpy(s, &k1, 0.5 * dt));
-        let k3 = stage(&axpy(s, &k2, 0.5 * dt));
-        let k4 = stage(&axpy(s, &k3, dt));
+        let base = (a5, t5, a57, t57);
+        let k2 = self.stage(&axpy(s, &k1, 0.5 * dt), inp, base);
+        let k3 = self.stage(&axpy(s, &k2, 0.5 * dt), inp, base);
+        let k4 = self.stage(&axpy(s, &k3, dt), inp, base);
         let h6 = dt / 6.0;
         let mut out = *s;
         for i in 0..4 {
@@ -242,6 +235,24 @@ impl Model {
             out.u[i] += h6 * (k1.u[i] + 2.0 * k2.u[i] + 2.0 * k3.u[i] + k4.u[i]);
         }
         out
+    }
+
+    /// One RK4 stage at `x`: its derivative, with the stage angles' sines
+    /// and cosines shifted from the step's `(a5, t5)` and `(a57, t57)`.
+    /// Inlined, so that the stages' chain stays in registers.
+    #[inline(always)]
+    fn stage(
+        &self,
+        x: &State,
+        inp: &Inputs,
+        (a5, t5, a57, t57): (f64, (f64, f64), f64, (f64, f64)),
+    ) -> State {
+        let d5 = x.q[2] - a5;
+        let d57 = x.q[2] + x.q[3] - a57;
+        State {
+            q: x.u,
+            u: self.accelerations_trig(shifted(t5, a5, d5), shifted(t57, a57, d57), &x.u, inp),
+        }
     }
 }
 
@@ -500,9 +511,17 @@ fn rk4_lanes_generic<const W: usize>(
 #[inline(always)]
 fn shifted((s, c): (f64, f64), a: f64, d: f64) -> (f64, f64) {
     if d.abs() > 0.02 {
-        return sin_cos(a + d);
+        return far_shift(a, d);
     }
     series_shift((s, c), d)
+}
+
+/// `sin_cos(a + d)` for an increment too large for the series: out of line,
+/// so that the stages' common path keeps its registers.
+#[cold]
+#[inline(never)]
+fn far_shift(a: f64, d: f64) -> (f64, f64) {
+    sin_cos(a + d)
 }
 
 /// `sin_cos(a + d)` from `(sin a, cos a)` by the series of `d` (exact to

@@ -58,9 +58,20 @@ impl Footprint {
         }
     }
 
+    /// `sin_cos` of the pitch (the C library's). A level footprint — every
+    /// pose MP-ARM checks — gets its exact value `(±0, 1)` without the call.
+    #[inline(always)]
+    pub fn pitch_sin_cos(&self) -> (f64, f64) {
+        if self.pitch == 0.0 {
+            (self.pitch, 1.0)
+        } else {
+            self.pitch.sin_cos()
+        }
+    }
+
     /// Corners of the body box, counter-clockwise in the (x, z) plane.
     pub fn corners(&self) -> [P2; 4] {
-        let (s, c) = self.pitch.sin_cos();
+        let (s, c) = self.pitch_sin_cos();
         // Body axes: a1 = (c, -s) (longitudinal), a3 = (s, c) (up).
         let [hx, hz] = self.half_extents;
         let mk = |u: f64, v: f64| {
@@ -74,7 +85,7 @@ impl Footprint {
 
     /// Axis-aligned bounds `([xmin, zmin], [xmax, zmax])` of the whole footprint.
     pub fn bounds(&self) -> (P2, P2) {
-        let (s, c) = self.pitch.sin_cos();
+        let (s, c) = self.pitch_sin_cos();
         let [hx, hz] = self.half_extents;
         let ex = hx * c.abs() + hz * s.abs();
         let ez = hx * s.abs() + hz * c.abs();
@@ -93,6 +104,25 @@ impl Footprint {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn level_pitch_sin_cos_is_the_c_librarys() {
+        for pitch in [0.0f64, -0.0, 1e-300, -0.3, 2.0] {
+            let fp = Footprint {
+                centre: [0.0; 2],
+                pitch,
+                half_extents: [0.3, 0.1],
+                tip: [0.0; 2],
+            };
+            let (s, c) = fp.pitch_sin_cos();
+            let (s0, c0) = pitch.sin_cos();
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (s0.to_bits(), c0.to_bits()),
+                "{pitch}"
+            );
+        }
+    }
 
     #[test]
     fn rotors_at_zero_pitch_sit_on_the_box_top() {

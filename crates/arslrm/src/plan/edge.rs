@@ -35,6 +35,11 @@ pub(crate) trait EdgeValidator: Sync {
     type Data: Clone + Send + Sync + std::fmt::Debug;
     /// True when a node's data depends on its path (rewires must re-validate).
     const PATH_DEPENDENT: bool;
+    /// True when checking an edge costs far more than pricing it (a
+    /// closed-loop flight against a 32-node quadrature): ADD then prices a
+    /// sample's every candidate up front, so that idle threads can check
+    /// later ones speculatively. Otherwise candidates are priced lazily.
+    const PRICE_ALL: bool;
     /// Validates the edge `seg` leaving a node with data `parent`; returns the
     /// child's data, or `None` when the edge is invalid.
     fn check_edge(&self, parent: &Self::Data, seg: &Segment) -> Option<Self::Data>;
@@ -64,6 +69,7 @@ pub(crate) struct Geometric<'a> {
 impl EdgeValidator for Geometric<'_> {
     type Data = ();
     const PATH_DEPENDENT: bool = false;
+    const PRICE_ALL: bool = false;
 
     fn check_edge(&self, _parent: &(), seg: &Segment) -> Option<()> {
         let d = &seg.delta;
@@ -100,6 +106,7 @@ pub(crate) struct ClosedLoop<'a, T: TauField> {
 impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
     type Data = SimState;
     const PATH_DEPENDENT: bool = true;
+    const PRICE_ALL: bool = true;
 
     fn check_edge(&self, parent: &SimState, seg: &Segment) -> Option<SimState> {
         debug_assert_eq!(parent.k, seg.k0, "an edge starts where its parent arrived");
@@ -130,6 +137,7 @@ impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
 impl EdgeValidator for Ensemble<'_> {
     type Data = Box<[SimState]>;
     const PATH_DEPENDENT: bool = true;
+    const PRICE_ALL: bool = true;
 
     fn check_edge(&self, parent: &Self::Data, seg: &Segment) -> Option<Self::Data> {
         debug_assert_eq!(

@@ -4,7 +4,7 @@
 
 use super::cost::CostModel;
 use super::edge::ClosedLoop;
-use super::rrt_star::{search, Hooks, SearchSpace};
+use super::rrt_star::{search, Cands, Hooks, Node, SearchSpace};
 use crate::aero::NoAero;
 use crate::scenario::Scenario;
 use crate::trajectory::{PathReference, Segment};
@@ -192,4 +192,76 @@ fn the_members_scene_grows_the_margin_and_shrinks_the_limits_by_the_buffer() {
         .check(&fp)
         .is_collision(world.scene.safety_margin));
     assert!(tight.check(&fp).is_collision(tight.safety_margin));
+}
+
+/// ADD's lazily priced candidates come out in exactly the order of pricing
+/// them all and sorting by `(cost through, parent)`, with the same prices,
+/// while pricing far fewer edges to find the cheapest one.
+#[test]
+fn lazy_candidates_come_in_the_order_of_pricing_them_all() {
+    let scn = small();
+    let world = World::new(&scn).unwrap();
+    let cfg = scn.planner.clone();
+    let sim = world.simulator(&NoAero).unwrap();
+    let space = SearchSpace {
+        params: &world.model.params,
+        scene: &world.scene,
+        cost: CostModel::new(&world.model, &cfg, world.sim.dt, sim.ctrl_every()),
+        goal: scn.goal,
+        hold_steps: 200,
+    };
+    let mut seed = 11u64;
+    let mut unit = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut priced_first, mut total) = (0usize, 0usize);
+    for trial in 0..300 {
+        let q = |u: &mut dyn FnMut() -> f64| [-3.0 + 7.0 * u(), 4.0 * u(), -3.1 + 6.2 * u()];
+        let nodes: Vec<Node<()>> = (0..40)
+            .map(|i| Node {
+                q: q(&mut unit),
+                parent: 0,
+                seg: Segment {
+                    k0: 5 * i,
+                    n: 0,
+                    from: [0.0; 3],
+                    delta: [0.0; 3],
+                },
+                edge: Default::default(),
+                // Tree costs of a few hundred to a few thousand joules; some
+                // equal, so that ties are broken by index.
+                cost: if i % 7 == 3 { 900.0 } else { 3000.0 * unit() },
+                data: (),
+                children: Vec::new(),
+                goal_hold: None,
+            })
+            .collect();
+        let to = q(&mut unit);
+        let near: Vec<usize> = (0..nodes.len()).rev().collect();
+        let expected = Cands::new(&space, &nodes, &near, &to).all(&space, &nodes);
+        let mut lazy = Cands::new(&space, &nodes, &near, &to);
+        let mut got = Vec::new();
+        while let Some(c) = lazy.next(&space, &nodes) {
+            if got.is_empty() {
+                priced_first += lazy.unpriced;
+            }
+            got.push(c);
+        }
+        total += near.len();
+        assert_eq!(got.len(), expected.len(), "trial {trial}");
+        for (a, b) in got.iter().zip(&expected) {
+            assert_eq!(
+                (a.0.to_bits(), a.1, a.3.total.to_bits()),
+                (b.0.to_bits(), b.1, b.3.total.to_bits()),
+                "trial {trial}"
+            );
+        }
+    }
+    assert!(
+        priced_first * 4 < total,
+        "the first candidate cost {priced_first} pricings of {total}"
+    );
 }

@@ -273,7 +273,7 @@ pub(super) struct Probe {
 impl Probe {
     #[inline]
     pub(super) fn new(fp: &Footprint) -> Self {
-        let (s, c) = fp.pitch.sin_cos();
+        let (s, c) = fp.pitch_sin_cos();
         let [hx, hz] = fp.half_extents;
         let o = fp.centre;
         // The same arithmetic as `Footprint::corners`, so the limit slack is too.

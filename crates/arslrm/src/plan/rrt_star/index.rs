@@ -1,27 +1,118 @@
-//! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle, the
-//! portable RNG, SAMPLE and STEER.
+//! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle (a grid),
+//! the portable RNG, SAMPLE and STEER.
 
 use super::{Node, SearchSpace};
 use crate::angles::wrap_angle;
 use crate::params::PlannerConfig;
+use crate::scene::Limits;
 use crate::trajectory::delta as edge_delta;
 use rand_chacha::ChaCha8Rng;
 use rand_core::RngCore;
-use rstar::primitives::GeomWithData;
-use rstar::RTree;
 use std::f64::consts::{PI, TAU};
 
-type Point = GeomWithData<[f64; 3], usize>;
+/// Cells the grid aims at: the cell size follows from the searched volume.
+const GRID_CELLS: f64 = 2048.0;
 
-/// The nodes' R*-tree.
+/// Room \[m\] taken off a cell's or a region's distance before it rules
+/// anything out: far above the rounding of coordinates of tens of metres.
+const SLACK: f64 = 1e-9;
+
+/// NEAREST / NEAR: the nodes in a uniform grid of cubic cells over
+/// `(x, z, w·q7)` (edge `h` in `x`, `z`; `h / w` or a little more in `q7`),
+/// periodic in the arm angle. A query visits the cells box by growing box
+/// around its own cell, skips cells whose distance already exceeds the
+/// `k`-th nearest found, and stops once no unvisited cell can hold one.
+/// The outermost cells also hold nodes beyond the limits (the root may be).
 pub(super) struct Index {
-    pub(super) tree: RTree<Point>,
     pub(super) w: f64,
+    /// Lower corner of the grid in `(x, z)` \[m\].
+    lo: [f64; 2],
+    /// Cell edge in `x` and `z` \[m\], and its inverse.
+    h: f64,
+    inv_h: f64,
+    /// Cell width in `q7` \[rad\].
+    da: f64,
+    /// Cells along `x`, `z` and `q7`.
+    n: [usize; 3],
+    /// Node indices per cell, `x` fastest, then `z`, then `q7`.
+    cells: Vec<Vec<usize>>,
+    len: usize,
+}
+
+/// Distance from `t` to cell `i` of `n` along one axis (`[lo + i h,
+/// lo + (i + 1) h]`, the first and last cells open outwards).
+#[inline]
+fn axis_gap(t: f64, lo: f64, h: f64, i: usize, n: usize) -> f64 {
+    let a = lo + i as f64 * h;
+    let b = a + h;
+    if i > 0 && t < a {
+        a - t
+    } else if i + 1 < n && t > b {
+        t - b
+    } else {
+        0.0
+    }
+}
+
+/// `g - SLACK` squared, or 0: a lower bound on a distance `g` computed with rounding.
+#[inline]
+fn shrunk2(g: f64) -> f64 {
+    let g = (g - SLACK).max(0.0);
+    g * g
 }
 
 impl Index {
-    fn key(&self, q: &[f64; 3]) -> [f64; 3] {
-        [q[0], q[1], self.w * q[2]]
+    /// An empty index over the operational limits with arm weight `w`.
+    pub(super) fn new(limits: &Limits, w: f64) -> Self {
+        let (lx, lz) = (limits.x[1] - limits.x[0], limits.z[1] - limits.z[0]);
+        let la = TAU * w;
+        let mut h = (lx * lz * la / GRID_CELLS).cbrt();
+        if !(la >= h && h > 0.0) {
+            // The arm coordinate spans less than a cell: a grid in (x, z).
+            h = (lx * lz / GRID_CELLS).sqrt();
+        }
+        let cells_along = |l: f64| ((l / h).ceil() as usize).clamp(1, GRID_CELLS as usize);
+        let na = ((la / h).floor() as usize).clamp(1, GRID_CELLS as usize);
+        let n = [cells_along(lx), cells_along(lz), na];
+        Self {
+            w,
+            lo: [limits.x[0], limits.z[0]],
+            h,
+            inv_h: 1.0 / h,
+            da: TAU / na as f64,
+            n,
+            cells: vec![Vec::new(); n[0] * n[1] * n[2]],
+            len: 0,
+        }
+    }
+
+    /// The cell `[ix, iz, ia]` holding `q` (`q7` in `(-π, π]`).
+    fn cell(&self, q: &[f64; 3]) -> [usize; 3] {
+        let at = |t: f64, n: usize| (t.max(0.0) as usize).min(n - 1);
+        [
+            at((q[0] - self.lo[0]) * self.inv_h, self.n[0]),
+            at((q[1] - self.lo[1]) * self.inv_h, self.n[1]),
+            at((q[2] + PI) / self.da, self.n[2]),
+        ]
+    }
+
+    fn slot(&self, [ix, iz, ia]: [usize; 3]) -> usize {
+        (ia * self.n[1] + iz) * self.n[0] + ix
+    }
+
+    /// Distance in the arm coordinate from `q7` to arm cell `j`
+    /// (`[-π + j da, -π + (j + 1) da]`, on the circle).
+    fn arm_gap(&self, q7: f64, j: usize) -> f64 {
+        if self.n[2] == 1 {
+            return 0.0;
+        }
+        let a = -PI + j as f64 * self.da;
+        let b = a + self.da;
+        if (a..=b).contains(&q7) {
+            0.0
+        } else {
+            self.w * wrap_angle(a - q7).abs().min(wrap_angle(q7 - b).abs())
+        }
     }
 
     fn dist2(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -32,40 +123,101 @@ impl Index {
     }
 
     pub(super) fn insert(&mut self, q: &[f64; 3], i: usize) {
-        self.tree.insert(GeomWithData::new(self.key(q), i));
+        let slot = self.slot(self.cell(q));
+        self.cells[slot].push(i);
+        self.len += 1;
     }
 
     /// The `k` nearest nodes to `q` under the periodic metric, nearest first
-    /// (ties by index): the `k` nearest keys to `q`'s and to its copies one
-    /// turn up and down, merged. The copies are searched only when they can
-    /// matter: every key's arm coordinate is within `w π` of 0, so a copy is
-    /// at least `w (π - |q7|)` from every key, and when the `k`-th nearest
-    /// key to `q` is nearer than that, no copy's neighbour can enter.
+    /// (ties by index), exactly as a brute-force search ranks them.
     pub(super) fn k_nearest<D>(&self, nodes: &[Node<D>], q: &[f64; 3], k: usize) -> Vec<usize> {
-        let mut found: Vec<(f64, usize)> = Vec::with_capacity(3 * k);
-        let key = self.key(q);
-        let mut kth2 = 0.0f64;
-        for p in self.tree.nearest_neighbor_iter(&key).take(k) {
-            let g = p.geom();
-            let e2 = (g[0] - key[0]).powi(2) + (g[1] - key[1]).powi(2) + (g[2] - key[2]).powi(2);
-            kth2 = kth2.max(e2);
-            found.push((self.dist2(&nodes[p.data].q, q), p.data));
+        let k = k.min(self.len);
+        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
+        if k == 0 {
+            return Vec::new();
         }
-        let gap = self.w * (PI - q[2].abs());
-        let copies_matter = found.len() < k || !(gap > 0.0 && kth2 < gap * gap * (1.0 - 1e-9));
-        if copies_matter {
-            for shift in [TAU, -TAU] {
-                let mut key = key;
-                key[2] += self.w * shift;
-                for p in self.tree.nearest_neighbor_iter(&key).take(k) {
-                    found.push((self.dist2(&nodes[p.data].q, q), p.data));
+        let lt =
+            |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).is_lt();
+        let c = self.cell(q);
+        let [nx, nz, na] = self.n;
+        let mut s = 0usize;
+        loop {
+            let (x0, x1) = (c[0].saturating_sub(s), (c[0] + s).min(nx - 1));
+            let (z0, z1) = (c[1].saturating_sub(s), (c[1] + s).min(nz - 1));
+            // The box of radius `s` covers every arm cell.
+            let arm_full = 2 * s + 1 >= na;
+            for iz in z0..=z1 {
+                let gz2 = shrunk2(axis_gap(q[1], self.lo[1], self.h, iz, nz));
+                for ix in x0..=x1 {
+                    let gxz2 = gz2 + shrunk2(axis_gap(q[0], self.lo[0], self.h, ix, nx));
+                    if best.len() == k && gxz2 > best[k - 1].0 {
+                        continue;
+                    }
+                    // The arm cells new to this column at radius `s`: all
+                    // of the box's on its faces in (x, z), else its two ends.
+                    let face = ix.abs_diff(c[0]) == s || iz.abs_diff(c[1]) == s;
+                    let (from, to): (isize, isize) = match (face, arm_full) {
+                        (true, true) => (0, na as isize - 1),
+                        (true, false) => (-(s as isize), s as isize),
+                        (false, _) if 2 * s - 1 >= na => continue,
+                        (false, true) => (s as isize, (na - s) as isize),
+                        (false, false) => (-(s as isize), s as isize),
+                    };
+                    let step = if !face && !arm_full {
+                        2 * s as isize
+                    } else {
+                        1
+                    };
+                    let mut d = from;
+                    while d <= to {
+                        let j = (c[2] as isize + d).rem_euclid(na as isize) as usize;
+                        d += step;
+                        let lb2 = gxz2 + shrunk2(self.arm_gap(q[2], j));
+                        if best.len() == k && lb2 > best[k - 1].0 {
+                            continue;
+                        }
+                        for &i in &self.cells[self.slot([ix, iz, j])] {
+                            let e = (self.dist2(&nodes[i].q, q), i);
+                            if best.len() < k || lt(&e, &best[k - 1]) {
+                                let at = best.partition_point(|b| lt(b, &e));
+                                best.insert(at, e);
+                                best.truncate(k);
+                            }
+                        }
+                    }
                 }
             }
+            let all = x0 == 0 && x1 == nx - 1 && z0 == 0 && z1 == nz - 1 && arm_full;
+            if all {
+                break;
+            }
+            if best.len() == k {
+                // Every unvisited node lies beyond a face of the box.
+                let mut reach = f64::INFINITY;
+                if x0 > 0 {
+                    reach = reach.min(q[0] - (self.lo[0] + x0 as f64 * self.h));
+                }
+                if x1 + 1 < nx {
+                    reach = reach.min(self.lo[0] + (x1 + 1) as f64 * self.h - q[0]);
+                }
+                if z0 > 0 {
+                    reach = reach.min(q[1] - (self.lo[1] + z0 as f64 * self.h));
+                }
+                if z1 + 1 < nz {
+                    reach = reach.min(self.lo[1] + (z1 + 1) as f64 * self.h - q[1]);
+                }
+                if !arm_full {
+                    let a0 = -PI + (c[2] as f64 - s as f64) * self.da;
+                    let a1 = -PI + (c[2] + s + 1) as f64 * self.da;
+                    reach = reach.min(self.w * (q[2] - a0).min(a1 - q[2]));
+                }
+                if reach > SLACK && best[k - 1].0 < shrunk2(reach) {
+                    break;
+                }
+            }
+            s += 1;
         }
-        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        found.dedup_by_key(|e| e.1);
-        found.truncate(k);
-        found.into_iter().map(|e| e.1).collect()
+        best.into_iter().map(|e| e.1).collect()
     }
 }
 
@@ -150,39 +302,47 @@ mod tests {
     #[test]
     fn k_nearest_is_the_brute_force_k_nearest_on_the_circle() {
         let mut rng = Rng(<ChaCha8Rng as rand_core::SeedableRng>::seed_from_u64(5));
-        let w = 0.5;
-        let mut index = Index {
-            tree: RTree::new(),
-            w,
+        let limits = Limits {
+            x: [-4.0, 4.0],
+            z: [0.0, 3.0],
         };
-        let mut nodes = Vec::new();
-        for i in 0..600 {
-            let q = [
-                rng.range(-4.0, 4.0),
-                rng.range(0.0, 3.0),
-                rng.range(-PI, PI),
-            ];
-            let q = [q[0], q[1], wrap_angle(q[2])];
-            nodes.push(node(q));
-            index.insert(&q, i);
-        }
-        for t in 0..400 {
-            // Arm angles everywhere, many near the ±π seam.
-            let a = if t % 2 == 0 {
-                rng.range(-PI, PI)
-            } else {
-                PI - rng.range(0.0, 0.3) * if t % 4 == 1 { 1.0 } else { -1.0 }
-            };
-            let q = [rng.range(-4.0, 4.0), rng.range(0.0, 3.0), wrap_angle(a)];
-            for k in [1, 7, 30] {
-                let mut all: Vec<(f64, usize)> = nodes
-                    .iter()
-                    .enumerate()
-                    .map(|(i, n)| (index.dist2(&n.q, &q), i))
-                    .collect();
-                all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-                let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
-                assert_eq!(index.k_nearest(&nodes, &q, k), want, "q {q:?}, k {k}");
+        // The default weight, none (a grid in (x, z)) and a heavy one (many
+        // arm cells); some nodes and queries beyond the limits.
+        for w in [0.5, 0.0, 7.0] {
+            let mut index = Index::new(&limits, w);
+            let mut nodes = Vec::new();
+            for i in 0..600 {
+                let q = [
+                    rng.range(-4.5, 4.5),
+                    rng.range(-0.3, 3.3),
+                    rng.range(-PI, PI),
+                ];
+                let q = [q[0], q[1], wrap_angle(q[2])];
+                // Every 50th node twice: a tie broken by index.
+                for _ in 0..1 + usize::from(i % 50 == 7) {
+                    index.insert(&q, nodes.len());
+                    nodes.push(node(q));
+                }
+            }
+            for t in 0..400 {
+                // Arm angles everywhere, many near the ±π seam.
+                let a = if t % 2 == 0 {
+                    rng.range(-PI, PI)
+                } else {
+                    PI - rng.range(0.0, 0.3) * if t % 4 == 1 { 1.0 } else { -1.0 }
+                };
+                let q = [rng.range(-5.0, 5.0), rng.range(-0.5, 3.5), wrap_angle(a)];
+                for k in [1, 7, 30, 700] {
+                    let mut all: Vec<(f64, usize)> = nodes
+                        .iter()
+                        .enumerate()
+                        .map(|(i, n)| (index.dist2(&n.q, &q), i))
+                        .collect();
+                    all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
+                    let got = index.k_nearest(&nodes, &q, k);
+                    assert_eq!(got, want, "w {w}, q {q:?}, k {k}");
+                }
             }
         }
     }

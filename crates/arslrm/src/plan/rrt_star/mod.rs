@@ -3,9 +3,10 @@
 //! * SAMPLE: uniform in the operational limits and the arm circle, or (with
 //!   probability `goal_bias`) a goal pose: the end effector on the viewing
 //!   point, the arm at a random angle. ChaCha8 seeded by `seed`: portable.
-//! * NEAREST / NEAR: an R*-tree (rstar) on `(x, z, w·q7)`; the arm angle is
-//!   periodic, so queries are repeated at `q7 ± 2π`. NEAR takes the
-//!   `k = k_rrt ln n` nearest nodes (k-nearest RRT*).
+//! * NEAREST / NEAR: a uniform grid of cells on `(x, z, w·q7)`, periodic in
+//!   the arm angle, searched cell box by growing box (exact: the same nodes
+//!   and order as a brute-force search). NEAR takes the `k = k_rrt ln n`
+//!   nearest nodes (k-nearest RRT*).
 //! * STEER: at most `step_xz` of UAV motion and `step_arm` of arm rotation.
 //! * Samples are processed in batches of `batch` (default 32): drawn in RNG
 //!   order, then NEAREST/STEER/NEAR and the parent search run in parallel
@@ -37,7 +38,6 @@ use crate::trajectory::{delta as edge_delta, Segment};
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 use rayon::prelude::*;
-use rstar::RTree;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -180,7 +180,92 @@ struct Job {
     sample: usize,
     q: [f64; 3],
     near: Vec<usize>,
-    cands: Vec<(f64, usize, Segment, EdgeCost)>,
+    cands: Cands,
+}
+
+/// A candidate parent: `(cost through it, parent, edge, edge price)`.
+pub(super) type Cand = (f64, usize, Segment, EdgeCost);
+
+/// A sample's candidate parents, handed out in the order of the cost
+/// through them (ties by index) and priced lazily: an edge is priced only
+/// when the lower bound of the cost through it ([`CostModel::lower_bound`],
+/// never above the price) no longer rules it out of being the next one.
+/// Most samples take their cheapest candidate, so most edges are never priced.
+pub(super) struct Cands {
+    /// `(lower bound of the cost through, parent, edge)`, by bound; those
+    /// from `unpriced` on are not priced yet.
+    bounds: Vec<(f64, usize, Segment)>,
+    pub(super) unpriced: usize,
+    /// Priced, not yet handed out.
+    priced: Vec<Cand>,
+}
+
+impl Cands {
+    pub(super) fn new<D>(
+        space: &SearchSpace<'_>,
+        nodes: &[Node<D>],
+        near: &[usize],
+        q: &[f64; 3],
+    ) -> Self {
+        let mut bounds: Vec<(f64, usize, Segment)> = near
+            .iter()
+            .map(|&p| {
+                let seg = timed_segment(space, &nodes[p].q, nodes[p].arrival(), q);
+                let lb = space.cost.lower_bound(&seg.delta, seg.n);
+                (nodes[p].cost + lb, p, seg)
+            })
+            .collect();
+        bounds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        Self {
+            bounds,
+            unpriced: 0,
+            priced: Vec::new(),
+        }
+    }
+
+    fn price<D>(
+        space: &SearchSpace<'_>,
+        nodes: &[Node<D>],
+        (_, p, seg): (f64, usize, Segment),
+    ) -> Cand {
+        let ec = price_segment(space, &seg);
+        (nodes[p].cost + ec.total, p, seg, ec)
+    }
+
+    /// The next candidate in `(cost, parent)` order: the cheapest priced
+    /// one, once every unpriced bound lies above its cost.
+    pub(super) fn next<D>(&mut self, space: &SearchSpace<'_>, nodes: &[Node<D>]) -> Option<Cand> {
+        loop {
+            let best = (0..self.priced.len()).min_by(|&i, &j| {
+                let (a, b) = (&self.priced[i], &self.priced[j]);
+                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+            });
+            match (best, self.bounds.get(self.unpriced)) {
+                (Some(i), Some(&(lb, ..))) if lb > self.priced[i].0 => {
+                    return Some(self.priced.swap_remove(i))
+                }
+                (_, Some(&b)) => {
+                    self.unpriced += 1;
+                    self.priced.push(Self::price(space, nodes, b));
+                }
+                (Some(i), None) => return Some(self.priced.swap_remove(i)),
+                (None, None) => return None,
+            }
+        }
+    }
+
+    /// Every candidate not yet handed out, priced, in `(cost, parent)` order.
+    pub(super) fn all<D>(&mut self, space: &SearchSpace<'_>, nodes: &[Node<D>]) -> Vec<Cand> {
+        let mut all = std::mem::take(&mut self.priced);
+        all.extend(
+            self.bounds[self.unpriced..]
+                .iter()
+                .map(|&b| Self::price(space, nodes, b)),
+        );
+        self.unpriced = self.bounds.len();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        all
+    }
 }
 
 /// A sample's chosen parent: `(parent, edge, price, data, goal hover, time
@@ -214,10 +299,7 @@ pub(crate) fn search<V: EdgeValidator>(
         children: Vec::new(),
         goal_hold: None,
     }];
-    let mut index = Index {
-        tree: RTree::new(),
-        w: cfg.arm_metric_weight,
-    };
+    let mut index = Index::new(&space.scene.limits, cfg.arm_metric_weight);
     index.insert(&root_q, 0);
     let validations = AtomicU64::new(0);
     let mut goals: Vec<usize> = Vec::new();
@@ -247,7 +329,7 @@ pub(crate) fn search<V: EdgeValidator>(
             .collect();
         let it0 = it;
         it += draws.len();
-        let jobs: Vec<Job> = draws
+        let mut jobs: Vec<Job> = draws
             .par_iter()
             .enumerate()
             .filter_map(|(sample, q_rand)| {
@@ -262,14 +344,7 @@ pub(crate) fn search<V: EdgeValidator>(
                 if !near.contains(&nearest) {
                     near.push(nearest);
                 }
-                let mut cands: Vec<(f64, usize, Segment, EdgeCost)> = near
-                    .iter()
-                    .map(|&p| {
-                        let (seg, ec) = edge_from(space, &nodes[p], &q_new);
-                        (nodes[p].cost + ec.total, p, seg, ec)
-                    })
-                    .collect();
-                cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                let cands = Cands::new(space, &nodes, &near, &q_new);
                 Some(Job {
                     sample,
                     q: q_new,
@@ -290,15 +365,23 @@ pub(crate) fn search<V: EdgeValidator>(
         // valid parent (candidates validated in cost order), and a sample in
         // the goal region also gets its inspection hover validated.
         let added: Vec<Option<Added<V::Data>>> = jobs
-            .par_iter()
+            .par_iter_mut()
             .map(|job| {
-                // The first valid candidate in cost order; idle threads may
-                // check later ones speculatively, the choice is the same.
-                let (p, seg, ec, d) = job.cands.par_iter().find_map_first(|(_, p, seg, ec)| {
+                // The first valid candidate in cost order.
+                let check = |&(_, p, seg, ec): &Cand| {
                     validations.fetch_add(1, Ordering::Relaxed);
-                    v.check_edge(&nodes[*p].data, seg)
-                        .map(|d| (*p, *seg, *ec, d))
-                })?;
+                    v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
+                };
+                let (p, seg, ec, d) = if V::PRICE_ALL {
+                    // Idle threads may check later candidates
+                    // speculatively; the choice is the same.
+                    job.cands
+                        .all(space, &nodes)
+                        .par_iter()
+                        .find_map_first(check)?
+                } else {
+                    std::iter::from_fn(|| job.cands.next(space, &nodes)).find_map(|c| check(&c))?
+                };
                 let hold = if ee_in_goal(space, &job.q) {
                     validations.fetch_add(1, Ordering::Relaxed);
                     v.check_hold(&d, &seg, space.hold_steps)
@@ -381,10 +464,6 @@ pub(crate) fn search<V: EdgeValidator>(
         rewires,
         rewires_refused: refused,
     }
-}
-
-fn edge_from<D>(space: &SearchSpace<'_>, from: &Node<D>, to: &[f64; 3]) -> (Segment, EdgeCost) {
-    edge_between(space, &from.q, from.arrival(), to)
 }
 
 /// The timed, priced edge from `from` (reached at step `k0`) to `to`.
