@@ -201,7 +201,7 @@ fn the_members_scene_grows_the_margin_and_shrinks_the_limits_by_the_buffer() {
 fn lazy_candidates_come_in_the_order_of_pricing_them_all() {
     let scn = small();
     let world = World::new(&scn).unwrap();
-    let cfg = scn.planner.clone();
+    let cfg = scn.planner;
     let sim = world.simulator(&NoAero).unwrap();
     let space = SearchSpace {
         params: &world.model.params,

@@ -1,7 +1,7 @@
 //! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle (a grid),
 //! the portable RNG, SAMPLE and STEER.
 
-use super::{Node, SearchSpace};
+use super::SearchSpace;
 use crate::angles::wrap_angle;
 use crate::params::PlannerConfig;
 use crate::scene::Limits;
@@ -10,8 +10,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::RngCore;
 use std::f64::consts::{PI, TAU};
 
-/// Cells the grid aims at: the cell size follows from the searched volume.
-const GRID_CELLS: f64 = 2048.0;
+/// Cells of a new tree's grid.
+const FIRST_CELLS: usize = 64;
+
+/// Nodes per cell, on average, at which the grid is rebuilt finer (to
+/// `REGRID_NODES / 2` per cell): the search visits few cells and few nodes
+/// per cell (measured on the bridge: ~1.5 per cell or ~16 both cost more).
+const REGRID_NODES: usize = 8;
 
 /// Room \[m\] taken off a cell's or a region's distance before it rules
 /// anything out: far above the rounding of coordinates of tens of metres.
@@ -23,8 +28,10 @@ const SLACK: f64 = 1e-9;
 /// around its own cell, skips cells whose distance already exceeds the
 /// `k`-th nearest found, and stops once no unvisited cell can hold one.
 /// The outermost cells also hold nodes beyond the limits (the root may be).
+/// The grid is rebuilt finer as the tree grows ([`REGRID_NODES`]).
 pub(super) struct Index {
     pub(super) w: f64,
+    limits: Limits,
     /// Lower corner of the grid in `(x, z)` \[m\].
     lo: [f64; 2],
     /// Cell edge in `x` and `z` \[m\], and its inverse.
@@ -34,9 +41,12 @@ pub(super) struct Index {
     da: f64,
     /// Cells along `x`, `z` and `q7`.
     n: [usize; 3],
-    /// Node indices per cell, `x` fastest, then `z`, then `q7`.
-    cells: Vec<Vec<usize>>,
+    /// The nodes `(q, index)` per cell, `x` fastest, then `z`, then `q7`
+    /// (their configurations kept here, next to each other, for the search).
+    cells: Vec<Vec<([f64; 3], usize)>>,
     len: usize,
+    /// Node count at which the grid is rebuilt.
+    regrid_at: usize,
 }
 
 /// Distance from `t` to cell `i` of `n` along one axis (`[lo + i h,
@@ -64,25 +74,34 @@ fn shrunk2(g: f64) -> f64 {
 impl Index {
     /// An empty index over the operational limits with arm weight `w`.
     pub(super) fn new(limits: &Limits, w: f64) -> Self {
+        Self::with_cells(limits, w, FIRST_CELLS)
+    }
+
+    /// An empty index of about `cells` cubic cells over the limits.
+    fn with_cells(limits: &Limits, w: f64, cells: usize) -> Self {
         let (lx, lz) = (limits.x[1] - limits.x[0], limits.z[1] - limits.z[0]);
         let la = TAU * w;
-        let mut h = (lx * lz * la / GRID_CELLS).cbrt();
+        let c = cells as f64;
+        let mut h = (lx * lz * la / c).cbrt();
         if !(la >= h && h > 0.0) {
             // The arm coordinate spans less than a cell: a grid in (x, z).
-            h = (lx * lz / GRID_CELLS).sqrt();
+            h = (lx * lz / c).sqrt();
         }
-        let cells_along = |l: f64| ((l / h).ceil() as usize).clamp(1, GRID_CELLS as usize);
-        let na = ((la / h).floor() as usize).clamp(1, GRID_CELLS as usize);
+        let cells_along = |l: f64| ((l / h).ceil() as usize).clamp(1, cells);
+        let na = ((la / h).floor() as usize).clamp(1, cells);
         let n = [cells_along(lx), cells_along(lz), na];
+        let total = n[0] * n[1] * n[2];
         Self {
             w,
+            limits: *limits,
             lo: [limits.x[0], limits.z[0]],
             h,
             inv_h: 1.0 / h,
             da: TAU / na as f64,
             n,
-            cells: vec![Vec::new(); n[0] * n[1] * n[2]],
+            cells: vec![Vec::new(); total],
             len: 0,
+            regrid_at: total * REGRID_NODES,
         }
     }
 
@@ -123,14 +142,21 @@ impl Index {
     }
 
     pub(super) fn insert(&mut self, q: &[f64; 3], i: usize) {
+        if self.len >= self.regrid_at {
+            let mut finer = Self::with_cells(&self.limits, self.w, 2 * self.len / REGRID_NODES);
+            for (q, i) in self.cells.drain(..).flatten() {
+                finer.insert(&q, i);
+            }
+            *self = finer;
+        }
         let slot = self.slot(self.cell(q));
-        self.cells[slot].push(i);
+        self.cells[slot].push((*q, i));
         self.len += 1;
     }
 
     /// The `k` nearest nodes to `q` under the periodic metric, nearest first
     /// (ties by index), exactly as a brute-force search ranks them.
-    pub(super) fn k_nearest<D>(&self, nodes: &[Node<D>], q: &[f64; 3], k: usize) -> Vec<usize> {
+    pub(super) fn k_nearest(&self, q: &[f64; 3], k: usize) -> Vec<usize> {
         let k = k.min(self.len);
         let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
         if k == 0 {
@@ -159,7 +185,7 @@ impl Index {
                     let (from, to): (isize, isize) = match (face, arm_full) {
                         (true, true) => (0, na as isize - 1),
                         (true, false) => (-(s as isize), s as isize),
-                        (false, _) if 2 * s - 1 >= na => continue,
+                        (false, _) if 2 * s > na => continue,
                         (false, true) => (s as isize, (na - s) as isize),
                         (false, false) => (-(s as isize), s as isize),
                     };
@@ -176,8 +202,8 @@ impl Index {
                         if best.len() == k && lb2 > best[k - 1].0 {
                             continue;
                         }
-                        for &i in &self.cells[self.slot([ix, iz, j])] {
-                            let e = (self.dist2(&nodes[i].q, q), i);
+                        for (p, i) in &self.cells[self.slot([ix, iz, j])] {
+                            let e = (self.dist2(p, q), *i);
                             if best.len() < k || lt(&e, &best[k - 1]) {
                                 let at = best.partition_point(|b| lt(b, &e));
                                 best.insert(at, e);
@@ -277,6 +303,7 @@ pub(super) fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64
 
 #[cfg(test)]
 mod tests {
+    use super::super::Node;
     use super::*;
     use crate::plan::cost::EdgeCost;
     use crate::trajectory::Segment;
@@ -310,8 +337,9 @@ mod tests {
         // arm cells); some nodes and queries beyond the limits.
         for w in [0.5, 0.0, 7.0] {
             let mut index = Index::new(&limits, w);
+            let first_grid = index.n;
             let mut nodes = Vec::new();
-            for i in 0..600 {
+            for i in 0..1500 {
                 let q = [
                     rng.range(-4.5, 4.5),
                     rng.range(-0.3, 3.3),
@@ -324,6 +352,7 @@ mod tests {
                     nodes.push(node(q));
                 }
             }
+            assert_ne!(index.n, first_grid, "the grid was rebuilt finer");
             for t in 0..400 {
                 // Arm angles everywhere, many near the ±π seam.
                 let a = if t % 2 == 0 {
@@ -332,7 +361,7 @@ mod tests {
                     PI - rng.range(0.0, 0.3) * if t % 4 == 1 { 1.0 } else { -1.0 }
                 };
                 let q = [rng.range(-5.0, 5.0), rng.range(-0.5, 3.5), wrap_angle(a)];
-                for k in [1, 7, 30, 700] {
+                for k in [1, 7, 30, 2000] {
                     let mut all: Vec<(f64, usize)> = nodes
                         .iter()
                         .enumerate()
@@ -340,7 +369,7 @@ mod tests {
                         .collect();
                     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                     let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
-                    let got = index.k_nearest(&nodes, &q, k);
+                    let got = index.k_nearest(&q, k);
                     assert_eq!(got, want, "w {w}, q {q:?}, k {k}");
                 }
             }

@@ -333,14 +333,14 @@ pub(crate) fn search<V: EdgeValidator>(
             .par_iter()
             .enumerate()
             .filter_map(|(sample, q_rand)| {
-                let nearest = index.k_nearest(&nodes, q_rand, 1)[0];
+                let nearest = index.k_nearest(q_rand, 1)[0];
                 let q_new = steer(&nodes[nearest].q, q_rand, cfg);
                 if !state_valid(space, &q_new) {
                     return None;
                 }
                 let n = nodes.len() as f64;
                 let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
-                let mut near = index.k_nearest(&nodes, &q_new, k);
+                let mut near = index.k_nearest(&q_new, k);
                 if !near.contains(&nearest) {
                     near.push(nearest);
                 }
