@@ -55,6 +55,11 @@ pub(crate) fn level_pose_valid(params: &VehicleParams, scene: &Scene, q: &[f64; 
     !scene.is_collision(&Footprint::new(params, &[q[0], q[1], 0.0, q[2]]))
 }
 
+/// Room \[m\] a clearance budget keeps before [`Geometric`] skips poses: far
+/// above the rounding of the poses and the distances (~1e-15 m), far below
+/// any distance that matters.
+const SKIP_SLACK: f64 = 1e-9;
+
 /// MP-ARM: geometric interpolation of the footprint along an edge.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Geometric<'a> {
@@ -71,20 +76,42 @@ impl EdgeValidator for Geometric<'_> {
     const PATH_DEPENDENT: bool = false;
     const PRICE_ALL: bool = false;
 
+    /// The poses at `s = i / n`, `n = ceil(travel / resolution)`: the edge
+    /// is valid iff every one keeps the margin and the limits. From one
+    /// pose to the next no footprint point moves more than `travel / n`
+    /// (the box translates, the arm also turns by `Δq7 / n`), and the
+    /// clearance and the limit slack change by no more than that. So after a
+    /// pose with clearance budget `b` (clearance above the margin, or limit
+    /// slack), the next `⌊b / (travel / n)⌋` poses are clear and are not
+    /// looked at ([`SKIP_SLACK`] is kept for rounding): the verdict is the
+    /// one checking every pose gives.
     fn check_edge(&self, _parent: &(), seg: &Segment) -> Option<()> {
         let d = &seg.delta;
         let travel = d[0].hypot(d[1]) + d[2].abs() * self.params.l_b;
         let n = ((travel / self.resolution).ceil() as usize).max(1);
-        for i in 0..=n {
+        let step = travel / n as f64;
+        let margin = self.scene.safety_margin;
+        let mut i = 0;
+        while i <= n {
             let s = i as f64 / n as f64;
             let q = [
                 seg.from[0] + s * d[0],
                 seg.from[1] + s * d[1],
+                0.0,
                 seg.from[2] + s * d[2],
             ];
-            if !level_pose_valid(self.params, self.scene, &q) {
+            let chk = self.scene.check(&Footprint::new(self.params, &q));
+            if chk.is_collision(margin) {
                 return None;
             }
+            let budget = (chk.clearance.distance - margin).min(chk.limit_slack) - SKIP_SLACK;
+            // Poses `i + 1 ..= i + clear` are within the budget.
+            let clear = if budget > 0.0 {
+                (budget / step).floor().min(n as f64) as usize
+            } else {
+                0
+            };
+            i += 1 + clear;
         }
         Some(())
     }
@@ -161,5 +188,87 @@ impl EdgeValidator for Ensemble<'_> {
         let mut out: Box<[SimState]> = at.clone();
         self.fly_sequential(&mut out, &r, at[0].k + steps)
             .then_some(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+    use std::f64::consts::PI;
+
+    /// Skipping the poses within a clearance budget gives the verdict of
+    /// checking every pose, on edges in the open, grazing and through the
+    /// bridge's deck and pillar, and beyond its limits.
+    #[test]
+    fn geometric_edges_get_the_verdict_of_every_pose() {
+        let scn = Scenario::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenarios/bridge.toml"
+        ))
+        .unwrap();
+        let v = Geometric {
+            params: &scn.vehicle,
+            scene: &scn.scene,
+            resolution: 0.02,
+        };
+        let every_pose = |seg: &Segment| {
+            let d = &seg.delta;
+            let travel = d[0].hypot(d[1]) + d[2].abs() * v.params.l_b;
+            let n = ((travel / v.resolution).ceil() as usize).max(1);
+            (0..=n).all(|i| {
+                let s = i as f64 / n as f64;
+                let q = [
+                    seg.from[0] + s * d[0],
+                    seg.from[1] + s * d[1],
+                    seg.from[2] + s * d[2],
+                ];
+                level_pose_valid(v.params, v.scene, &q)
+            })
+        };
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut valid, mut invalid) = (0, 0);
+        for t in 0..20_000 {
+            let from = [
+                -2.0 + 11.0 * unit(),
+                6.0 + 6.5 * unit(),
+                PI * (2.0 * unit() - 1.0),
+            ];
+            // Short and long edges, some pure arm turns, some pure moves.
+            let len = if t % 3 == 0 { 0.1 } else { 1.5 } * unit();
+            let dir = 2.0 * PI * unit();
+            let turn = match t % 5 {
+                0 => 0.0,
+                _ => (2.0 * unit() - 1.0) * if t % 7 == 0 { 3.0 } else { 1.0 },
+            };
+            let (dx, dz) = if t % 11 == 0 {
+                (0.0, 0.0)
+            } else {
+                (len * dir.cos(), len * dir.sin())
+            };
+            let seg = Segment {
+                k0: 0,
+                n: 1,
+                from,
+                delta: [dx, dz, turn],
+            };
+            let want = every_pose(&seg);
+            assert_eq!(v.check_edge(&(), &seg).is_some(), want, "edge {t}: {seg:?}");
+            if want {
+                valid += 1;
+            } else {
+                invalid += 1;
+            }
+        }
+        assert!(
+            valid > 3000 && invalid > 3000,
+            "{valid} valid, {invalid} invalid"
+        );
     }
 }
