@@ -322,14 +322,42 @@ pub(crate) fn search<V: EdgeValidator>(
             stop = StopReason::TimeLimit;
             break;
         }
-        // SAMPLE, NEAREST, STEER, NEAR for a batch of samples, in RNG order,
-        // against the tree as it is before the batch.
+        // SAMPLE a batch, in RNG order.
         let draws: Vec<[f64; 3]> = (0..batch.min(cfg.iterations - it))
             .map(|_| sample(space, cfg, &mut rng))
             .collect();
         let it0 = it;
         it += draws.len();
-        let mut jobs: Vec<Job> = draws
+        // ADD: each sample takes the cheapest valid parent (candidates
+        // validated in cost order), and a sample in the goal region also
+        // gets its inspection hover validated.
+        let add = |job: &mut Job| -> Option<Added<V::Data>> {
+            // The first valid candidate in cost order.
+            let check = |&(_, p, seg, ec): &Cand| {
+                validations.fetch_add(1, Ordering::Relaxed);
+                v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
+            };
+            let (p, seg, ec, d) = if V::PRICE_ALL {
+                // Idle threads may check later candidates speculatively;
+                // the choice is the same.
+                job.cands
+                    .all(space, &nodes)
+                    .par_iter()
+                    .find_map_first(check)?
+            } else {
+                std::iter::from_fn(|| job.cands.next(space, &nodes)).find_map(|c| check(&c))?
+            };
+            let hold = if ee_in_goal(space, &job.q) {
+                validations.fetch_add(1, Ordering::Relaxed);
+                v.check_hold(&d, &seg, space.hold_steps)
+            } else {
+                None
+            };
+            Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
+        };
+        // NEAREST, STEER, NEAR and ADD, in parallel over the batch (one task
+        // per sample, against the tree as it was before the batch).
+        let done: Vec<(Job, Option<Added<V::Data>>)> = draws
             .par_iter()
             .enumerate()
             .filter_map(|(sample, q_rand)| {
@@ -345,12 +373,14 @@ pub(crate) fn search<V: EdgeValidator>(
                     near.push(nearest);
                 }
                 let cands = Cands::new(space, &nodes, &near, &q_new);
-                Some(Job {
+                let mut job = Job {
                     sample,
                     q: q_new,
                     near,
                     cands,
-                })
+                };
+                let added = add(&mut job);
+                Some((job, added))
             })
             .collect();
         if let Some(p) = hooks.progress {
@@ -361,39 +391,9 @@ pub(crate) fn search<V: EdgeValidator>(
                 best_cost: best.map_or(f64::INFINITY, |b| nodes[b].cost),
             });
         }
-        // ADD, in parallel over the batch: each sample takes the cheapest
-        // valid parent (candidates validated in cost order), and a sample in
-        // the goal region also gets its inspection hover validated.
-        let added: Vec<Option<Added<V::Data>>> = jobs
-            .par_iter_mut()
-            .map(|job| {
-                // The first valid candidate in cost order.
-                let check = |&(_, p, seg, ec): &Cand| {
-                    validations.fetch_add(1, Ordering::Relaxed);
-                    v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
-                };
-                let (p, seg, ec, d) = if V::PRICE_ALL {
-                    // Idle threads may check later candidates
-                    // speculatively; the choice is the same.
-                    job.cands
-                        .all(space, &nodes)
-                        .par_iter()
-                        .find_map_first(check)?
-                } else {
-                    std::iter::from_fn(|| job.cands.next(space, &nodes)).find_map(|c| check(&c))?
-                };
-                let hold = if ee_in_goal(space, &job.q) {
-                    validations.fetch_add(1, Ordering::Relaxed);
-                    v.check_hold(&d, &seg, space.hold_steps)
-                } else {
-                    None
-                };
-                Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
-            })
-            .collect();
         // Insert in sample order.
         let mut fresh: Vec<(usize, Vec<usize>)> = Vec::new();
-        for (job, a) in jobs.into_iter().zip(added) {
+        for (job, a) in done {
             let Some((parent, seg, ec, data, hold, t_done)) = a else {
                 continue;
             };
