@@ -194,6 +194,7 @@ impl EdgeValidator for Ensemble<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::rrt_star::Rng;
     use crate::scenario::Scenario;
     use std::f64::consts::PI;
 
@@ -226,13 +227,8 @@ mod tests {
                 level_pose_valid(v.params, v.scene, &q)
             })
         };
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        let mut unit = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = Rng(<rand_chacha::ChaCha8Rng as rand_core::SeedableRng>::seed_from_u64(3));
+        let mut unit = move || rng.unit();
         let (mut valid, mut invalid) = (0, 0);
         for t in 0..20_000 {
             let from = [

@@ -4,7 +4,7 @@
 
 use super::cost::CostModel;
 use super::edge::ClosedLoop;
-use super::rrt_star::{search, Cands, Hooks, Node, SearchSpace};
+use super::rrt_star::{search, Cands, Hooks, Node, Rng, SearchSpace};
 use crate::aero::NoAero;
 use crate::scenario::Scenario;
 use crate::trajectory::{PathReference, Segment};
@@ -210,13 +210,8 @@ fn lazy_candidates_come_in_the_order_of_pricing_them_all() {
         goal: scn.goal,
         hold_steps: 200,
     };
-    let mut seed = 11u64;
-    let mut unit = || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Rng(<rand_chacha::ChaCha8Rng as rand_core::SeedableRng>::seed_from_u64(11));
+    let mut unit = || rng.unit();
     let (mut priced_first, mut total) = (0usize, 0usize);
     for trial in 0..300 {
         let q = |u: &mut dyn FnMut() -> f64| [-3.0 + 7.0 * u(), 4.0 * u(), -3.1 + 6.2 * u()];

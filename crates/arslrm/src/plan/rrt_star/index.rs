@@ -1,7 +1,7 @@
 //! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle (a grid),
 //! the portable RNG, SAMPLE and STEER.
 
-use super::SearchSpace;
+use super::{rank, SearchSpace};
 use crate::angles::wrap_angle;
 use crate::params::PlannerConfig;
 use crate::scene::Limits;
@@ -30,7 +30,7 @@ const SLACK: f64 = 1e-9;
 /// The outermost cells also hold nodes beyond the limits (the root may be).
 /// The grid is rebuilt finer as the tree grows ([`REGRID_NODES`]).
 pub(super) struct Index {
-    pub(super) w: f64,
+    w: f64,
     limits: Limits,
     /// Lower corner of the grid in `(x, z)` \[m\].
     lo: [f64; 2],
@@ -162,8 +162,7 @@ impl Index {
         if k == 0 {
             return Vec::new();
         }
-        let lt =
-            |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).is_lt();
+        let lt = |a: &(f64, usize), b: &(f64, usize)| rank(*a, *b).is_lt();
         let c = self.cell(q);
         let [nx, nz, na] = self.n;
         let mut s = 0usize;
@@ -367,7 +366,7 @@ mod tests {
                         .enumerate()
                         .map(|(i, n)| (index.dist2(&n.q, &q), i))
                         .collect();
-                    all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+                    all.sort_by(|a, b| rank(*a, *b));
                     let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
                     let got = index.k_nearest(&q, k);
                     assert_eq!(got, want, "w {w}, q {q:?}, k {k}");

@@ -183,6 +183,13 @@ struct Job {
     cands: Cands,
 }
 
+/// The planner's order of `(cost or distance, node)` pairs: by value, ties
+/// by node index (candidates, neighbours, goals).
+#[inline]
+pub(super) fn rank(a: (f64, usize), b: (f64, usize)) -> std::cmp::Ordering {
+    a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+}
+
 /// A candidate parent: `(cost through it, parent, edge, edge price)`.
 pub(super) type Cand = (f64, usize, Segment, EdgeCost);
 
@@ -215,7 +222,7 @@ impl Cands {
                 (nodes[p].cost + lb, p, seg)
             })
             .collect();
-        bounds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        bounds.sort_by(|a, b| rank((a.0, a.1), (b.0, b.1)));
         Self {
             bounds,
             unpriced: 0,
@@ -238,7 +245,7 @@ impl Cands {
         loop {
             let best = (0..self.priced.len()).min_by(|&i, &j| {
                 let (a, b) = (&self.priced[i], &self.priced[j]);
-                a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
+                rank((a.0, a.1), (b.0, b.1))
             });
             match (best, self.bounds.get(self.unpriced)) {
                 (Some(i), Some(&(lb, ..))) if lb > self.priced[i].0 => {
@@ -263,7 +270,7 @@ impl Cands {
                 .map(|&b| Self::price(space, nodes, b)),
         );
         self.unpriced = self.bounds.len();
-        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        all.sort_by(|a, b| rank((a.0, a.1), (b.0, b.1)));
         all
     }
 }
@@ -434,7 +441,7 @@ pub(crate) fn search<V: EdgeValidator>(
         let b = goals
             .iter()
             .copied()
-            .min_by(|&a, &b| nodes[a].cost.total_cmp(&nodes[b].cost).then(a.cmp(&b)));
+            .min_by(|&a, &b| rank((nodes[a].cost, a), (nodes[b].cost, b)));
         if let Some(b) = b {
             let cost = nodes[b].cost;
             if history
