@@ -61,6 +61,32 @@ fn bench_dynamics(c: &mut Criterion) {
         })
     });
     g.finish();
+
+    // One flight's steps in a chain (each step starts from the last): the
+    // latency a closed-loop simulation sees, where the batch above measures
+    // throughput. Hover inputs with the arm turning, 1000 steps.
+    let mut g = c.benchmark_group("dynamics_chain");
+    g.throughput(Throughput::Elements(1000));
+    let hover = model.hover_inputs(0.3);
+    let inp = Inputs {
+        t7: hover.t7 + 0.2,
+        ..hover
+    };
+    let start = State {
+        q: [1.0, 9.0, 0.05, 0.3],
+        u: [0.4, -0.2, 0.1, 0.8],
+    };
+    g.bench_function("rk4_step_x1000", |b| {
+        b.iter(|| {
+            let m = black_box(&model);
+            let mut s = black_box(start);
+            for _ in 0..1000 {
+                s = m.rk4_step(&s, black_box(&inp), dt);
+            }
+            s
+        })
+    });
+    g.finish();
 }
 
 criterion_group! {

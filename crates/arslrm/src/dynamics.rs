@@ -405,28 +405,87 @@ fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [La
 /// `W` flights' [`Model::rk4_step_trig`] side by side: lane `l` moves `x[l]`
 /// under `inp[l]` with the model in lane `l` of `p`, bit-identical to the
 /// one-flight step (same operations, same order), but the lanes' independent
-/// chains overlap instead of waiting on each other's latency.
+/// chains overlap instead of waiting on each other's latency. `t5[l]` holds
+/// `sin_cos(q5)` of `x[l]` and is renewed for the moved state (as `sin_cos`
+/// would give it).
 ///
-/// On x86-64 with AVX2 (detected at run time) the same code is compiled for
-/// 4-wide, three-operand vectors; Rust never fuses a multiply and an add,
-/// so both builds give the same bits.
+/// On x86-64 with AVX2 (detected at run time) the step runs four lanes per
+/// register (`x4`, intrinsics in the same order) when `W` is a multiple of
+/// four, else this generic code compiled for AVX2; Rust never fuses a
+/// multiply and an add, so every build gives the same bits.
 #[inline]
 pub(crate) fn rk4_lanes<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
-    t5: &[(f64, f64); W],
+    t5: &mut [(f64, f64); W],
     dt: f64,
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { rk4_lanes_avx2(p, x, inp, t5, dt) };
+            if W.is_multiple_of(crate::x4::N) {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                unsafe { rk4_lanes_x4(p, x, inp, t5, dt) };
+            } else {
+                // SAFETY: as above.
+                unsafe { rk4_lanes_avx2(p, x, inp, t5, dt) };
+            }
             return;
         }
     }
     rk4_lanes_generic(p, x, inp, t5, dt)
+}
+
+/// [`rk4_lanes`] four lanes at a time in AVX2 registers (`x4::rk4`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rk4_lanes_x4<const W: usize>(
+    p: &LaneModels<W>,
+    x: &mut [State; W],
+    inp: &[Inputs; W],
+    t5: &mut [(f64, f64); W],
+    dt: f64,
+) {
+    use crate::x4::{Inputs as In4, Models, N, V};
+    for at in (0..W).step_by(N) {
+        let pm = Models {
+            m: V::load(&p.m, at),
+            k1: V::load(&p.k1, at),
+            g: V::load(&p.g, at),
+            inv_m: V::load(&p.inv_m, at),
+            inv_ia: V::load(&p.inv_ia, at),
+            inv_schur: V::load(&p.inv_schur, at),
+        };
+        let inp4 = In4 {
+            f3: V::from_array(std::array::from_fn(|l| inp[at + l].f3)),
+            t2: V::from_array(std::array::from_fn(|l| inp[at + l].t2)),
+            t7: V::from_array(std::array::from_fn(|l| inp[at + l].t7)),
+            fx: V::from_array(std::array::from_fn(|l| inp[at + l].fx)),
+            fz: V::from_array(std::array::from_fn(|l| inp[at + l].fz)),
+        };
+        let mut q: [V; 4] =
+            std::array::from_fn(|i| V::from_array(std::array::from_fn(|l| x[at + l].q[i])));
+        let mut u: [V; 4] =
+            std::array::from_fn(|i| V::from_array(std::array::from_fn(|l| x[at + l].u[i])));
+        let tr = (
+            V::from_array(std::array::from_fn(|l| t5[at + l].0)),
+            V::from_array(std::array::from_fn(|l| t5[at + l].1)),
+        );
+        crate::x4::rk4(&pm, &inp4, &mut q, &mut u, tr, dt);
+        let (s5, c5) = crate::x4::sin_cos(q[2]);
+        let (s5, c5) = (s5.to_array(), c5.to_array());
+        for i in 0..4 {
+            let (qa, ua) = (q[i].to_array(), u[i].to_array());
+            for l in 0..N {
+                x[at + l].q[i] = qa[l];
+                x[at + l].u[i] = ua[l];
+            }
+        }
+        for l in 0..N {
+            t5[at + l] = (s5[l], c5[l]);
+        }
+    }
 }
 
 /// [`rk4_lanes_generic`] compiled for AVX2.
@@ -436,7 +495,7 @@ unsafe fn rk4_lanes_avx2<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
-    t5: &[(f64, f64); W],
+    t5: &mut [(f64, f64); W],
     dt: f64,
 ) {
     rk4_lanes_generic(p, x, inp, t5, dt)
@@ -447,7 +506,7 @@ fn rk4_lanes_generic<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
-    t5: &[(f64, f64); W],
+    t5: &mut [(f64, f64); W],
     dt: f64,
 ) {
     let mut q = [[0.0; W]; 4];
@@ -499,11 +558,13 @@ fn rk4_lanes_generic<const W: usize>(
             u[i][l] += h6 * (k1u[i][l] + 2.0 * k2u[i][l] + 2.0 * k3u[i][l] + k4u[i][l]);
         }
     }
+    let (s5, c5) = sin_cos_lanes(&q[2]);
     for l in 0..W {
         for i in 0..4 {
             x[l].q[i] = q[i][l];
             x[l].u[i] = u[i][l];
         }
+        t5[l] = (s5[l], c5[l]);
     }
 }
 
@@ -601,16 +662,19 @@ mod tests {
             let want: Vec<State> = (0..8)
                 .map(|l| models[l].rk4_step_trig(&x[l], &inp[l], 1e-3, t5[l]))
                 .collect();
-            let mut generic = x;
-            rk4_lanes_generic(&lm, &mut generic, &inp, &t5, 1e-3);
-            let mut dispatched = x;
-            rk4_lanes(&lm, &mut dispatched, &inp, &t5, 1e-3);
+            let (mut generic, mut t5g) = (x, t5);
+            rk4_lanes_generic(&lm, &mut generic, &inp, &mut t5g, 1e-3);
+            let (mut dispatched, mut t5d) = (x, t5);
+            rk4_lanes(&lm, &mut dispatched, &inp, &mut t5d, 1e-3);
             for l in 0..8 {
                 assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
                 assert_eq!(
                     dispatched[l], want[l],
                     "dispatched, round {round}, lane {l}"
                 );
+                // The renewed sin_cos(q5), for the next step.
+                let next = sin_cos(want[l].q[2]);
+                assert_eq!((t5g[l], t5d[l]), (next, next), "round {round}, lane {l}");
             }
         }
     }

@@ -39,6 +39,8 @@ pub mod trajectory;
 pub mod trig;
 pub mod uncertainty;
 pub mod world;
+#[cfg(target_arch = "x86_64")]
+mod x4;
 
 pub use error::FieldError;
 pub use pipeline::{

@@ -17,33 +17,37 @@
 // fdlibm's constants, digit for digit as published.
 #![allow(clippy::excessive_precision)]
 
-/// `2/π`.
-const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
-/// π/2 in 33-bit parts (so `n · PIO2_k` is exact) and a last tail.
-const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
-const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
-const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
-const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
-/// `1.5 · 2^52`: adding and subtracting it rounds to an integer, and the
-/// integer's low bits are the low bits of the sum's mantissa.
-const TOINT: f64 = 6_755_399_441_055_744.0;
-/// Largest `|x|` reduced here: `2^19 · π/2` (then `n` has at most 20 bits
-/// and `n · PIO2_k` is exact).
-const MEDIUM: f64 = 823_549.664_582_499_1;
+/// fdlibm's constants (shared with the AVX2 lanes, `x4`).
+pub(crate) mod consts {
+    /// `2/π`.
+    pub(crate) const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+    /// π/2 in 33-bit parts (so `n · PIO2_k` is exact) and a last tail.
+    pub(crate) const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00;
+    pub(crate) const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+    pub(crate) const PIO2_3: f64 = 2.022_266_248_711_166_455_80e-21;
+    pub(crate) const PIO2_3T: f64 = 8.478_427_660_368_899_569_97e-32;
+    /// `1.5 · 2^52`: adding and subtracting it rounds to an integer, and the
+    /// integer's low bits are the low bits of the sum's mantissa.
+    pub(crate) const TOINT: f64 = 6_755_399_441_055_744.0;
+    /// Largest `|x|` reduced here: `2^19 · π/2` (then `n` has at most 20 bits
+    /// and `n · PIO2_k` is exact).
+    pub(crate) const MEDIUM: f64 = 823_549.664_582_499_1;
 
-const S1: f64 = -1.666_666_666_666_663_243_48e-01;
-const S2: f64 = 8.333_333_333_322_489_461_24e-03;
-const S3: f64 = -1.984_126_982_985_794_931_34e-04;
-const S4: f64 = 2.755_731_370_707_006_767_89e-06;
-const S5: f64 = -2.505_076_025_340_686_341_95e-08;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    pub(crate) const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    pub(crate) const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    pub(crate) const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    pub(crate) const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    pub(crate) const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    pub(crate) const S6: f64 = 1.589_690_995_211_550_102_21e-10;
 
-const C1: f64 = 4.166_666_666_666_660_190_37e-02;
-const C2: f64 = -1.388_888_888_887_410_957_49e-03;
-const C3: f64 = 2.480_158_728_947_672_941_78e-05;
-const C4: f64 = -2.755_731_435_139_066_330_35e-07;
-const C5: f64 = 2.087_572_321_298_174_827_90e-09;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    pub(crate) const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+    pub(crate) const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+    pub(crate) const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+    pub(crate) const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+    pub(crate) const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+    pub(crate) const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+}
+use consts::*;
 
 /// `(sin x, cos x)`.
 #[inline]

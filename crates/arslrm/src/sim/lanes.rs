@@ -94,6 +94,7 @@ where
                     None => models = Some(LaneModels::splat(f.sim.model)),
                 }
                 let cur = f.sim.cursor(&f.state);
+                t5[l] = crate::trig::sin_cos(f.state.x.q[2]);
                 lanes[l] = Some(Active { flight: f, cur });
             }
         }
@@ -107,10 +108,9 @@ where
             let f = &mut a.flight;
             match f
                 .sim
-                .before_plant(&mut f.state, &mut a.cur, &f.reference, None, None)
+                .before_plant(&mut f.state, &mut a.cur, &f.reference, None, None, t5[l])
             {
-                Ok(t) => {
-                    t5[l] = t;
+                Ok(_) => {
                     x[l] = f.state.x;
                     inp[l] = f.state.inp;
                 }
@@ -123,8 +123,9 @@ where
                 }
             }
         }
-        // The plants, together (idle lanes move whatever they last held).
-        rk4_lanes(p, &mut x, &inp, &t5, dt);
+        // The plants, together (idle lanes move whatever they last held),
+        // and the new states' sin_cos(q5) for the next step.
+        rk4_lanes(p, &mut x, &inp, &mut t5, dt);
         // After the plant, per flight.
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };

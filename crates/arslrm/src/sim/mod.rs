@@ -175,10 +175,12 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
     ) -> Outcome {
         let mut cur = self.cursor(s);
         while s.k < k_end {
-            let t5 = match self.before_plant(s, &mut cur, reference, trace.as_deref_mut(), cancel) {
-                Ok(t5) => t5,
-                Err(o) => return o,
-            };
+            let t5 = crate::trig::sin_cos(s.x.q[2]);
+            let t5 =
+                match self.before_plant(s, &mut cur, reference, trace.as_deref_mut(), cancel, t5) {
+                    Ok(t5) => t5,
+                    Err(o) => return o,
+                };
             s.x = self.model.rk4_step_trig(&s.x, &s.inp, self.cfg.dt, t5);
             if let Some(o) = self.after_plant(s, &mut cur) {
                 return o;
@@ -199,8 +201,9 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
     }
 
     /// The part of step `k` before the plant: controller sample, collision
-    /// monitor, aerodynamic block, disturbance force, trace row. Returns
-    /// `sin_cos(q5)` for the plant step, or how the flight ended.
+    /// monitor, aerodynamic block, disturbance force, trace row. `t5` is
+    /// `sin_cos(q5)` of the state (the lanes compute it side by side); it is
+    /// handed back for the plant step, or how the flight ended.
     #[inline(always)]
     pub(crate) fn before_plant<R: ReferenceSource>(
         &self,
@@ -209,6 +212,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         reference: &R,
         trace: Option<&mut Trace>,
         cancel: Option<&AtomicBool>,
+        t5: (f64, f64),
     ) -> Result<(f64, f64), Outcome> {
         let ticked = cur.to_tick == 0;
         if ticked {
@@ -236,7 +240,11 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 return Err(Outcome::Collision(v));
             }
         }
-        let t5 = crate::trig::sin_cos(s.x.q[2]);
+        debug_assert_eq!(
+            t5,
+            crate::trig::sin_cos(s.x.q[2]),
+            "sin_cos(q5) of the state"
+        );
         if ticked || self.cfg.aero_every_step {
             (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, t5);
             [s.inp.fx, s.inp.fz] = self.disturbance.force(self.time(s), &s.x);

@@ -1,0 +1,376 @@
+//! Eight flights in two AVX2 registers: the plant step of
+//! `dynamics::rk4_lanes` and the `sin_cos` of `trig`, written with x86-64
+//! intrinsics.
+//!
+//! The generic lane code (`[f64; W]` arrays and loops over lanes) leaves its
+//! temporaries in memory: at W = 8 the RK4 step was bound by loads and
+//! stores, not by arithmetic. Here every temporary is a [`V`], two
+//! `__m256d` whose chains are independent, so the processor overlaps the
+//! latency of one with the other (one register of four lanes alone waits
+//! on its chain as a single flight does). Every operation is the scalar
+//! code's operation in the scalar code's order (never fused: `_mm256_mul_pd`
+//! and `_mm256_add_pd` round as `*` and `+` do), so each lane stays
+//! bit-identical to the one-flight step. Lanes whose increment or argument
+//! is out of the series' or the reduction's range are redone one at a time
+//! by the scalar code, as the generic lanes do.
+//!
+//! Only compiled for x86-64. A [`V`] is only made by functions compiled for
+//! AVX2 (`#[target_feature]`, callable only where the CPU has it), so the
+//! operations on one may use AVX2 intrinsics: holding a `V` proves the CPU
+//! has AVX2. They are plain `#[inline(always)]` functions so that they
+//! inline into the AVX2 code that calls them.
+
+use std::arch::x86_64::*;
+
+/// Registers per [`V`].
+const R: usize = 1;
+
+/// Lanes per [`V`].
+pub(crate) const N: usize = 4 * R;
+
+/// Eight `f64`, one per flight, in two AVX2 registers.
+#[derive(Clone, Copy)]
+pub(crate) struct V([__m256d; R]);
+
+impl V {
+    /// The lanes of `a`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn from_array(a: [f64; N]) -> Self {
+        Self::load(&a, 0)
+    }
+
+    /// Lanes `at..at + N` of `a`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn load(a: &[f64], at: usize) -> Self {
+        let s = &a[at..at + N];
+        // SAFETY: `s` holds `N` `f64` (the slice index checked it).
+        Self(std::array::from_fn(|r| unsafe {
+            _mm256_loadu_pd(s.as_ptr().add(4 * r))
+        }))
+    }
+
+    /// Every lane `v` (`self` only proves that AVX2 is there).
+    #[inline(always)]
+    fn splat(self, v: f64) -> Self {
+        // SAFETY: a `V` exists, so the CPU has AVX2 (module doc).
+        Self([unsafe { _mm256_set1_pd(v) }; R])
+    }
+
+    /// Lane by lane `op(self, b)`.
+    #[inline(always)]
+    fn zip(self, b: Self, op: impl Fn(__m256d, __m256d) -> __m256d) -> Self {
+        Self(std::array::from_fn(|r| op(self.0[r], b.0[r])))
+    }
+
+    #[inline(always)]
+    pub(crate) fn to_array(self) -> [f64; N] {
+        let mut o = [0.0; N];
+        for r in 0..R {
+            // SAFETY: `o[4r..4r + 4]` holds four `f64`; AVX2 as in `splat`.
+            unsafe { _mm256_storeu_pd(o.as_mut_ptr().add(4 * r), self.0[r]) };
+        }
+        o
+    }
+
+    #[inline(always)]
+    fn add(self, b: Self) -> Self {
+        // SAFETY: AVX2 as in `splat`.
+        self.zip(b, |x, y| unsafe { _mm256_add_pd(x, y) })
+    }
+
+    #[inline(always)]
+    fn sub(self, b: Self) -> Self {
+        // SAFETY: AVX2 as in `splat`.
+        self.zip(b, |x, y| unsafe { _mm256_sub_pd(x, y) })
+    }
+
+    #[inline(always)]
+    fn mul(self, b: Self) -> Self {
+        // SAFETY: AVX2 as in `splat`.
+        self.zip(b, |x, y| unsafe { _mm256_mul_pd(x, y) })
+    }
+
+    /// `self * b` for a constant `b`.
+    #[inline(always)]
+    fn mulc(self, b: f64) -> Self {
+        self.mul(self.splat(b))
+    }
+
+    /// `|x|` (the sign bit cleared, as `f64::abs`).
+    #[inline(always)]
+    fn abs(self) -> Self {
+        // SAFETY: AVX2 as in `splat`.
+        self.zip(self.splat(-0.0), |x, m| unsafe { _mm256_andnot_pd(m, x) })
+    }
+
+    /// Bit `l` set where lane `l` compares true with `b` under predicate
+    /// `P` (`_CMP_GT_OQ`: `x > b`, false for NaN; `_CMP_NLT_UQ`: `!(x < b)`,
+    /// true for NaN).
+    #[inline(always)]
+    fn mask<const P: i32>(self, b: f64) -> u32 {
+        let b = self.splat(b);
+        // SAFETY: AVX2 as in `splat`.
+        (0..R).fold(0, |m, r| unsafe {
+            m | (_mm256_movemask_pd(_mm256_cmp_pd::<P>(self.0[r], b.0[r])) as u32) << (4 * r)
+        })
+    }
+
+    /// `self` with the lanes in `mask` replaced by `f(l)`.
+    #[inline(always)]
+    fn patch(self, mask: u32, f: impl Fn(usize) -> f64) -> Self {
+        let mut a = self.to_array();
+        for (l, v) in a.iter_mut().enumerate() {
+            if mask & (1 << l) != 0 {
+                *v = f(l);
+            }
+        }
+        // SAFETY: `a` holds `N` `f64`; AVX2 as in `splat`.
+        Self(std::array::from_fn(|r| unsafe {
+            _mm256_loadu_pd(a.as_ptr().add(4 * r))
+        }))
+    }
+}
+
+/// `x + h k` lane by lane (`dynamics::axpy`).
+#[inline(always)]
+fn axpy(x: &[V; 4], k: &[V; 4], h: V) -> [V; 4] {
+    std::array::from_fn(|i| x[i].add(h.mul(k[i])))
+}
+
+/// `trig::sin_cos` in eight lanes (its `reduced` and kernels, then the C
+/// library's for lanes out of the reduction's range).
+#[inline(always)]
+pub(crate) fn sin_cos(x: V) -> (V, V) {
+    use crate::trig::consts::*;
+    let c = |v: f64| x.splat(v);
+    let t = x.mulc(INV_PIO2).add(c(TOINT));
+    let f = t.sub(c(TOINT));
+    let r1 = x.sub(f.mulc(PIO2_1));
+    let w2 = f.mulc(PIO2_2);
+    let r2 = r1.sub(w2);
+    let e2 = r1.sub(r2).sub(w2);
+    let w3 = f.mulc(PIO2_3);
+    let r = r2.sub(w3);
+    let e3 = r2.sub(r).sub(w3);
+    let w = f.mulc(PIO2_3T).sub(e3.add(e2));
+    let y0 = r.sub(w);
+    let y1 = r.sub(y0).sub(w);
+    // kernel_sin(y0, y1)
+    let z = y0.mul(y0);
+    let zw = z.mul(z);
+    let rs = c(S2)
+        .add(z.mul(c(S3).add(z.mulc(S4))))
+        .add(z.mul(zw).mul(c(S5).add(z.mulc(S6))));
+    let v = z.mul(y0);
+    let half = c(0.5);
+    let sin = y0.sub(z.mul(half.mul(y1).sub(v.mul(rs))).sub(y1).sub(v.mulc(S1)));
+    // kernel_cos(y0, y1)
+    let rc = z
+        .mul(c(C1).add(z.mul(c(C2).add(z.mulc(C3)))))
+        .add(zw.mul(zw).mul(c(C4).add(z.mul(c(C5).add(z.mulc(C6))))));
+    let hz = half.mul(z);
+    let one = c(1.0);
+    let wc = one.sub(hz);
+    let cos = wc.add(one.sub(wc).sub(hz).add(z.mul(rc).sub(y0.mul(y1))));
+    // Quadrant, from the low bits of `t`: swap where n is odd, negate by
+    // bit 1 of n and of n + 1.
+    let mut sq = sin;
+    let mut cq = cos;
+    for r in 0..R {
+        // SAFETY: AVX2 as in `V::splat` (module doc).
+        unsafe {
+            let n = _mm256_castpd_si256(t.0[r]);
+            let one_i = _mm256_set1_epi64x(1);
+            let two_i = _mm256_set1_epi64x(2);
+            let swap = _mm256_castsi256_pd(_mm256_cmpeq_epi64(_mm256_and_si256(n, one_i), one_i));
+            let a = _mm256_blendv_pd(sin.0[r], cos.0[r], swap);
+            let b = _mm256_blendv_pd(cos.0[r], sin.0[r], swap);
+            let neg_a = _mm256_slli_epi64::<62>(_mm256_and_si256(n, two_i));
+            let neg_b =
+                _mm256_slli_epi64::<62>(_mm256_and_si256(_mm256_add_epi64(n, one_i), two_i));
+            sq.0[r] = _mm256_xor_pd(a, _mm256_castsi256_pd(neg_a));
+            cq.0[r] = _mm256_xor_pd(b, _mm256_castsi256_pd(neg_b));
+        }
+    }
+    let far = x.abs().mask::<_CMP_NLT_UQ>(MEDIUM);
+    if far != 0 {
+        let xs = x.to_array();
+        sq = sq.patch(far, |l| crate::trig::sin_cos(xs[l]).0);
+        cq = cq.patch(far, |l| crate::trig::sin_cos(xs[l]).1);
+    }
+    (sq, cq)
+}
+
+/// `dynamics::shifted` in eight lanes: the series of `series_shift`, then
+/// `sin_cos(a + d)` one lane at a time where `|d| > 0.02`.
+#[inline(always)]
+fn shifted((s, c): (V, V), a: V, d: V) -> (V, V) {
+    let d2 = d.mul(d);
+    let one = d.splat(1.0);
+    let sd = d.mul(
+        one.sub(
+            d2.mulc(1.0 / 6.0)
+                .mul(one.sub(d2.mulc(1.0 / 20.0).mul(one.sub(d2.mulc(1.0 / 42.0))))),
+        ),
+    );
+    let cd = one.sub(
+        d2.mulc(0.5).mul(
+            one.sub(
+                d2.mulc(1.0 / 12.0)
+                    .mul(one.sub(d2.mulc(1.0 / 30.0).mul(one.sub(d2.mulc(1.0 / 56.0))))),
+            ),
+        ),
+    );
+    let mut so = s.mul(cd).add(c.mul(sd));
+    let mut co = c.mul(cd).sub(s.mul(sd));
+    let far = d.abs().mask::<_CMP_GT_OQ>(0.02);
+    if far != 0 {
+        let (aa, dd) = (a.to_array(), d.to_array());
+        so = so.patch(far, |l| crate::trig::sin_cos(aa[l] + dd[l]).0);
+        co = co.patch(far, |l| crate::trig::sin_cos(aa[l] + dd[l]).1);
+    }
+    (so, co)
+}
+
+/// The constants of eight models (`dynamics::LaneModels`).
+#[derive(Clone, Copy)]
+pub(crate) struct Models {
+    pub(crate) m: V,
+    pub(crate) k1: V,
+    pub(crate) g: V,
+    pub(crate) inv_m: V,
+    pub(crate) inv_ia: V,
+    pub(crate) inv_schur: V,
+}
+
+/// The inputs of eight flights.
+#[derive(Clone, Copy)]
+pub(crate) struct Inputs {
+    pub(crate) f3: V,
+    pub(crate) t2: V,
+    pub(crate) t7: V,
+    pub(crate) fx: V,
+    pub(crate) fz: V,
+}
+
+/// Eq. (3) in eight lanes (`Model::accelerations_trig`, same operations).
+#[inline(always)]
+fn accelerations(
+    p: &Models,
+    inp: &Inputs,
+    (s5, c5): (V, V),
+    (s57, c57): (V, V),
+    u: &[V; 4],
+) -> [V; 4] {
+    let w = u[2].add(u[3]);
+    let w2 = w.mul(w);
+    let ks = p.k1.mul(s57);
+    let kc = p.k1.mul(c57);
+    let b1 = inp.f3.mul(s5).add(kc.mul(w2)).add(inp.fx);
+    let b2 = inp.f3.mul(c5).sub(p.m.mul(p.g)).sub(ks.mul(w2)).add(inp.fz);
+    let b4 = inp.t7.add(kc.mul(p.g));
+    let u5d = inp.t2.sub(inp.t7).mul(p.inv_ia);
+    let wd = b4
+        .add(ks.mul(b1).add(kc.mul(b2)).mul(p.inv_m))
+        .mul(p.inv_schur);
+    [
+        b1.add(ks.mul(wd)).mul(p.inv_m),
+        b2.add(kc.mul(wd)).mul(p.inv_m),
+        u5d,
+        wd.sub(u5d),
+    ]
+}
+
+/// One stage at `(xq, xu)` (`Model::stage`).
+#[inline(always)]
+fn stage(
+    p: &Models,
+    inp: &Inputs,
+    (a5, t5, a57, t57): (V, (V, V), V, (V, V)),
+    xq: &[V; 4],
+    xu: &[V; 4],
+) -> [V; 4] {
+    let d5 = xq[2].sub(a5);
+    let d57 = xq[2].add(xq[3]).sub(a57);
+    accelerations(p, inp, shifted(t5, a5, d5), shifted(t57, a57, d57), xu)
+}
+
+/// One RK4 step of eight flights (`Model::rk4_step_trig`, same operations):
+/// `q`, `u` are moved in place; `t5` is `sin_cos(q5)` of the start.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn rk4(p: &Models, inp: &Inputs, q: &mut [V; 4], u: &mut [V; 4], t5: (V, V), dt: f64) {
+    let a5 = q[2];
+    let a57 = q[2].add(q[3]);
+    let t57 = sin_cos(a57);
+    let k1u = accelerations(p, inp, t5, t57, u);
+    let base = (a5, t5, a57, t57);
+    let half = a5.splat(0.5 * dt);
+    let (x2q, x2u) = (axpy(q, u, half), axpy(u, &k1u, half));
+    let k2u = stage(p, inp, base, &x2q, &x2u);
+    let (x3q, x3u) = (axpy(q, &x2u, half), axpy(u, &k2u, half));
+    let k3u = stage(p, inp, base, &x3q, &x3u);
+    let full = a5.splat(dt);
+    let (x4q, x4u) = (axpy(q, &x3u, full), axpy(u, &k3u, full));
+    let k4u = stage(p, inp, base, &x4q, &x4u);
+    let h6 = a5.splat(dt / 6.0);
+    let two = a5.splat(2.0);
+    let k1q = *u;
+    for i in 0..4 {
+        let dq = k1q[i].add(two.mul(x2u[i])).add(two.mul(x3u[i])).add(x4u[i]);
+        let du = k1u[i].add(two.mul(k2u[i])).add(two.mul(k3u[i])).add(k4u[i]);
+        q[i] = q[i].add(h6.mul(dq));
+        u[i] = u[i].add(h6.mul(du));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sin_cos_in_lanes_is_the_scalar_one_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return; // nothing to compare on this CPU: the lanes never run here
+        }
+        // Every quadrant, the reduction's edge, beyond it, and the specials.
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-300,
+            std::f64::consts::FRAC_PI_4,
+            std::f64::consts::FRAC_PI_2,
+            -std::f64::consts::PI,
+            823_549.6,
+            -823_549.7,
+            1e6,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let mut seed = 5u64;
+        for i in 0..40_000 {
+            seed = crate::uncertainty::mix64(seed);
+            let r = crate::uncertainty::unit(seed) * 2.0 - 1.0;
+            xs.push(r * [4.0, 40.0, 4e3, 9e5][i % 4]);
+        }
+        for c in xs.chunks_exact(N) {
+            // SAFETY: the CPU has AVX2 (checked above).
+            let (s, co) = unsafe { lanes(c) };
+            for l in 0..N {
+                let (ws, wc) = crate::trig::sin_cos(c[l]);
+                assert_eq!(s[l].to_bits(), ws.to_bits(), "sin {}", c[l]);
+                assert_eq!(co[l].to_bits(), wc.to_bits(), "cos {}", c[l]);
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn lanes(c: &[f64]) -> ([f64; N], [f64; N]) {
+        let (s, co) = sin_cos(V::load(c, 0));
+        (s.to_array(), co.to_array())
+    }
+}
