@@ -14,11 +14,11 @@
 //! is out of the series' or the reduction's range are redone one at a time
 //! by the scalar code, as the generic lanes do.
 //!
-//! Only compiled for x86-64. A [`V`] is only made by functions compiled for
-//! AVX2 (`#[target_feature]`, callable only where the CPU has it), so the
-//! operations on one may use AVX2 intrinsics: holding a `V` proves the CPU
-//! has AVX2. They are plain `#[inline(always)]` functions so that they
-//! inline into the AVX2 code that calls them.
+//! Only compiled for x86-64. Every function here is compiled for AVX2
+//! (`#[target_feature]`), so it can only be called from code that is too,
+//! after `is_x86_feature_detected!("avx2")`. (Plain `#[inline(always)]`
+//! helpers calling the intrinsics were inlined in the benchmarks but left as
+//! calls in the CLI's build, 1.4x slower than no lanes at all.)
 
 use std::arch::x86_64::*;
 
@@ -51,74 +51,85 @@ impl V {
         }))
     }
 
-    /// Every lane `v` (`self` only proves that AVX2 is there).
-    #[inline(always)]
+    /// Every lane `v` (`self` is only there to keep call sites short).
+    #[inline]
+    #[target_feature(enable = "avx2")]
     fn splat(self, v: f64) -> Self {
-        // SAFETY: a `V` exists, so the CPU has AVX2 (module doc).
-        Self([unsafe { _mm256_set1_pd(v) }; R])
+        Self([_mm256_set1_pd(v); R])
     }
 
-    /// Lane by lane `op(self, b)`.
-    #[inline(always)]
-    fn zip(self, b: Self, op: impl Fn(__m256d, __m256d) -> __m256d) -> Self {
-        Self(std::array::from_fn(|r| op(self.0[r], b.0[r])))
-    }
-
-    #[inline(always)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
     pub(crate) fn to_array(self) -> [f64; N] {
         let mut o = [0.0; N];
         for r in 0..R {
-            // SAFETY: `o[4r..4r + 4]` holds four `f64`; AVX2 as in `splat`.
+            // SAFETY: `o[4r..4r + 4]` holds four `f64`.
             unsafe { _mm256_storeu_pd(o.as_mut_ptr().add(4 * r), self.0[r]) };
         }
         o
     }
 
-    #[inline(always)]
-    fn add(self, b: Self) -> Self {
-        // SAFETY: AVX2 as in `splat`.
-        self.zip(b, |x, y| unsafe { _mm256_add_pd(x, y) })
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn add(mut self, b: Self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_add_pd(self.0[r], b.0[r]);
+        }
+        self
     }
 
-    #[inline(always)]
-    fn sub(self, b: Self) -> Self {
-        // SAFETY: AVX2 as in `splat`.
-        self.zip(b, |x, y| unsafe { _mm256_sub_pd(x, y) })
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn sub(mut self, b: Self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_sub_pd(self.0[r], b.0[r]);
+        }
+        self
     }
 
-    #[inline(always)]
-    fn mul(self, b: Self) -> Self {
-        // SAFETY: AVX2 as in `splat`.
-        self.zip(b, |x, y| unsafe { _mm256_mul_pd(x, y) })
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn mul(mut self, b: Self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_mul_pd(self.0[r], b.0[r]);
+        }
+        self
     }
 
     /// `self * b` for a constant `b`.
-    #[inline(always)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
     fn mulc(self, b: f64) -> Self {
         self.mul(self.splat(b))
     }
 
     /// `|x|` (the sign bit cleared, as `f64::abs`).
-    #[inline(always)]
-    fn abs(self) -> Self {
-        // SAFETY: AVX2 as in `splat`.
-        self.zip(self.splat(-0.0), |x, m| unsafe { _mm256_andnot_pd(m, x) })
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn abs(mut self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0[r]);
+        }
+        self
     }
 
     /// Bit `l` set where lane `l` compares true with `b` under predicate
     /// `P` (`_CMP_GT_OQ`: `x > b`, false for NaN; `_CMP_NLT_UQ`: `!(x < b)`,
     /// true for NaN).
-    #[inline(always)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
     fn mask<const P: i32>(self, b: f64) -> u32 {
-        let b = self.splat(b);
-        // SAFETY: AVX2 as in `splat`.
-        (0..R).fold(0, |m, r| unsafe {
-            m | (_mm256_movemask_pd(_mm256_cmp_pd::<P>(self.0[r], b.0[r])) as u32) << (4 * r)
-        })
+        let mut m = 0;
+        for r in 0..R {
+            let c = _mm256_cmp_pd::<P>(self.0[r], _mm256_set1_pd(b));
+            m |= (_mm256_movemask_pd(c) as u32) << (4 * r);
+        }
+        m
     }
 
     /// `self` with the lanes in `mask` replaced by `f(l)`.
-    #[inline(always)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
     fn patch(self, mask: u32, f: impl Fn(usize) -> f64) -> Self {
         let mut a = self.to_array();
         for (l, v) in a.iter_mut().enumerate() {
@@ -126,22 +137,21 @@ impl V {
                 *v = f(l);
             }
         }
-        // SAFETY: `a` holds `N` `f64`; AVX2 as in `splat`.
-        Self(std::array::from_fn(|r| unsafe {
-            _mm256_loadu_pd(a.as_ptr().add(4 * r))
-        }))
+        Self::load(&a, 0)
     }
 }
 
 /// `x + h k` lane by lane (`dynamics::axpy`).
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2")]
 fn axpy(x: &[V; 4], k: &[V; 4], h: V) -> [V; 4] {
     std::array::from_fn(|i| x[i].add(h.mul(k[i])))
 }
 
 /// `trig::sin_cos` in eight lanes (its `reduced` and kernels, then the C
 /// library's for lanes out of the reduction's range).
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2")]
 pub(crate) fn sin_cos(x: V) -> (V, V) {
     use crate::trig::consts::*;
     let c = |v: f64| x.splat(v);
@@ -179,8 +189,7 @@ pub(crate) fn sin_cos(x: V) -> (V, V) {
     let mut sq = sin;
     let mut cq = cos;
     for r in 0..R {
-        // SAFETY: AVX2 as in `V::splat` (module doc).
-        unsafe {
+        {
             let n = _mm256_castpd_si256(t.0[r]);
             let one_i = _mm256_set1_epi64x(1);
             let two_i = _mm256_set1_epi64x(2);
@@ -205,7 +214,8 @@ pub(crate) fn sin_cos(x: V) -> (V, V) {
 
 /// `dynamics::shifted` in eight lanes: the series of `series_shift`, then
 /// `sin_cos(a + d)` one lane at a time where `|d| > 0.02`.
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2")]
 fn shifted((s, c): (V, V), a: V, d: V) -> (V, V) {
     let d2 = d.mul(d);
     let one = d.splat(1.0);
@@ -256,7 +266,8 @@ pub(crate) struct Inputs {
 }
 
 /// Eq. (3) in eight lanes (`Model::accelerations_trig`, same operations).
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2")]
 fn accelerations(
     p: &Models,
     inp: &Inputs,
@@ -284,7 +295,8 @@ fn accelerations(
 }
 
 /// One stage at `(xq, xu)` (`Model::stage`).
-#[inline(always)]
+#[inline]
+#[target_feature(enable = "avx2")]
 fn stage(
     p: &Models,
     inp: &Inputs,

@@ -9,12 +9,14 @@
 //!   with the aerodynamic block in the loop (Fig. 13).
 //! * [`Ensemble`](crate::uncertainty::Ensemble) — MP-ARM-RADA (beyond the paper): the MP-ARM-ADA flight
 //!   plus the same edge flown in M perturbed worlds; valid only if all stay
-//!   clear. The members are flown one after another, each stopping at its
-//!   first violation: `plan bridge.toml --planner rada` gives the same plan
-//!   in 13.4 s wall and 19.6 CPU-s this way, against 16.8 s and 19.4 CPU-s
-//!   with the members side by side in lanes
-//!   ([`Ensemble::fly`](crate::uncertainty::Ensemble::fly)), which fly every
-//!   member up to the first crash (2026-12-14, one after the other).
+//!   clear. The nominal member flies first, then the first perturbed one
+//!   alone (both stop at their first violation: most rejections end there),
+//!   then the other M - 1 side by side in AVX2 lanes
+//!   ([`Ensemble::fly_solo`](crate::uncertainty::Ensemble::fly_solo) with
+//!   `solo = 1`), which an accepted edge flies to its end. The same plan as
+//!   one member after another: `plan bridge.toml --planner rada` in 4.95 s
+//!   against 6.19 s on 2 threads, 8.2-8.35 s against 10.4-10.5 s on one
+//!   (2026-12-17, alternated; every member in the lanes: 8.5-9.0 s on one).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's
@@ -176,8 +178,7 @@ impl EdgeValidator for Ensemble<'_> {
             dt: self.dt(),
         };
         let mut out: Box<[SimState]> = parent.clone();
-        self.fly_sequential(&mut out, &r, seg.k_end())
-            .then_some(out)
+        self.fly_solo(&mut out, &r, seg.k_end(), 1).then_some(out)
     }
 
     fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data> {
@@ -186,7 +187,7 @@ impl EdgeValidator for Ensemble<'_> {
             dt: self.dt(),
         };
         let mut out: Box<[SimState]> = at.clone();
-        self.fly_sequential(&mut out, &r, at[0].k + steps)
+        self.fly_solo(&mut out, &r, at[0].k + steps, 1)
             .then_some(out)
     }
 }

@@ -100,6 +100,23 @@ impl<'a> Ensemble<'a> {
     /// stayed clear; `states` then hold the members' states at `k_end` (each
     /// equal to its member's flight made whole, bit for bit).
     pub fn fly<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
+        self.fly_solo(states, r, k_end, 0)
+    }
+
+    /// [`Ensemble::fly`] with the first `solo` perturbed members flown alone,
+    /// one after another, each to its first violation, before the rest go
+    /// into the lanes: same result and states as [`Ensemble::fly`] for any
+    /// `solo`. MP-ARM-RADA's edge check uses `solo = 1`: many rejections
+    /// come at the first member, and a crash alone stops only one flight,
+    /// while an accepted edge has every member flown to the end, which the
+    /// lanes do faster (see `plan::edge`).
+    pub fn fly_solo<R: ReferenceSource>(
+        &self,
+        states: &mut [SimState],
+        r: &R,
+        k_end: u64,
+        solo: usize,
+    ) -> bool {
         debug_assert_eq!(states.len(), self.len());
         if !self
             .nominal
@@ -108,9 +125,18 @@ impl<'a> Ensemble<'a> {
         {
             return false;
         }
+        let solo = solo.min(self.members.len());
+        let (alone, rest) = states[1..].split_at_mut(solo);
+        if !self.members[..solo]
+            .iter()
+            .zip(alone)
+            .all(|(sim, s)| sim.run(s, r, k_end, None, None).is_completed())
+        {
+            return false;
+        }
         let mut feed = Members {
-            sims: &self.members,
-            states: &mut states[1..],
+            sims: &self.members[solo..],
+            states: rest,
             next: 0,
             reference: r,
             k_end,
@@ -121,25 +147,15 @@ impl<'a> Ensemble<'a> {
     }
 
     /// The same flights one member after another, each to its first
-    /// violation; same result as [`Ensemble::fly`]. MP-ARM-RADA's edge check
-    /// uses this one: it plans as fast and with less CPU (see `plan::edge`).
+    /// violation (`fly_solo` with every member alone); same result as
+    /// [`Ensemble::fly`].
     pub fn fly_sequential<R: ReferenceSource>(
         &self,
         states: &mut [SimState],
         r: &R,
         k_end: u64,
     ) -> bool {
-        if !self
-            .nominal
-            .run(&mut states[0], r, k_end, None, None)
-            .is_completed()
-        {
-            return false;
-        }
-        self.members
-            .iter()
-            .zip(states[1..].iter_mut())
-            .all(|(sim, s)| sim.run(s, r, k_end, None, None).is_completed())
+        self.fly_solo(states, r, k_end, usize::MAX)
     }
 }
 

@@ -245,11 +245,17 @@ fn lockstep_and_sequential_ensemble_flights_agree() {
     assert_eq!(ens.len(), 5);
     let r = moving();
     for k_end in [1500, 4000, 6000] {
-        let (mut a, mut b) = (ens.root(&w), ens.root(&w));
-        let ok = ens.fly(&mut a, &r, k_end);
-        assert_eq!(ok, ens.fly_sequential(&mut b, &r, k_end));
-        assert!(ok, "the moving reference stays clear of the deck");
-        assert_eq!(a, b, "k_end {k_end}");
+        let mut b = ens.root(&w);
+        assert!(
+            ens.fly_sequential(&mut b, &r, k_end),
+            "the moving reference stays clear of the deck"
+        );
+        // All in the lanes, the planner's one alone first, more alone.
+        for solo in [0, 1, 3] {
+            let mut a = ens.root(&w);
+            assert!(ens.fly_solo(&mut a, &r, k_end, solo));
+            assert_eq!(a, b, "k_end {k_end}, solo {solo}");
+        }
     }
 }
 
@@ -275,7 +281,12 @@ fn perturbed_members_keep_the_buffer_beyond_the_margin_and_the_nominal_the_margi
         tight.safety_margin += buffer;
         let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds, &tight);
         let mut s = ens.root(&w);
-        ens.fly_sequential(&mut s, &r, k_end)
+        let ok = ens.fly_sequential(&mut s, &r, k_end);
+        for solo in [0, 1, 2] {
+            let mut s = ens.root(&w);
+            assert_eq!(ens.fly_solo(&mut s, &r, k_end, solo), ok, "solo {solo}");
+        }
+        ok
     };
     assert!(fly(least - margin - 1e-3), "a buffer the members keep");
     assert!(!fly(least - margin + 1e-3), "a buffer one member breaks");
