@@ -82,6 +82,30 @@ pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
 /// The C library's `sin_cos`, out of line: LLVM treats `f64::sin_cos` as
 /// free of side effects and would otherwise compute it on every call and
 /// select, so the fast path would pay for both.
+/// Four [`sin_cos`] at once, each bit-identical to it: in one AVX2
+/// register where the CPU has it (`x4::sin_cos`), else [`sin_cos_lanes`].
+#[inline]
+pub fn sin_cos4(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { sin_cos4_avx2(x) };
+        }
+    }
+    sin_cos_lanes(x)
+}
+
+/// [`sin_cos4`] in an AVX2 register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sin_cos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+    const { assert!(crate::x4::N == 4) };
+    let (s, c) = crate::x4::sin_cos(crate::x4::V::load(x, 0));
+    let (s, c) = (s.to_array(), c.to_array());
+    (s, c)
+}
+
 #[cold]
 #[inline(never)]
 fn far_sin_cos(x: f64) -> (f64, f64) {
@@ -242,10 +266,18 @@ mod tests {
         for ch in chunks {
             let x: [f64; 8] = ch.try_into().unwrap();
             let (s, c) = sin_cos_lanes(&x);
+            // And four at a time (AVX2 where the CPU has it).
+            let (lo, hi) = (
+                sin_cos4(&x[..4].try_into().unwrap()),
+                sin_cos4(&x[4..].try_into().unwrap()),
+            );
             for l in 0..8 {
                 let (s1, c1) = sin_cos(x[l]);
                 assert_eq!(s[l].to_bits(), s1.to_bits(), "{}", x[l]);
                 assert_eq!(c[l].to_bits(), c1.to_bits(), "{}", x[l]);
+                let (s4, c4) = if l < 4 { lo } else { hi };
+                assert_eq!(s4[l % 4].to_bits(), s1.to_bits(), "{}", x[l]);
+                assert_eq!(c4[l % 4].to_bits(), c1.to_bits(), "{}", x[l]);
             }
         }
     }

@@ -47,12 +47,25 @@ pub(crate) fn unit(bits: u64) -> f64 {
     (bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// Two independent standard normal numbers (Box-Muller) from 128 random bits.
-#[inline]
+/// Two independent standard normal numbers (Box-Muller) from 128 random
+/// bits: `r (cos θ, sin θ)` with [`gauss_radius`] and [`gauss_angle`].
+#[cfg(test)]
 fn gauss_pair(a: u64, b: u64) -> (f64, f64) {
-    let r = (-2.0 * (1.0 - unit(a)).ln()).sqrt();
-    let (s, c) = sin_cos(std::f64::consts::TAU * unit(b));
+    let r = gauss_radius(a);
+    let (s, c) = sin_cos(gauss_angle(b));
     (r * c, r * s)
+}
+
+/// Box-Muller's radius `√(-2 ln(1 - U))` from 64 random bits.
+#[inline]
+fn gauss_radius(a: u64) -> f64 {
+    (-2.0 * (1.0 - unit(a)).ln()).sqrt()
+}
+
+/// Box-Muller's angle `2π U` from 64 random bits.
+#[inline]
+fn gauss_angle(b: u64) -> f64 {
+    std::f64::consts::TAU * unit(b)
 }
 
 /// White Gaussian noise on the controller's feedback, drawn per step from a
@@ -72,11 +85,16 @@ impl Noise {
     #[inline]
     pub fn apply(&self, k: u64, x: &State) -> State {
         let h = mix64(self.key ^ k.wrapping_mul(0xD6E8_FEB8_6659_FD93));
+        // Four Box-Muller pairs (`gauss_pair`), their sines and cosines
+        // side by side.
+        let bits: [(u64, u64); 4] =
+            std::array::from_fn(|i| (mix64(h ^ (2 * i as u64 + 1)), mix64(h ^ (2 * i as u64 + 2))));
+        let (s, c) = crate::trig::sin_cos4(&bits.map(|(_, b)| gauss_angle(b)));
         let mut out = *x;
         for i in 0..4 {
-            let (a, b) = gauss_pair(mix64(h ^ (2 * i as u64 + 1)), mix64(h ^ (2 * i as u64 + 2)));
-            out.q[i] += self.sigma_q[i] * a;
-            out.u[i] += self.sigma_u[i] * b;
+            let r = gauss_radius(bits[i].0);
+            out.q[i] += self.sigma_q[i] * (r * c[i]);
+            out.u[i] += self.sigma_u[i] * (r * s[i]);
         }
         out
     }

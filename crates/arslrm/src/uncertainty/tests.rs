@@ -329,3 +329,28 @@ fn corner_worlds_gust_straight_up_at_full_strength_spread_over_the_interval() {
         }
     }
 }
+
+#[test]
+fn feedback_noise_is_its_box_muller_pairs_bit_for_bit() {
+    // The four pairs' sines and cosines are computed side by side; each
+    // draw must be the one-pair formula's, bit for bit.
+    let u = UncertaintyConfig::default();
+    let n = Perturbation::sample(&u, &VehicleParams::default(), 11, 3).noise;
+    let x = State {
+        q: [1.0, 9.0, 0.05, -2.0],
+        u: [0.3, -0.1, 0.02, 0.5],
+    };
+    for k in (0..20_000).chain([u64::MAX / 3, u64::MAX]) {
+        let h = super::mix64(n.key ^ k.wrapping_mul(0xD6E8_FEB8_6659_FD93));
+        let mut want = x;
+        for i in 0..4 {
+            let (a, b) = super::gauss_pair(
+                super::mix64(h ^ (2 * i as u64 + 1)),
+                super::mix64(h ^ (2 * i as u64 + 2)),
+            );
+            want.q[i] += n.sigma_q[i] * a;
+            want.u[i] += n.sigma_u[i] * b;
+        }
+        assert_eq!(n.apply(k, &x), want, "step {k}");
+    }
+}
