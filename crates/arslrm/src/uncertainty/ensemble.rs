@@ -41,6 +41,7 @@ pub const LANES: usize = 8;
 #[derive(Clone, Debug)]
 pub struct Ensemble<'a> {
     nominal: Simulator<'a, TauMap>,
+    worlds: &'a [PerturbedWorld<'a>],
     members: Vec<Simulator<'a, PerturbedTau<'a>, &'a Perturbation>>,
 }
 
@@ -63,7 +64,11 @@ impl<'a> Ensemble<'a> {
                 s
             })
             .collect();
-        Self { nominal, members }
+        Self {
+            nominal,
+            worlds,
+            members,
+        }
     }
 
     /// Members, the nominal one included.
@@ -83,13 +88,8 @@ impl<'a> Ensemble<'a> {
 
     /// Every member hovering at the world's start (each in its plant's own hover).
     pub fn root(&self, world: &World) -> Box<[SimState]> {
-        let st = &world.start;
         std::iter::once(world.start_state())
-            .chain(self.members.iter().map(|m| {
-                let mut s = SimState::hover(m.controller, st.q1, st.q3, st.q7);
-                s.ctrl = super::hover_integrators(m.controller, &world.model, m.model, &s.x.q);
-                s
-            }))
+            .chain(self.worlds.iter().map(|w| w.hover_state(&world.start)))
             .collect()
     }
 
