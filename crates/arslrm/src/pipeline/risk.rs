@@ -243,15 +243,7 @@ fn fly_one(
     let params = &world.model.params;
     let (collided, violation_t, part, obstacle) = match out {
         Outcome::Collision(v) => {
-            let c = if v.out_of_limits {
-                world.scene.limits_contact(params, &v.q)
-            } else {
-                world.scene.contact(params, &v.q)
-            };
-            let name = c
-                .obstacle
-                .filter(|_| !v.out_of_limits)
-                .map(|i| world.scene.obstacles[i].name.clone());
+            let (c, name) = world.scene.violation_contact(params, &v.q, v.out_of_limits);
             (true, Some(v.t), Some(c.part), name)
         }
         Outcome::Divergence { t, .. } => (true, Some(t), None, None),

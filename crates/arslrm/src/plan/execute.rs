@@ -304,12 +304,7 @@ pub(crate) fn attribute<R: ReferenceSource>(
         _ => None,
     };
     let p = &world.model.params;
-    // The limits, not an obstacle, when the footprint left them.
-    let contact = if out_of_limits {
-        world.scene.limits_contact(p, &q)
-    } else {
-        world.scene.contact(p, &q)
-    };
+    let (contact, obstacle) = world.scene.violation_contact(p, &q, out_of_limits);
     let (l, r) = rotor_positions(p, &q);
     let exact = world.tau.exact();
     let (sl, sr) = (exact.sample(l), exact.sample(r));
@@ -321,10 +316,7 @@ pub(crate) fn attribute<R: ReferenceSource>(
         },
         t,
         part: contact.part,
-        obstacle: contact
-            .obstacle
-            .and_then(|i| world.scene.obstacles.get(i))
-            .map(|o| o.name.clone()),
+        obstacle,
         rotor_gap_above: [sl.above.map(|s| s.d), sr.above.map(|s| s.d)],
         rotor_gap_below: [sl.below.map(|s| s.d), sr.below.map(|s| s.d)],
         tau: [sl.tau, sr.tau],

@@ -128,6 +128,27 @@ impl Scene {
         best.unwrap_or_else(|| self.limits_contact(p, q))
     }
 
+    /// What a violation at `q` touched: the limits' [`Scene::limits_contact`]
+    /// when the footprint left them (`out_of_limits`), else the nearest
+    /// obstacle's [`Scene::contact`]; with the obstacle's name.
+    pub fn violation_contact(
+        &self,
+        p: &VehicleParams,
+        q: &[f64; 4],
+        out_of_limits: bool,
+    ) -> (Contact, Option<String>) {
+        let c = if out_of_limits {
+            self.limits_contact(p, q)
+        } else {
+            self.contact(p, q)
+        };
+        let name = c
+            .obstacle
+            .and_then(|i| self.obstacles.get(i))
+            .map(|o| o.name.clone());
+        (c, name)
+    }
+
     /// The part of configuration `q` with the least slack inside the
     /// operational limits (the end effector or the body box), as a contact
     /// with no obstacle: what left the limits, or would first.
