@@ -34,13 +34,14 @@ struct Cli {
     command: Command,
 }
 
-/// Options shared by the jobs that plan.
+/// Options shared by the jobs that plan or fly.
 #[derive(Args)]
 struct RunOpts {
-    /// Worker threads for edge validation (0: all cores, the default).
+    /// Worker threads (0: all cores, the default).
     #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
     threads: usize,
-    /// Output directory (default: out/<scenario>-<planner or campaign>/).
+    /// Output directory (default: out/<scenario>-<planner or campaign>/;
+    /// for risk, the plan file's).
     #[arg(long)]
     out: Option<PathBuf>,
     /// No progress bar.
@@ -127,15 +128,8 @@ enum Command {
         /// Seed of the worlds (default: the plan's seed).
         #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
-        /// Worker threads (0: all cores, the default).
-        #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
-        threads: usize,
-        /// Output directory (default: next to the plan file).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress bar.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        run: RunOpts,
     },
 }
 
@@ -445,9 +439,12 @@ fn run(cli: Cli) -> Result<ExitCode> {
             plan,
             runs,
             seed,
-            threads,
-            out,
-            quiet,
+            run:
+                RunOpts {
+                    threads,
+                    out,
+                    quiet,
+                },
         } => {
             let mut req = RiskRequest::load(&plan, runs)?;
             req.seed = seed;
