@@ -138,3 +138,67 @@ fn the_first_solution_is_recorded_at_the_sample_that_found_it() {
         assert_ne!(before.status, PlanStatus::Solved, "{kind:?}");
     }
 }
+
+#[test]
+fn an_unsolved_search_goes_on_to_its_first_solution_up_to_max_iterations() {
+    // `max_iterations` extends only an unsolved search, in the same batches:
+    // it stops at the end of the batch that found the first solution, with
+    // the plan a plain budget of that many iterations gives.
+    let scn = small();
+    let batch = scn.planner.batch;
+    for kind in [PlannerKind::MpArm, PlannerKind::Da] {
+        let (_, full) = plan_scenario(&scn, kind, None);
+        let first = full.history[0];
+        let with = |n: usize, max: usize| {
+            let mut s = scn.clone();
+            s.planner.iterations = n;
+            s.planner.max_iterations = max;
+            plan_scenario(&s, kind, None).1
+        };
+        let short = first.iteration - 1;
+        let ext = with(short, 100 * first.iteration);
+        assert_eq!(ext.status, PlanStatus::Solved, "{kind:?}");
+        assert_eq!(ext.history[0].iteration, first.iteration, "{kind:?}");
+        assert_eq!(ext.history[0].cost, first.cost, "{kind:?}");
+        assert_eq!(ext.iterations, first.iteration.div_ceil(batch) * batch);
+        let plain = with(ext.iterations, 0);
+        assert_eq!(ext.waypoints, plain.waypoints, "{kind:?}");
+        assert_eq!(ext.cost, plain.cost, "{kind:?}");
+        // A cap below the first solution leaves it unsolved, at the cap.
+        let capped = with(short, short);
+        assert_ne!(capped.status, PlanStatus::Solved, "{kind:?}");
+        assert_eq!(capped.iterations, short);
+        // A solved search is not extended.
+        let solved = with(full.iterations, 10 * full.iterations);
+        assert_eq!(solved.iterations, full.iterations, "{kind:?}");
+        assert_eq!(solved.waypoints, full.waypoints, "{kind:?}");
+    }
+}
+
+#[test]
+fn rada_keeps_its_nominal_buffer_in_the_executed_flight() {
+    // The nominal member is what the execution flies, step for step: with
+    // `ensemble_nominal_buffer = b`, the executed flight keeps margin + b.
+    let scn = small();
+    let run = |nominal_buffer: f64| {
+        let mut s = scn.clone();
+        s.planner.ensemble_nominal_buffer = nominal_buffer;
+        s.planner.ensemble = 2;
+        let req = PlanRequest::new(s, PlannerKind::Rada);
+        let r = req.run(&Hooks::default()).unwrap();
+        assert_eq!(r.plan.status, PlanStatus::Solved);
+        r.execution.unwrap()
+    };
+    let margin = scn.scene.safety_margin;
+    let plain = run(0.0);
+    // A buffer 2 cm beyond what the plain plan keeps binds.
+    let b = plain.min_clearance - margin + 0.02;
+    let buffered = run(b);
+    assert!(!buffered.collided);
+    assert!(
+        buffered.min_clearance >= margin + b,
+        "{} < {}",
+        buffered.min_clearance,
+        margin + b
+    );
+}

@@ -346,6 +346,18 @@ fn the_corpus_of_bad_scenarios() {
             "must be in [0, 1] m, got -0.01",
         ),
         (
+            "bad_max_iterations.toml",
+            "planner.max_iterations",
+            23,
+            "must be at most 10000000, got 20000000",
+        ),
+        (
+            "bad_ensemble_nominal_buffer.toml",
+            "planner.ensemble_nominal_buffer",
+            23,
+            "must be in [0, 1] m, got 1.5",
+        ),
+        (
             "bad_ensemble_corners.toml",
             "planner.ensemble_corners",
             23,

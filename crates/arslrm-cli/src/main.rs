@@ -208,7 +208,7 @@ struct Bar {
     bar: ProgressBar,
     plain: Option<std::sync::Mutex<std::time::Instant>>,
     label: &'static str,
-    len: u64,
+    len: std::sync::atomic::AtomicU64,
 }
 
 /// Interval between two plain progress lines.
@@ -220,11 +220,19 @@ impl Bar {
             let mut last = last.lock().unwrap_or_else(|e| e.into_inner());
             if last.elapsed() >= PLAIN_EVERY {
                 *last = std::time::Instant::now();
-                eprintln!("{} {pos}/{} · {}", self.label, self.len, msg());
+                let len = self.len.load(Ordering::Relaxed);
+                eprintln!("{} {pos}/{len} · {}", self.label, msg());
             }
         } else {
             self.bar.set_position(pos);
             self.bar.set_message(msg());
+        }
+    }
+
+    /// A new total (a search extended past its budget while unsolved).
+    fn set_len(&self, len: u64) {
+        if self.len.swap(len, Ordering::Relaxed) != len {
+            self.bar.set_length(len);
         }
     }
 
@@ -251,7 +259,7 @@ fn bar(quiet: bool, len: u64, label: &'static str, template: &str) -> Bar {
         bar: b,
         plain: plain.then(|| std::sync::Mutex::new(std::time::Instant::now())),
         label,
-        len,
+        len: len.into(),
     }
 }
 
@@ -342,6 +350,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "{spinner} {label} [{bar:30}] {pos}/{len} it · {msg} · {elapsed}",
             );
             let on_progress = |p: &Progress| {
+                bar.set_len(p.iterations as u64);
                 bar.set(p.iteration as u64, || {
                     if p.best_cost.is_finite() {
                         format!("{} nodes · best {:.1}", p.nodes, p.best_cost)
@@ -361,7 +370,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 say(format_args!("{}\n", planned.summary()))?;
                 say(format_args!(
                     "no solution: no path reached the goal region within {} iterations; nothing written \
-                     (try more --iterations, or check the goal with `arslrm check`)",
+                     (try more --iterations or planner.max_iterations, or check the goal with `arslrm check`)",
                     planned.plan.iterations
                 ))?;
                 say("\n")?;

@@ -24,6 +24,11 @@ pub enum EnergyModel {
 pub struct PlannerConfig {
     /// Iteration budget of Algorithm 1; default 1500.
     pub iterations: usize,
+    /// When no plan is found in `iterations`, the search goes on until its
+    /// first solution, up to this many iterations in all (a value not above
+    /// `iterations`, such as 0, extends nothing); default 0. A solved search
+    /// stops at `iterations`.
+    pub max_iterations: usize,
     /// Wall-clock limit \[s\] (0 = none); default 0.
     pub time_limit_s: f64,
     /// Seed of the portable RNG; default 1.
@@ -87,6 +92,12 @@ pub struct PlannerConfig {
     /// many sampled worlds leave worse ones unsampled, and the buffer covers
     /// them; default 0.03.
     pub ensemble_buffer: f64,
+    /// MP-ARM-RADA: clearance \[m\] the nominal world must keep beyond the
+    /// safety margin, with the operational limits shrunk by as much: the
+    /// response to a gust or noise at the plan's closest instant, which M
+    /// sampled worlds, each with its gusts at random times, rarely test;
+    /// default 0.
+    pub ensemble_nominal_buffer: f64,
     /// MP-ARM-RADA: how many of the `ensemble` worlds (at most all) are
     /// corner worlds (the strongest gust straight up once per window, see
     /// [`crate::uncertainty::Perturbation::corner`]); default 0: on the
@@ -98,6 +109,7 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
             iterations: 1500,
+            max_iterations: 0,
             time_limit_s: 0.0,
             seed: 1,
             goal_bias: 0.1,
@@ -123,6 +135,7 @@ impl Default for PlannerConfig {
             batch: 32,
             ensemble: 8,
             ensemble_buffer: 0.03,
+            ensemble_nominal_buffer: 0.0,
             ensemble_corners: 0,
         }
     }
@@ -135,6 +148,12 @@ impl PlannerConfig {
             return Err(FieldError::new(
                 "iterations",
                 format!("must be in [1, 10000000], got {}", self.iterations),
+            ));
+        }
+        if self.max_iterations > 10_000_000 {
+            return Err(FieldError::new(
+                "max_iterations",
+                format!("must be at most 10000000, got {}", self.max_iterations),
             ));
         }
         if self.seed > i64::MAX as u64 {
@@ -193,14 +212,16 @@ impl PlannerConfig {
                 format!("must be in [1, 64] perturbed worlds, got {}", self.ensemble),
             ));
         }
-        if !(self.ensemble_buffer.is_finite() && (0.0..=1.0).contains(&self.ensemble_buffer)) {
-            return Err(FieldError::new(
-                "ensemble_buffer",
-                format!(
-                    "must be in [0, 1] m, got {}",
-                    crate::error::num(self.ensemble_buffer)
-                ),
-            ));
+        for (name, b) in [
+            ("ensemble_buffer", self.ensemble_buffer),
+            ("ensemble_nominal_buffer", self.ensemble_nominal_buffer),
+        ] {
+            if !(b.is_finite() && (0.0..=1.0).contains(&b)) {
+                return Err(FieldError::new(
+                    name,
+                    format!("must be in [0, 1] m, got {}", crate::error::num(b)),
+                ));
+            }
         }
         if self.ensemble_corners > 64 {
             return Err(FieldError::new(

@@ -27,7 +27,7 @@ use crate::error::FieldError;
 use crate::geometry::Footprint;
 use crate::params::PlannerConfig;
 use crate::scenario::Goal;
-use crate::sim::{SimError, SimState};
+use crate::sim::{SimError, SimState, Simulator};
 use crate::trajectory::PathReference;
 use crate::uncertainty::{ensemble_worlds, Ensemble};
 use crate::world::World;
@@ -295,7 +295,15 @@ pub fn plan(
         PlannerKind::Rada => {
             let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
             let members_scene = world.scene.tightened(cfg.ensemble_buffer);
-            let v = Ensemble::new(world.simulator(&world.tau)?, &worlds, &members_scene);
+            let nominal_scene = world.scene.tightened(cfg.ensemble_nominal_buffer);
+            let nominal = Simulator::new(
+                &world.model,
+                &world.controller,
+                &nominal_scene,
+                &world.tau,
+                world.sim,
+            )?;
+            let v = Ensemble::new(nominal, &worlds, &members_scene);
             let root = v.root(world);
             let tree = search(&space, cfg, &v, start, root, hooks);
             // The nominal member is what the execution flies.

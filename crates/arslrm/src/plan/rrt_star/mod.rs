@@ -96,7 +96,7 @@ pub struct CostSample {
 pub struct Progress {
     /// Iterations done.
     pub iteration: usize,
-    /// Iteration budget.
+    /// Iteration budget (`max_iterations` while an extended search is unsolved).
     pub iterations: usize,
     /// Tree size.
     pub nodes: usize,
@@ -320,7 +320,15 @@ pub(crate) fn search<V: EdgeValidator>(
     // The root itself may already be a solution.
     try_goal(space, v, &mut nodes, 0, &validations, &mut goals);
 
-    while it < cfg.iterations {
+    // The budget: `iterations`, or up to `max_iterations` while unsolved.
+    let budget = |solved: bool| {
+        if solved {
+            cfg.iterations
+        } else {
+            cfg.iterations.max(cfg.max_iterations)
+        }
+    };
+    while it < budget(best.is_some()) {
         if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             stop = StopReason::Cancelled;
             break;
@@ -330,7 +338,8 @@ pub(crate) fn search<V: EdgeValidator>(
             break;
         }
         // SAMPLE a batch, in RNG order.
-        let draws: Vec<[f64; 3]> = (0..batch.min(cfg.iterations - it))
+        let left = budget(best.is_some()) - it;
+        let draws: Vec<[f64; 3]> = (0..batch.min(left))
             .map(|_| sample(space, cfg, &mut rng))
             .collect();
         let it0 = it;
@@ -393,7 +402,7 @@ pub(crate) fn search<V: EdgeValidator>(
         if let Some(p) = hooks.progress {
             p(&Progress {
                 iteration: it,
-                iterations: cfg.iterations,
+                iterations: budget(best.is_some()),
                 nodes: nodes.len(),
                 best_cost: best.map_or(f64::INFINITY, |b| nodes[b].cost),
             });
