@@ -90,13 +90,16 @@ pub struct PlannerConfig {
     /// MP-ARM-RADA: clearance \[m\] each perturbed world must keep beyond
     /// the safety margin (the nominal world keeps the margin): finitely
     /// many sampled worlds leave worse ones unsampled, and the buffer covers
-    /// them; default 0.03.
+    /// them; default 0.05 (on the bridge, seeds 1-10, 200 perturbed flights
+    /// each: 4.5 % of flights crash with 0.03, 1.8 % with 0.05).
     pub ensemble_buffer: f64,
     /// MP-ARM-RADA: clearance \[m\] the nominal world must keep beyond the
     /// safety margin, with the operational limits shrunk by as much: the
     /// response to a gust or noise at the plan's closest instant, which M
     /// sampled worlds, each with its gusts at random times, rarely test;
-    /// default 0.
+    /// default 0 (on the bridge, seeds 1-10, with `ensemble_buffer = 0.03`:
+    /// 0.02 and 0.03 lower the crashed flights from 4.5 % to 3.6 and 2.9 %,
+    /// less than 0.02 more on the members does).
     pub ensemble_nominal_buffer: f64,
     /// MP-ARM-RADA: how many of the `ensemble` worlds (at most all) are
     /// corner worlds (the strongest gust straight up once per window, see
@@ -134,7 +137,7 @@ impl Default for PlannerConfig {
             shortcut_attempts: 200,
             batch: 32,
             ensemble: 8,
-            ensemble_buffer: 0.03,
+            ensemble_buffer: 0.05,
             ensemble_nominal_buffer: 0.0,
             ensemble_corners: 0,
         }
