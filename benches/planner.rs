@@ -27,6 +27,7 @@ fn plan_once(scn: &Scenario, kind: PlannerKind) -> (PlanStatus, usize) {
 fn with_iterations(n: usize) -> Scenario {
     let mut scn = common::bridge();
     scn.planner.iterations = n;
+    scn.planner.max_iterations = 0; // a fixed budget, solved or not
     scn
 }
 

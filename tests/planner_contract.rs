@@ -168,6 +168,16 @@ fn an_unsolved_search_goes_on_to_its_first_solution_up_to_max_iterations() {
         let capped = with(short, short);
         assert_ne!(capped.status, PlanStatus::Solved, "{kind:?}");
         assert_eq!(capped.iterations, short);
+        // A request's explicit budget is a hard one (the CLI's --iterations,
+        // Python's iterations=): the scenario's extension is off.
+        let mut s = scn.clone();
+        s.planner.max_iterations = 100 * first.iteration;
+        let mut req = PlanRequest::new(s, kind);
+        req.execute = false;
+        req.iterations = Some(short);
+        let hard = req.run(&Hooks::default()).unwrap().plan;
+        assert_ne!(hard.status, PlanStatus::Solved, "{kind:?}");
+        assert_eq!(hard.iterations, short);
         // A solved search is not extended.
         let solved = with(full.iterations, 10 * full.iterations);
         assert_eq!(solved.iterations, full.iterations, "{kind:?}");

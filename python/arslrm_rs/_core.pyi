@@ -394,7 +394,8 @@ def plan(
     """Plans with MP-ARM / -DA / -ADA / -RADA and, if solved and execute, flies the plan with aerodynamics.
 
     seed, iterations, time_limit override the scenario's [planner] table
-    (checked by the core: a ValueError names ``planner.<field>``); threads:
+    (checked by the core: a ValueError names ``planner.<field>``; an explicit
+    iterations is a hard budget: planner.max_iterations does not extend it); threads:
     worker threads (0: all cores, None: the global pool; the plan does not
     depend on it); ensemble: MP-ARM-RADA's perturbed worlds per edge
     (planner.ensemble). Ctrl-C cancels (KeyboardInterrupt).

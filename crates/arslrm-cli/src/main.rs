@@ -73,7 +73,8 @@ enum Command {
         /// RNG seed (default: the scenario's planner.seed).
         #[arg(long, allow_negative_numbers = true)]
         seed: Option<u64>,
-        /// Iteration budget (default: the scenario's planner.iterations).
+        /// Iteration budget, a hard one (default: the scenario's planner.iterations, which its
+        /// planner.max_iterations may extend while unsolved).
         #[arg(long, allow_negative_numbers = true)]
         iterations: Option<usize>,
         /// Wall-clock limit in seconds (a time-limited run is not reproducible).

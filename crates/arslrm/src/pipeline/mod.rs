@@ -124,7 +124,8 @@ pub struct PlanRequest {
     pub planner: PlannerKind,
     /// Seed (default: `planner.seed` of the scenario).
     pub seed: Option<u64>,
-    /// Iteration budget (default: `planner.iterations`).
+    /// Iteration budget, a hard one: it also turns `planner.max_iterations`
+    /// off (default: `planner.iterations`, extended as the scenario says).
     pub iterations: Option<usize>,
     /// MP-ARM-RADA's perturbed worlds per edge (default: `planner.ensemble`).
     pub ensemble: Option<usize>,
@@ -162,6 +163,7 @@ impl PlanRequest {
         }
         if let Some(n) = self.iterations {
             scn.planner.iterations = n;
+            scn.planner.max_iterations = 0;
         }
         if let Some(m) = self.ensemble {
             scn.planner.ensemble = m;
