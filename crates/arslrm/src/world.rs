@@ -93,7 +93,17 @@ impl World {
 
     /// A simulator of this world with the given τ field.
     pub fn simulator<'a, T: TauField>(&'a self, tau: &'a T) -> Result<Simulator<'a, T>, SimError> {
-        Simulator::new(&self.model, &self.controller, &self.scene, tau, self.sim)
+        self.simulator_in(&self.scene, tau)
+    }
+
+    /// A simulator of this world's vehicle and controller, monitored against
+    /// `scene` instead of the world's (e.g. [`Scene::tightened`]).
+    pub fn simulator_in<'a, T: TauField>(
+        &'a self,
+        scene: &'a Scene,
+        tau: &'a T,
+    ) -> Result<Simulator<'a, T>, SimError> {
+        Simulator::new(&self.model, &self.controller, scene, tau, self.sim)
     }
 
     /// The steady hover at the start configuration.

@@ -27,7 +27,7 @@ use crate::error::FieldError;
 use crate::geometry::Footprint;
 use crate::params::PlannerConfig;
 use crate::scenario::Goal;
-use crate::sim::{SimError, SimState, Simulator};
+use crate::sim::{SimError, SimState};
 use crate::trajectory::PathReference;
 use crate::uncertainty::{ensemble_worlds, Ensemble};
 use crate::world::World;
@@ -296,13 +296,7 @@ pub fn plan(
             let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
             let members_scene = world.scene.tightened(cfg.ensemble_buffer);
             let nominal_scene = world.scene.tightened(cfg.ensemble_nominal_buffer);
-            let nominal = Simulator::new(
-                &world.model,
-                &world.controller,
-                &nominal_scene,
-                &world.tau,
-                world.sim,
-            )?;
+            let nominal = world.simulator_in(&nominal_scene, &world.tau)?;
             let v = Ensemble::new(nominal, &worlds, &members_scene);
             let root = v.root(world);
             let tree = search(&space, cfg, &v, start, root, hooks);
