@@ -5,16 +5,18 @@
 //! non-flyable band τ'' reaches ~6000 m⁻², so a 1e-3 bilinear error would
 //! need 1 mm cells. The map therefore stores, per grid node, *which surface*
 //! is nearest on each side (ids into [`SceneTau`]'s floor and ceiling lists).
-//! A lookup reads the four corners of its cell: where they agree, that one
-//! surface is evaluated in closed form (distance and disk coverage, O(1));
-//! where they disagree — a cell in which the nearest surface changes — the
-//! lookup falls back to the exact scan. The result equals the exact
+//! A lookup reads its cell, which holds the surface its four corners agree
+//! on: that one surface is evaluated in closed form (distance and disk
+//! coverage, O(1)); where the corners disagree — a cell in which the nearest
+//! surface changes — the lookup falls back to the exact scan. The result equals the exact
 //! evaluation except for features smaller than a cell.
 
 use super::{AeroModel, SceneTau, Surface, TauField, TauSample};
 use crate::geometry::P2;
 
 const NONE: u32 = u32::MAX;
+/// A cell whose corners disagree on the nearest surface.
+const MIXED: u32 = u32::MAX - 1;
 
 /// Precomputed nearest-surface grid over a box, with exact fallback.
 #[derive(Clone, Debug)]
@@ -25,8 +27,10 @@ pub struct TauMap {
     inv_h: f64,
     nx: usize,
     nz: usize,
-    /// `[below_id, above_id]` per node, row-major in x.
-    ids: Vec<[u32; 2]>,
+    /// `[below_id, above_id]` per cell (`nx - 1` per row, row-major in x):
+    /// the id the cell's four corner nodes agree on, `NONE` when they agree
+    /// there is none, `MIXED` when they disagree.
+    cells: Vec<[u32; 2]>,
 }
 
 impl TauMap {
@@ -43,6 +47,21 @@ impl TauMap {
                 ids.push([b, a]);
             }
         }
+        let mut cells = Vec::with_capacity((nx - 1) * (nz - 1));
+        for j in 0..nz - 1 {
+            for i in 0..nx - 1 {
+                let c0 = j * nx + i;
+                let corner = [c0, c0 + 1, c0 + nx, c0 + nx + 1];
+                cells.push(std::array::from_fn(|k| {
+                    let id = ids[c0][k];
+                    if corner.iter().all(|&c| ids[c][k] == id) {
+                        id
+                    } else {
+                        MIXED
+                    }
+                }));
+            }
+        }
         Self {
             exact,
             origin: [x[0], z[0]],
@@ -50,7 +69,7 @@ impl TauMap {
             inv_h: 1.0 / h,
             nx,
             nz,
-            ids,
+            cells,
         }
     }
 
@@ -75,18 +94,18 @@ impl TauMap {
         self.h
     }
 
+    /// One side at `p` in cell `cell`: the corners' surface in closed form,
+    /// or the exact scan where they disagree (or that surface is not over `p`).
     #[inline]
-    fn side(&self, below: bool, k: usize, corner: [usize; 4], p: P2) -> Option<Surface> {
-        let id = self.ids[corner[0]][k];
-        if corner[1..].iter().all(|&c| self.ids[c][k] == id) {
-            if id == NONE {
-                return None;
-            }
-            if let Some(s) = self.exact.surface_at(below, id, p) {
-                return Some(s);
-            }
+    fn side(&self, below: bool, k: usize, cell: usize, p: P2) -> Option<Surface> {
+        match self.cells[cell][k] {
+            NONE => None,
+            MIXED => self.exact.nearest(below, p),
+            id => self
+                .exact
+                .surface_at(below, id, p)
+                .or_else(|| self.exact.nearest(below, p)),
         }
-        self.exact.nearest(below, p)
     }
 
     /// τ sample at a rotor centre (same fields as [`SceneTau::sample`]).
@@ -114,15 +133,14 @@ impl TauMap {
         if i + 1 >= self.nx || j + 1 >= self.nz {
             return self.exact.sample_with(m, p);
         }
-        let c0 = j * self.nx + i;
-        let corner = [c0, c0 + 1, c0 + self.nx, c0 + self.nx + 1];
+        let cell = j * (self.nx - 1) + i;
         let below = if m.ground {
-            self.side(true, 0, corner, p)
+            self.side(true, 0, cell, p)
         } else {
             None
         };
         let above = if m.ceiling {
-            self.side(false, 1, corner, p)
+            self.side(false, 1, cell, p)
         } else {
             None
         };

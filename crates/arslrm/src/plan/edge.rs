@@ -9,14 +9,17 @@
 //!   with the aerodynamic block in the loop (Fig. 13).
 //! * [`Ensemble`](crate::uncertainty::Ensemble) — MP-ARM-RADA (beyond the paper): the MP-ARM-ADA flight
 //!   plus the same edge flown in M perturbed worlds; valid only if all stay
-//!   clear. The nominal member flies first, then the first perturbed one
-//!   alone (both stop at their first violation: most rejections end there),
-//!   then the other M - 1 side by side in AVX2 lanes
-//!   ([`Ensemble::fly_solo`](crate::uncertainty::Ensemble::fly_solo) with
-//!   `solo = 1`), which an accepted edge flies to its end. The same plan as
-//!   one member after another: `plan bridge.toml --planner rada` in 4.95 s
-//!   against 6.19 s on 2 threads, 8.2-8.35 s against 10.4-10.5 s on one
-//!   (2026-12-17, alternated; every member in the lanes: 8.5-9.0 s on one).
+//!   clear ([`Ensemble::check`](crate::uncertainty::Ensemble::check)). The
+//!   nominal member flies first, then alone the perturbed member that last
+//!   failed an edge in the lanes (both stop at their first violation: most
+//!   rejections end there), then the other M - 1 side by side in AVX2
+//!   lanes, which an accepted edge flies to its end. The same plan as one
+//!   member after another: `plan bridge.toml --planner rada` in 4.95 s
+//!   against 6.19 s on 2 threads (2026-12-17, EPYC, with the first member
+//!   always alone); flying alone the member that last failed instead of the
+//!   first: 19.8-20.5 s against 21.8-24.4 s on one thread, 11.3-12.1 s
+//!   against 11.9-13.2 s on two (2026-12-18, Xeon 2.0 GHz, alternated, with
+//!   this commit's τ-map cells and calm-wind shortcut).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's
@@ -178,7 +181,7 @@ impl EdgeValidator for Ensemble<'_> {
             dt: self.dt(),
         };
         let mut out: Box<[SimState]> = parent.clone();
-        self.fly_solo(&mut out, &r, seg.k_end(), 1).then_some(out)
+        self.check(&mut out, &r, seg.k_end()).then_some(out)
     }
 
     fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data> {
@@ -187,8 +190,7 @@ impl EdgeValidator for Ensemble<'_> {
             dt: self.dt(),
         };
         let mut out: Box<[SimState]> = at.clone();
-        self.fly_solo(&mut out, &r, at[0].k + steps, 1)
-            .then_some(out)
+        self.check(&mut out, &r, at[0].k + steps).then_some(out)
     }
 }
 

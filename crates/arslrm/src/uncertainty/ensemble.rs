@@ -7,6 +7,7 @@ use crate::scene::Scene;
 use crate::sim::{fly_lanes, LaneFeed, LaneFlight, Outcome, SimState, Simulator};
 use crate::trajectory::ReferenceSource;
 use crate::world::World;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The perturbed worlds of an MP-ARM-RADA plan with seed `seed`: drawn from
 /// the world's `[uncertainty]` on a stream of their own (disjoint from the
@@ -38,11 +39,26 @@ pub const LANES: usize = 8;
 
 /// The nominal world with aerodynamics and M perturbed worlds. A state of the
 /// ensemble is one [`SimState`] per member, the nominal first.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Ensemble<'a> {
     nominal: Simulator<'a, TauMap>,
     worlds: &'a [PerturbedWorld<'a>],
     members: Vec<Simulator<'a, PerturbedTau<'a>, &'a Perturbation>>,
+    /// The perturbed member that last failed a flight of [`Ensemble::check`]
+    /// in the lanes: the one it flies alone first. Only a hint: it orders
+    /// the flights, never changes a verdict or a state.
+    suspect: AtomicUsize,
+}
+
+impl Clone for Ensemble<'_> {
+    fn clone(&self) -> Self {
+        Self {
+            nominal: self.nominal.clone(),
+            worlds: self.worlds,
+            members: self.members.clone(),
+            suspect: AtomicUsize::new(self.suspect.load(Ordering::Relaxed)),
+        }
+    }
 }
 
 impl<'a> Ensemble<'a> {
@@ -68,6 +84,7 @@ impl<'a> Ensemble<'a> {
             nominal,
             worlds,
             members,
+            suspect: AtomicUsize::new(0),
         }
     }
 
@@ -106,10 +123,10 @@ impl<'a> Ensemble<'a> {
     /// [`Ensemble::fly`] with the first `solo` perturbed members flown alone,
     /// one after another, each to its first violation, before the rest go
     /// into the lanes: same result and states as [`Ensemble::fly`] for any
-    /// `solo`. MP-ARM-RADA's edge check uses `solo = 1`: many rejections
-    /// come at the first member, and a crash alone stops only one flight,
-    /// while an accepted edge has every member flown to the end, which the
-    /// lanes do faster (see `plan::edge`).
+    /// `solo`. Many rejections come at one member, and a crash alone stops
+    /// only one flight, while an accepted edge has every member flown to the
+    /// end, which the lanes do faster: MP-ARM-RADA's [`Ensemble::check`]
+    /// flies one member alone (see `plan::edge`).
     pub fn fly_solo<R: ReferenceSource>(
         &self,
         states: &mut [SimState],
@@ -118,11 +135,7 @@ impl<'a> Ensemble<'a> {
         solo: usize,
     ) -> bool {
         debug_assert_eq!(states.len(), self.len());
-        if !self
-            .nominal
-            .run(&mut states[0], r, k_end, None, None)
-            .is_completed()
-        {
+        if !self.fly_nominal(states, r, k_end) {
             return false;
         }
         let solo = solo.min(self.members.len());
@@ -134,16 +147,80 @@ impl<'a> Ensemble<'a> {
         {
             return false;
         }
+        self.fly_lanes(&self.members[solo..], rest, r, k_end, None)
+            .is_none()
+    }
+
+    /// MP-ARM-RADA's edge check: [`Ensemble::fly`]'s verdict, and on success
+    /// its states, bit for bit. The nominal member flies first, then alone
+    /// the perturbed member that last failed one of these checks in the
+    /// lanes (a member that breaks one edge tends to break its neighbours:
+    /// a rejection then costs one perturbed flight to its violation instead
+    /// of a lane group's), then the rest side by side in the lanes. Which
+    /// member flies alone depends on the order threads ran earlier checks;
+    /// the verdict and the states do not (each member's flight is its own,
+    /// and all must stay clear).
+    pub fn check<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
+        debug_assert_eq!(states.len(), self.len());
+        if !self.fly_nominal(states, r, k_end) {
+            return false;
+        }
+        let m = self.members.len();
+        if m == 0 {
+            return true;
+        }
+        let first = self.suspect.load(Ordering::Relaxed).min(m - 1);
+        if !self.members[first]
+            .run(&mut states[1 + first], r, k_end, None, None)
+            .is_completed()
+        {
+            return false;
+        }
+        match self.fly_lanes(&self.members, &mut states[1..], r, k_end, Some(first)) {
+            None => true,
+            Some(failed) => {
+                self.suspect.store(failed, Ordering::Relaxed);
+                false
+            }
+        }
+    }
+
+    /// Sets the member [`Ensemble::check`] flies alone first (tests of its
+    /// order-independence).
+    #[cfg(test)]
+    pub(crate) fn set_suspect(&self, i: usize) {
+        self.suspect.store(i, Ordering::Relaxed);
+    }
+
+    /// The nominal member over the whole span (most rejections end there).
+    fn fly_nominal<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
+        self.nominal
+            .run(&mut states[0], r, k_end, None, None)
+            .is_completed()
+    }
+
+    /// `sims` from `states` side by side in [`LANES`] lanes, all but member
+    /// `skip`; the first violation stops them all and is returned (the index
+    /// of the member that failed).
+    fn fly_lanes<R: ReferenceSource>(
+        &self,
+        sims: &[Simulator<'a, PerturbedTau<'a>, &'a Perturbation>],
+        states: &mut [SimState],
+        r: &R,
+        k_end: u64,
+        skip: Option<usize>,
+    ) -> Option<usize> {
         let mut feed = Members {
-            sims: &self.members[solo..],
-            states: rest,
+            sims,
+            states,
             next: 0,
+            skip,
             reference: r,
             k_end,
-            clear: true,
+            failed: None,
         };
         fly_lanes::<LANES, _, _, _, _>(&mut feed);
-        feed.clear
+        feed.failed
     }
 
     /// The same flights one member after another, each to its first
@@ -165,9 +242,12 @@ struct Members<'s, 'm, T: crate::aero::TauField, D: crate::sim::Disturbance, R> 
     sims: &'s [Simulator<'s, T, D>],
     states: &'m mut [SimState],
     next: usize,
+    /// A member not to fly (flown alone before).
+    skip: Option<usize>,
     reference: &'s R,
     k_end: u64,
-    clear: bool,
+    /// The member whose violation stopped the lanes.
+    failed: Option<usize>,
 }
 
 impl<'s, T, D, R> LaneFeed<'s, T, D, &'s R> for Members<'s, '_, T, D, R>
@@ -177,6 +257,9 @@ where
     R: ReferenceSource,
 {
     fn next(&mut self) -> Option<LaneFlight<'s, T, D, &'s R>> {
+        if self.skip == Some(self.next) {
+            self.next += 1;
+        }
         let i = self.next;
         let sim = self.sims.get(i)?;
         self.next += 1;
@@ -191,7 +274,9 @@ where
 
     fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool {
         self.states[tag] = *state;
-        self.clear &= outcome.is_completed();
-        self.clear
+        if !outcome.is_completed() {
+            self.failed = Some(tag);
+        }
+        self.failed.is_none()
     }
 }

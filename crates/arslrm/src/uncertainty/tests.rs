@@ -147,6 +147,60 @@ fn gusts_are_one_minus_cosine_and_bounded() {
     assert_eq!(calm.velocity(3.0), w.steady);
 }
 
+/// Between gusts the velocity skips drawing the gust's direction; it is
+/// still, bit for bit, the steady wind plus the drawn gust written out in
+/// full (amplitude, direction, gradient time, start from the window's hash),
+/// also when a steady component is a zero of either sign.
+#[test]
+fn random_gusts_are_their_drawn_one_minus_cosine_bit_for_bit() {
+    let u = UncertaintyConfig::default();
+    let drawn = Perturbation::sample(&u, &VehicleParams::default(), 2, 0).wind;
+    let full = |w: &Wind, t: f64| -> [f64; 2] {
+        let wi = (t / w.gust_interval_s).floor();
+        let h = mix64(w.key ^ (wi as u64).wrapping_mul(0xA076_1D64_78BD_642F));
+        let amp = w.gust_max * unit(mix64(h ^ 1));
+        let (s, c) = crate::trig::sin_cos(std::f64::consts::TAU * unit(mix64(h ^ 2)));
+        let [lo, hi] = w.gust_time_s;
+        let tg = lo + (hi - lo) * unit(mix64(h ^ 3));
+        let start = (w.gust_interval_s - 2.0 * tg) * unit(mix64(h ^ 4));
+        let tau = t - wi * w.gust_interval_s - start;
+        let g = if (0.0..=2.0 * tg).contains(&tau) {
+            0.5 * amp * (1.0 - crate::trig::sin_cos(std::f64::consts::PI * tau / tg).1)
+        } else {
+            0.0
+        };
+        [w.steady[0] + g * c, w.steady[1] + g * s]
+    };
+    let bits = |v: [f64; 2]| v.map(f64::to_bits);
+    let (mut calm, mut gusty) = (0, 0);
+    for steady in [drawn.steady, [0.0, 0.0], [-0.0, 0.7], [0.4, -0.0]] {
+        for key in 0..8u64 {
+            let w = Wind {
+                steady,
+                key: drawn.key ^ key,
+                ..drawn
+            };
+            for i in 0..4_000 {
+                let t = i as f64 * 0.0173;
+                assert_eq!(
+                    bits(w.velocity(t)),
+                    bits(full(&w, t)),
+                    "{steady:?} {key} t {t}"
+                );
+                if w.velocity(t) == w.steady {
+                    calm += 1;
+                } else {
+                    gusty += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        calm > 10_000 && gusty > 10_000,
+        "{calm} calm, {gusty} gusty"
+    );
+}
+
 #[test]
 fn drag_opposes_the_air_relative_velocity() {
     let u = UncertaintyConfig {
@@ -256,6 +310,13 @@ fn lockstep_and_sequential_ensemble_flights_agree() {
             assert!(ens.fly_solo(&mut a, &r, k_end, solo));
             assert_eq!(a, b, "k_end {k_end}, solo {solo}");
         }
+        // The planner's check, whichever member it flies alone first.
+        for suspect in 0..4 {
+            ens.set_suspect(suspect);
+            let mut a = ens.root(&w);
+            assert!(ens.check(&mut a, &r, k_end));
+            assert_eq!(a, b, "k_end {k_end}, suspect {suspect}");
+        }
     }
 }
 
@@ -286,6 +347,15 @@ fn perturbed_members_keep_the_buffer_beyond_the_margin_and_the_nominal_the_margi
             let mut s = ens.root(&w);
             assert_eq!(ens.fly_solo(&mut s, &r, k_end, solo), ok, "solo {solo}");
         }
+        for suspect in 0..4 {
+            ens.set_suspect(suspect);
+            let mut s = ens.root(&w);
+            assert_eq!(ens.check(&mut s, &r, k_end), ok, "suspect {suspect}");
+        }
+        // A failed check moves the suspect to the member that failed in the
+        // lanes; the verdicts stay.
+        let mut s = ens.root(&w);
+        assert_eq!(ens.check(&mut s, &r, k_end), ok, "after the moves");
         ok
     };
     assert!(fly(least - margin - 1e-3), "a buffer the members keep");

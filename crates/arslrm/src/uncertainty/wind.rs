@@ -74,7 +74,10 @@ impl Wind {
         let mut v = self.steady;
         if self.gust_max > 0.0 && t >= 0.0 {
             let (g, dir) = match self.gusts {
-                Gusts::Random => self.random_gust(t),
+                Gusts::Random => match self.random_gust(t, v) {
+                    Some(gust) => gust,
+                    None => return v,
+                },
                 Gusts::Periodic { direction, phase_s } => {
                     let tg = self.gust_time_s[1];
                     let tau = if t < phase_s {
@@ -91,18 +94,25 @@ impl Wind {
         v
     }
 
-    /// The gust speed at `t` and its direction, for [`Gusts::Random`].
+    /// The gust speed at `t` and its direction, for [`Gusts::Random`];
+    /// `None` between gusts when adding a zero gust would leave `v` as it is
+    /// (no component of `v` is a zero, whose sign the addition could flip),
+    /// so the direction need not be drawn.
     #[inline]
-    fn random_gust(&self, t: f64) -> (f64, [f64; 2]) {
+    fn random_gust(&self, t: f64, v: [f64; 2]) -> Option<(f64, [f64; 2])> {
         let w = (t / self.gust_interval_s).floor();
         let h = mix64(self.key ^ (w as u64).wrapping_mul(0xA076_1D64_78BD_642F));
-        let amp = self.gust_max * unit(mix64(h ^ 1));
-        let (s, c) = crate::trig::sin_cos(std::f64::consts::TAU * unit(mix64(h ^ 2)));
         let [lo, hi] = self.gust_time_s;
         let tg = lo + (hi - lo) * unit(mix64(h ^ 3));
         let start = (self.gust_interval_s - 2.0 * tg) * unit(mix64(h ^ 4));
         let tau = t - w * self.gust_interval_s - start;
-        (one_minus_cosine(amp, tg, tau), [c, s])
+        let calm = !(0.0..=2.0 * tg).contains(&tau);
+        if calm && v[0] != 0.0 && v[1] != 0.0 {
+            return None;
+        }
+        let amp = self.gust_max * unit(mix64(h ^ 1));
+        let (s, c) = crate::trig::sin_cos(std::f64::consts::TAU * unit(mix64(h ^ 2)));
+        Some((one_minus_cosine(amp, tg, tau), [c, s]))
     }
 
     /// Drag force `(Fx, Fz)` \[N\] on a vehicle in state `x` at time `t`.
