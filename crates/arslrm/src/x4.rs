@@ -1,13 +1,15 @@
-//! Eight flights in two AVX2 registers: the plant step of
+//! Four flights per AVX2 register: the plant step of
 //! `dynamics::rk4_lanes` and the `sin_cos` of `trig`, written with x86-64
 //! intrinsics.
 //!
 //! The generic lane code (`[f64; W]` arrays and loops over lanes) leaves its
 //! temporaries in memory: at W = 8 the RK4 step was bound by loads and
-//! stores, not by arithmetic. Here every temporary is a [`V`], two
-//! `__m256d` whose chains are independent, so the processor overlaps the
-//! latency of one with the other (one register of four lanes alone waits
-//! on its chain as a single flight does). Every operation is the scalar
+//! stores, not by arithmetic. Here every temporary is a [`V`]: `R`
+//! `__m256d` of four lanes each (`R = 1`; `fly_lanes`' eight lanes are two
+//! `V` stepped one after the other). With `R = 2`, two registers whose
+//! chains the processor could overlap, MP-ARM-RADA planned no faster
+//! (bridge seed 1, one thread, alternated on 2026-12-18: 18.4-20.0 s against
+//! 18.5-20.5 s), and `trig::sin_cos4` fills one register. Every operation is the scalar
 //! code's operation in the scalar code's order (never fused: `_mm256_mul_pd`
 //! and `_mm256_add_pd` round as `*` and `+` do), so each lane stays
 //! bit-identical to the one-flight step. Lanes whose increment or argument
@@ -28,7 +30,7 @@ const R: usize = 1;
 /// Lanes per [`V`].
 pub(crate) const N: usize = 4 * R;
 
-/// Eight `f64`, one per flight, in two AVX2 registers.
+/// `N` `f64`, one per flight, in `R` AVX2 registers.
 #[derive(Clone, Copy)]
 pub(crate) struct V([__m256d; R]);
 
@@ -148,7 +150,7 @@ fn axpy(x: &[V; 4], k: &[V; 4], h: V) -> [V; 4] {
     std::array::from_fn(|i| x[i].add(h.mul(k[i])))
 }
 
-/// `trig::sin_cos` in eight lanes (its `reduced` and kernels, then the C
+/// `trig::sin_cos` in `N` lanes (its `reduced` and kernels, then the C
 /// library's for lanes out of the reduction's range).
 #[inline]
 #[target_feature(enable = "avx2")]
@@ -212,7 +214,7 @@ pub(crate) fn sin_cos(x: V) -> (V, V) {
     (sq, cq)
 }
 
-/// `dynamics::shifted` in eight lanes: the series of `series_shift`, then
+/// `dynamics::shifted` in `N` lanes: the series of `series_shift`, then
 /// `sin_cos(a + d)` one lane at a time where `|d| > 0.02`.
 #[inline]
 #[target_feature(enable = "avx2")]
@@ -244,7 +246,7 @@ fn shifted((s, c): (V, V), a: V, d: V) -> (V, V) {
     (so, co)
 }
 
-/// The constants of eight models (`dynamics::LaneModels`).
+/// The constants of `N` models (`dynamics::LaneModels`).
 #[derive(Clone, Copy)]
 pub(crate) struct Models {
     pub(crate) m: V,
@@ -255,7 +257,7 @@ pub(crate) struct Models {
     pub(crate) inv_schur: V,
 }
 
-/// The inputs of eight flights.
+/// The inputs of `N` flights.
 #[derive(Clone, Copy)]
 pub(crate) struct Inputs {
     pub(crate) f3: V,
@@ -265,7 +267,7 @@ pub(crate) struct Inputs {
     pub(crate) fz: V,
 }
 
-/// Eq. (3) in eight lanes (`Model::accelerations_trig`, same operations).
+/// Eq. (3) in `N` lanes (`Model::accelerations_trig`, same operations).
 #[inline]
 #[target_feature(enable = "avx2")]
 fn accelerations(
@@ -309,7 +311,7 @@ fn stage(
     accelerations(p, inp, shifted(t5, a5, d5), shifted(t57, a57, d57), xu)
 }
 
-/// One RK4 step of eight flights (`Model::rk4_step_trig`, same operations):
+/// One RK4 step of `N` flights (`Model::rk4_step_trig`, same operations):
 /// `q`, `u` are moved in place; `t5` is `sin_cos(q5)` of the start.
 #[inline]
 #[target_feature(enable = "avx2")]
