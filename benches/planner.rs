@@ -1,7 +1,9 @@
 //! Planning the bridge scenario: one full MP-ARM-ADA plan with the scenario's
 //! own `[planner]` table (global rayon pool, then pools of 1 and 2 threads),
 //! and the growth of the planner's cost with the iteration budget for MP-ARM
-//! (geometric edges) and MP-ARM-DA (closed-loop edges without aerodynamics).
+//! (geometric edges) and MP-ARM-DA (closed-loop edges without aerodynamics);
+//! MP-ARM at 1 000, 3 000 and 10 000 iterations on pools of 1 and 2 threads
+//! (`plan_mp_arm_threads`: what a second core buys the geometric planner).
 //!
 //! A plan takes up to a few seconds: every benchmark runs criterion's minimum
 //! of 10 samples of one plan each (flat sampling, tiny warm-up).
@@ -81,5 +83,24 @@ fn bench_scaling(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_ada, bench_scaling);
+fn bench_threads(c: &mut Criterion) {
+    let mut g = slow_group(c, "plan_mp_arm_threads");
+    for n in [1000usize, 3000, 10_000] {
+        let scn = with_iterations(n);
+        for threads in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("rayon pool");
+            g.bench_with_input(
+                BenchmarkId::new(format!("{n}_it"), format!("{threads}_threads")),
+                &scn,
+                |b, scn| b.iter(|| pool.install(|| plan_once(scn, PlannerKind::MpArm))),
+            );
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_ada, bench_scaling, bench_threads);
 criterion_main!(benches);

@@ -34,34 +34,42 @@ pub struct TauMap {
 }
 
 impl TauMap {
-    /// Builds the map of `exact` over `[x0, x1] × [z0, z1]` with cell size `h` \[m\].
+    /// Builds the map of `exact` over `[x0, x1] × [z0, z1]` with cell size `h`
+    /// \[m\]. Rows are built in parallel (each node is a pure function of its
+    /// position: the map does not depend on the thread count); every plan
+    /// builds one, so this is part of a short plan's sequential time.
     pub fn new(exact: SceneTau, x: [f64; 2], z: [f64; 2], h: f64) -> Self {
+        use rayon::prelude::*;
         let nx = (((x[1] - x[0]) / h).ceil() as usize).max(1) + 1;
         let nz = (((z[1] - z[0]) / h).ceil() as usize).max(1) + 1;
-        let mut ids = Vec::with_capacity(nx * nz);
-        for j in 0..nz {
-            for i in 0..nx {
-                let p = [x[0] + i as f64 * h, z[0] + j as f64 * h];
-                let b = exact.nearest(true, p).map_or(NONE, |s| s.id);
-                let a = exact.nearest(false, p).map_or(NONE, |s| s.id);
-                ids.push([b, a]);
-            }
-        }
-        let mut cells = Vec::with_capacity((nx - 1) * (nz - 1));
-        for j in 0..nz - 1 {
-            for i in 0..nx - 1 {
-                let c0 = j * nx + i;
-                let corner = [c0, c0 + 1, c0 + nx, c0 + nx + 1];
-                cells.push(std::array::from_fn(|k| {
-                    let id = ids[c0][k];
-                    if corner.iter().all(|&c| ids[c][k] == id) {
-                        id
-                    } else {
-                        MIXED
-                    }
-                }));
-            }
-        }
+        let node = |i: usize, j: usize| -> [u32; 2] {
+            let p = [x[0] + i as f64 * h, z[0] + j as f64 * h];
+            let b = exact.nearest(true, p).map_or(NONE, |s| s.id);
+            let a = exact.nearest(false, p).map_or(NONE, |s| s.id);
+            [b, a]
+        };
+        let ids: Vec<[u32; 2]> = (0..nz)
+            .into_par_iter()
+            .flat_map_iter(|j| (0..nx).map(move |i| node(i, j)))
+            .collect();
+        let cells: Vec<[u32; 2]> = (0..nz - 1)
+            .into_par_iter()
+            .flat_map_iter(|j| {
+                let ids = &ids;
+                (0..nx - 1).map(move |i| {
+                    let c0 = j * nx + i;
+                    let corner = [c0, c0 + 1, c0 + nx, c0 + nx + 1];
+                    std::array::from_fn(|k| {
+                        let id = ids[c0][k];
+                        if corner.iter().all(|&c| ids[c][k] == id) {
+                            id
+                        } else {
+                            MIXED
+                        }
+                    })
+                })
+            })
+            .collect();
         Self {
             exact,
             origin: [x[0], z[0]],
@@ -193,6 +201,18 @@ mod tests {
         let cfg = AeroConfig::default();
         let exact = SceneTau::new(&scene, &cfg, 0.19);
         let map = TauMap::new(exact.clone(), [-8.0, 8.0], [0.0, 10.0], 0.05);
+        // The rows are built in parallel: the same map on any pool.
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let m = pool.install(|| TauMap::new(exact.clone(), [-8.0, 8.0], [0.0, 10.0], 0.05));
+            assert_eq!(m.cells, map.cells, "{threads} threads");
+        }
+        // The cells hold both kinds: agreed surfaces and mixed cells.
+        assert!(map.cells.iter().any(|c| c[0] == MIXED || c[1] == MIXED));
+        assert!(map.cells.iter().any(|c| c[0] < MIXED && c[1] < MIXED));
         let mut seed = 3u64;
         let mut next = || {
             seed = seed
