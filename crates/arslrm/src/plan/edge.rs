@@ -18,8 +18,9 @@
 //!   against 6.19 s on 2 threads (2026-12-17, EPYC, with the first member
 //!   always alone); flying alone the member that last failed instead of the
 //!   first: 19.8-20.5 s against 21.8-24.4 s on one thread, 11.3-12.1 s
-//!   against 11.9-13.2 s on two (2026-12-18, Xeon 2.0 GHz, alternated, with
-//!   this commit's τ-map cells and calm-wind shortcut).
+//!   against 11.9-13.2 s on two (2026-12-18, Xeon 2.0 GHz, alternated,
+//!   together with the τ-map's per-cell surfaces and the calm-wind shortcut
+//!   of `uncertainty::wind`).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's

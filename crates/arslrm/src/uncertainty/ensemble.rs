@@ -134,21 +134,7 @@ impl<'a> Ensemble<'a> {
         k_end: u64,
         solo: usize,
     ) -> bool {
-        debug_assert_eq!(states.len(), self.len());
-        if !self.fly_nominal(states, r, k_end) {
-            return false;
-        }
-        let solo = solo.min(self.members.len());
-        let (alone, rest) = states[1..].split_at_mut(solo);
-        if !self.members[..solo]
-            .iter()
-            .zip(alone)
-            .all(|(sim, s)| sim.run(s, r, k_end, None, None).is_completed())
-        {
-            return false;
-        }
-        self.fly_lanes(&self.members[solo..], rest, r, k_end, None)
-            .is_none()
+        self.fly_split(states, r, k_end, 0..solo).is_ok()
     }
 
     /// MP-ARM-RADA's edge check: [`Ensemble::fly`]'s verdict, and on success
@@ -161,25 +147,13 @@ impl<'a> Ensemble<'a> {
     /// the verdict and the states do not (each member's flight is its own,
     /// and all must stay clear).
     pub fn check<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
-        debug_assert_eq!(states.len(), self.len());
-        if !self.fly_nominal(states, r, k_end) {
-            return false;
-        }
-        let m = self.members.len();
-        if m == 0 {
-            return true;
-        }
-        let first = self.suspect.load(Ordering::Relaxed).min(m - 1);
-        if !self.members[first]
-            .run(&mut states[1 + first], r, k_end, None, None)
-            .is_completed()
-        {
-            return false;
-        }
-        match self.fly_lanes(&self.members, &mut states[1..], r, k_end, Some(first)) {
-            None => true,
-            Some(failed) => {
-                self.suspect.store(failed, Ordering::Relaxed);
+        let first = self.suspect.load(Ordering::Relaxed);
+        match self.fly_split(states, r, k_end, first..first + 1) {
+            Ok(()) => true,
+            Err(failed) => {
+                if let Some(i) = failed {
+                    self.suspect.store(i, Ordering::Relaxed);
+                }
                 false
             }
         }
@@ -192,35 +166,48 @@ impl<'a> Ensemble<'a> {
         self.suspect.store(i, Ordering::Relaxed);
     }
 
-    /// The nominal member over the whole span (most rejections end there).
-    fn fly_nominal<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
-        self.nominal
-            .run(&mut states[0], r, k_end, None, None)
-            .is_completed()
-    }
-
-    /// `sims` from `states` side by side in [`LANES`] lanes, all but member
-    /// `skip`; the first violation stops them all and is returned (the index
-    /// of the member that failed).
-    fn fly_lanes<R: ReferenceSource>(
+    /// The nominal member over the whole span (most rejections end there),
+    /// then the perturbed members `alone` (clipped to the ensemble) one
+    /// after another, each to its first violation, then the rest side by
+    /// side in [`LANES`] lanes, where the first violation stops them all.
+    /// `Err` on any violation, with the member whose violation stopped the
+    /// lanes (`None` when the nominal member or one flown alone failed).
+    fn fly_split<R: ReferenceSource>(
         &self,
-        sims: &[Simulator<'a, PerturbedTau<'a>, &'a Perturbation>],
         states: &mut [SimState],
         r: &R,
         k_end: u64,
-        skip: Option<usize>,
-    ) -> Option<usize> {
+        alone: std::ops::Range<usize>,
+    ) -> Result<(), Option<usize>> {
+        debug_assert_eq!(states.len(), self.len());
+        let m = self.members.len();
+        let alone = alone.start.min(m)..alone.end.min(m);
+        if !self
+            .nominal
+            .run(&mut states[0], r, k_end, None, None)
+            .is_completed()
+        {
+            return Err(None);
+        }
+        let members = &mut states[1..];
+        if !alone.clone().all(|i| {
+            self.members[i]
+                .run(&mut members[i], r, k_end, None, None)
+                .is_completed()
+        }) {
+            return Err(None);
+        }
         let mut feed = Members {
-            sims,
-            states,
+            sims: &self.members,
+            states: members,
             next: 0,
-            skip,
+            alone,
             reference: r,
             k_end,
             failed: None,
         };
         fly_lanes::<LANES, _, _, _, _>(&mut feed);
-        feed.failed
+        feed.failed.map_or(Ok(()), |i| Err(Some(i)))
     }
 
     /// The same flights one member after another, each to its first
@@ -242,8 +229,8 @@ struct Members<'s, 'm, T: crate::aero::TauField, D: crate::sim::Disturbance, R> 
     sims: &'s [Simulator<'s, T, D>],
     states: &'m mut [SimState],
     next: usize,
-    /// A member not to fly (flown alone before).
-    skip: Option<usize>,
+    /// Members not to fly (flown alone before).
+    alone: std::ops::Range<usize>,
     reference: &'s R,
     k_end: u64,
     /// The member whose violation stopped the lanes.
@@ -257,8 +244,8 @@ where
     R: ReferenceSource,
 {
     fn next(&mut self) -> Option<LaneFlight<'s, T, D, &'s R>> {
-        if self.skip == Some(self.next) {
-            self.next += 1;
+        if self.alone.contains(&self.next) {
+            self.next = self.alone.end;
         }
         let i = self.next;
         let sim = self.sims.get(i)?;
