@@ -149,9 +149,9 @@ fn bench_lanes(c: &mut Criterion) {
         completed: usize,
     }
     impl<'s, T: arslrm::aero::TauField, R: arslrm::trajectory::ReferenceSource>
-        LaneFeed<'s, T, arslrm::sim::Calm, &'s R> for Feed<'s, T, R>
+        LaneFeed<&'s arslrm::sim::Simulator<'s, T>, &'s R> for Feed<'s, T, R>
     {
-        fn next(&mut self) -> Option<LaneFlight<'s, T, arslrm::sim::Calm, &'s R>> {
+        fn next(&mut self) -> Option<LaneFlight<&'s arslrm::sim::Simulator<'s, T>, &'s R>> {
             self.left = self.left.checked_sub(1)?;
             Some(LaneFlight {
                 sim: self.sim,
@@ -178,7 +178,7 @@ fn bench_lanes(c: &mut Criterion) {
                 left: 8,
                 completed: 0,
             };
-            fly_lanes::<8, _, _, _, _>(&mut f);
+            fly_lanes::<8, _, _, _>(&mut f);
             assert_eq!(f.completed, 8);
         })
     });

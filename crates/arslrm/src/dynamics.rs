@@ -411,8 +411,10 @@ fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [La
 ///
 /// On x86-64 with AVX2 (detected at run time) the step runs four lanes per
 /// register (`x4`, intrinsics in the same order) when `W` is a multiple of
-/// four, else this generic code compiled for AVX2; Rust never fuses a
-/// multiply and an add, so every build gives the same bits.
+/// four, and skips a register whose four lanes are not `live` (they keep
+/// their states); else this generic code compiled for AVX2, which moves
+/// every lane. Rust never fuses a multiply and an add, so every build gives
+/// the same bits in the live lanes.
 #[inline]
 pub(crate) fn rk4_lanes<const W: usize>(
     p: &LaneModels<W>,
@@ -420,13 +422,14 @@ pub(crate) fn rk4_lanes<const W: usize>(
     inp: &[Inputs; W],
     t5: &mut [(f64, f64); W],
     dt: f64,
+    live: &[bool; W],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             if W.is_multiple_of(crate::x4::N) {
                 // SAFETY: the CPU has AVX2 (checked just above).
-                unsafe { rk4_lanes_x4(p, x, inp, t5, dt) };
+                unsafe { rk4_lanes_x4(p, x, inp, t5, dt, live) };
             } else {
                 // SAFETY: as above.
                 unsafe { rk4_lanes_avx2(p, x, inp, t5, dt) };
@@ -446,9 +449,13 @@ fn rk4_lanes_x4<const W: usize>(
     inp: &[Inputs; W],
     t5: &mut [(f64, f64); W],
     dt: f64,
+    live: &[bool; W],
 ) {
     use crate::x4::{Inputs as In4, Models, N, V};
     for at in (0..W).step_by(N) {
+        if !live[at..at + N].iter().any(|&l| l) {
+            continue;
+        }
         let pm = Models {
             m: V::load(&p.m, at),
             k1: V::load(&p.k1, at),
@@ -665,16 +672,25 @@ mod tests {
             let (mut generic, mut t5g) = (x, t5);
             rk4_lanes_generic(&lm, &mut generic, &inp, &mut t5g, 1e-3);
             let (mut dispatched, mut t5d) = (x, t5);
-            rk4_lanes(&lm, &mut dispatched, &inp, &mut t5d, 1e-3);
+            // Some rounds leave lanes idle, a whole register among them.
+            let live: [bool; 8] = if round % 3 == 1 {
+                [true, false, true, true, false, false, false, false]
+            } else {
+                [true; 8]
+            };
+            rk4_lanes(&lm, &mut dispatched, &inp, &mut t5d, 1e-3, &live);
             for l in 0..8 {
                 assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
-                assert_eq!(
-                    dispatched[l], want[l],
-                    "dispatched, round {round}, lane {l}"
-                );
                 // The renewed sin_cos(q5), for the next step.
                 let next = sin_cos(want[l].q[2]);
-                assert_eq!((t5g[l], t5d[l]), (next, next), "round {round}, lane {l}");
+                assert_eq!(t5g[l], next, "round {round}, lane {l}");
+                if live[l] {
+                    assert_eq!(
+                        (dispatched[l], t5d[l]),
+                        (want[l], next),
+                        "dispatched, round {round}, lane {l}"
+                    );
+                }
             }
         }
     }

@@ -9,31 +9,36 @@
 //!   with the aerodynamic block in the loop (Fig. 13).
 //! * [`Ensemble`](crate::uncertainty::Ensemble) — MP-ARM-RADA (beyond the paper): the MP-ARM-ADA flight
 //!   plus the same edge flown in M perturbed worlds; valid only if all stay
-//!   clear ([`Ensemble::check`](crate::uncertainty::Ensemble::check)). The
-//!   nominal member flies first, then alone the perturbed member that last
-//!   failed an edge in the lanes (both stop at their first violation: most
-//!   rejections end there), then the other M - 1 side by side in AVX2
-//!   lanes, which an accepted edge flies to its end. The same plan as one
-//!   member after another: `plan bridge.toml --planner rada` in 4.95 s
-//!   against 6.19 s on 2 threads (2026-12-17, EPYC, with the first member
-//!   always alone); flying alone the member that last failed instead of the
-//!   first: 19.8-20.5 s against 21.8-24.4 s on one thread, 11.3-12.1 s
-//!   against 11.9-13.2 s on two (2026-12-18, Xeon 2.0 GHz, alternated,
-//!   together with the τ-map's per-cell surfaces and the calm-wind shortcut
-//!   of `uncertainty::wind`).
+//!   clear. One edge at a time ([`Ensemble::check`](crate::uncertainty::Ensemble::check),
+//!   the shortcuts): the nominal member first, then alone the perturbed
+//!   member that last failed (both stop at their first violation: most
+//!   rejections end there), then the other M - 1 side by side in AVX2 lanes.
+//!
+//! ADD and the rewires check a whole batch at once ([`EdgeValidator::add_batch`]):
+//! the closed-loop validators fly the flights of different samples side by
+//! side in lanes (`plan::batch`; MP-ARM-RADA in the same member order),
+//! with the same parents, states and hovers as one check after another.
+//! `plan bridge.toml`, EPYC, 2 threads, 2026-12-18, against one edge at a
+//! time with nothing kept: MP-ARM-RADA 3.55-3.66 s against 4.45-4.64 s
+//! (with its members' noise and wind kept, `uncertainty::drawn`),
+//! MP-ARM-ADA 0.60-0.67 s against 0.70-0.73 s, MP-ARM-DA 0.49-0.54 s
+//! against 0.61-0.72 s.
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's
 //! state, so the flight of a candidate is the flight of its whole path from
 //! the root — without re-simulating that path.
 
+use super::batch::{add_batch_in_lanes, add_batch_plain, BatchJob, BatchResult, LaneChecks};
 use crate::aero::TauField;
 use crate::geometry::Footprint;
 use crate::params::VehicleParams;
 use crate::scene::Scene;
 use crate::sim::{SimState, Simulator};
 use crate::trajectory::{Segment, SegmentRef};
-use crate::uncertainty::Ensemble;
+use crate::uncertainty::{Ensemble, MemberSim};
+use std::sync::atomic::AtomicU64;
+use std::time::Instant;
 
 /// Decides whether tree edges are valid, and what a node remembers.
 pub(crate) trait EdgeValidator: Sync {
@@ -52,6 +57,22 @@ pub(crate) trait EdgeValidator: Sync {
     /// Validates holding the end of `seg` for `steps` more steps from `at`
     /// (the inspection hover at a goal); returns the data at the end.
     fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data>;
+    /// ADD's checks of a batch (used when [`EdgeValidator::PRICE_ALL`]):
+    /// per sample, the first valid candidate in order and, in the goal
+    /// region, its hover (see [`BatchResult`]). Closed-loop validators fly
+    /// the samples' flights side by side in lanes (`plan::batch`).
+    fn add_batch(
+        &self,
+        jobs: &[BatchJob<'_, Self::Data>],
+        hold_steps: u64,
+        t0: Instant,
+        validations: &AtomicU64,
+    ) -> Vec<BatchResult<Self::Data>>
+    where
+        Self: Sized,
+    {
+        add_batch_plain(self, jobs, hold_steps, t0, validations)
+    }
 }
 
 /// The level footprint (pitch 0) at `q = (x, z, q7)` keeps the margin and
@@ -165,6 +186,41 @@ impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
             .is_completed()
             .then_some(s)
     }
+
+    fn add_batch(
+        &self,
+        jobs: &[BatchJob<'_, SimState>],
+        hold_steps: u64,
+        t0: Instant,
+        validations: &AtomicU64,
+    ) -> Vec<BatchResult<SimState>> {
+        add_batch_in_lanes(self, jobs, hold_steps, t0, validations)
+    }
+}
+
+impl<'a, T: TauField> LaneChecks for ClosedLoop<'a, T> {
+    type Sim<'s>
+        = &'s Simulator<'a, T>
+    where
+        Self: 's;
+    fn members(&self) -> usize {
+        1
+    }
+    fn sim(&self, _i: usize) -> Self::Sim<'_> {
+        &self.sim
+    }
+    fn step(&self) -> f64 {
+        self.sim.cfg.dt
+    }
+    fn member_state(data: &SimState, _i: usize) -> SimState {
+        *data
+    }
+    fn data_of(states: &[SimState]) -> SimState {
+        states[0]
+    }
+    fn stages(&self) -> (Vec<usize>, Vec<usize>) {
+        (vec![0], vec![1])
+    }
 }
 
 impl EdgeValidator for Ensemble<'_> {
@@ -192,6 +248,57 @@ impl EdgeValidator for Ensemble<'_> {
         };
         let mut out: Box<[SimState]> = at.clone();
         self.check(&mut out, &r, at[0].k + steps).then_some(out)
+    }
+
+    fn add_batch(
+        &self,
+        jobs: &[BatchJob<'_, Self::Data>],
+        hold_steps: u64,
+        t0: Instant,
+        validations: &AtomicU64,
+    ) -> Vec<BatchResult<Self::Data>> {
+        add_batch_in_lanes(self, jobs, hold_steps, t0, validations)
+    }
+}
+
+/// [`Ensemble::check`]'s order across samples: the nominal member, then
+/// the perturbed member that last failed, then the rest.
+impl<'a> LaneChecks for Ensemble<'a> {
+    type Sim<'s>
+        = MemberSim<'s, 'a>
+    where
+        Self: 's;
+    fn members(&self) -> usize {
+        self.len()
+    }
+    fn sim(&self, i: usize) -> Self::Sim<'_> {
+        self.member_sim(i)
+    }
+    fn step(&self) -> f64 {
+        self.dt()
+    }
+    fn member_state(data: &Box<[SimState]>, i: usize) -> SimState {
+        data[i]
+    }
+    fn data_of(states: &[SimState]) -> Box<[SimState]> {
+        states.into()
+    }
+    fn stages(&self) -> (Vec<usize>, Vec<usize>) {
+        let n = self.len();
+        if n == 1 {
+            return (vec![0], vec![1]);
+        }
+        let first = 1 + self.suspect();
+        let order = std::iter::once(0)
+            .chain(std::iter::once(first))
+            .chain((1..n).filter(|&i| i != first))
+            .collect();
+        (order, if n == 2 { vec![1, 2] } else { vec![1, 2, n] })
+    }
+    fn failed(&self, i: usize) {
+        if i > 0 {
+            self.note_failed(i - 1);
+        }
     }
 }
 

@@ -11,6 +11,7 @@
 //! | MP-ARM-DA | closed-loop simulation, no aerodynamics, root to candidate |
 //! | MP-ARM-ADA | closed-loop simulation with the aerodynamic block, root to candidate |
 
+pub(crate) mod batch;
 pub(crate) mod cost;
 pub(crate) mod edge;
 pub(crate) mod execute;

@@ -10,8 +10,9 @@ use crate::dynamics::State;
 pub trait Disturbance: Sync {
     /// What the controller is fed at step `k` when the plant is at `x`.
     fn feedback(&self, k: u64, x: &State) -> State;
-    /// External force `(Fx, Fz)` \[N\] at the UAV's centre at time `t` \[s\].
-    fn force(&self, t: f64, x: &State) -> [f64; 2];
+    /// External force `(Fx, Fz)` \[N\] at the UAV's centre at step `k`,
+    /// time `t = k dt` \[s\].
+    fn force(&self, k: u64, t: f64, x: &State) -> [f64; 2];
 }
 
 /// No disturbance: exact feedback, no external force (the paper's world).
@@ -24,7 +25,7 @@ impl Disturbance for Calm {
         *x
     }
     #[inline(always)]
-    fn force(&self, _t: f64, _x: &State) -> [f64; 2] {
+    fn force(&self, _k: u64, _t: f64, _x: &State) -> [f64; 2] {
         [0.0, 0.0]
     }
 }
@@ -35,7 +36,7 @@ impl<D: Disturbance> Disturbance for &D {
         (**self).feedback(k, x)
     }
     #[inline(always)]
-    fn force(&self, t: f64, x: &State) -> [f64; 2] {
-        (**self).force(t, x)
+    fn force(&self, k: u64, t: f64, x: &State) -> [f64; 2] {
+        (**self).force(k, t, x)
     }
 }

@@ -10,18 +10,125 @@
 //! exactly as [`Simulator::run`] would end it, bit for bit: the same code
 //! before and after the plant, and a plant step with the same operations in
 //! the same order. A lane whose flight ends takes the next one from the feed.
+//! The flights of one call may fly in different worlds, even of two types
+//! ([`Either`]: the nominal world and perturbed ones).
 
-use super::{Cursor, Outcome, SimState, Simulator};
+use super::{Cursor, Disturbance, Outcome, SimState, Simulator};
 use crate::aero::TauField;
-use crate::dynamics::{rk4_lanes, Inputs, LaneModels, State};
-use crate::sim::Disturbance;
+use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, State};
 use crate::trajectory::ReferenceSource;
 
+/// A closed loop a lane can fly: a [`Simulator`] (by reference), or
+/// [`Either`] of two kinds of them.
+pub trait LaneSim: Copy {
+    /// The plant.
+    fn model(&self) -> &Model;
+    /// Integration step \[s\].
+    fn dt(&self) -> f64;
+    /// The loop state of a flight starting at `s`.
+    #[doc(hidden)]
+    fn cursor(&self, s: &SimState) -> Cursor;
+    /// [`Simulator::run`]'s step before the plant (no trace, no cancel).
+    #[doc(hidden)]
+    fn before_plant<R: ReferenceSource>(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        t5: (f64, f64),
+    ) -> Result<(), Outcome>;
+    /// [`Simulator::run`]'s step after the plant.
+    #[doc(hidden)]
+    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor) -> Option<Outcome>;
+    /// The end of a flight that reached its last step.
+    #[doc(hidden)]
+    fn finish(&self, s: &mut SimState) -> Outcome;
+}
+
+impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
+    fn model(&self) -> &Model {
+        self.model
+    }
+    fn dt(&self) -> f64 {
+        self.cfg.dt
+    }
+    #[inline(always)]
+    fn cursor(&self, s: &SimState) -> Cursor {
+        Simulator::cursor(self, s)
+    }
+    #[inline(always)]
+    fn before_plant<R: ReferenceSource>(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        t5: (f64, f64),
+    ) -> Result<(), Outcome> {
+        Simulator::before_plant(self, s, cur, reference, None, None, t5).map(|_| ())
+    }
+    #[inline(always)]
+    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor) -> Option<Outcome> {
+        Simulator::after_plant(self, s, cur)
+    }
+    fn finish(&self, s: &mut SimState) -> Outcome {
+        Simulator::finish(self, s, None)
+    }
+}
+
+/// One of two kinds of closed loop, for lanes that fly both (MP-ARM-RADA's
+/// nominal world and its perturbed worlds).
+#[derive(Clone, Copy, Debug)]
+pub enum Either<A, B> {
+    /// The first kind.
+    Left(A),
+    /// The second kind.
+    Right(B),
+}
+
+macro_rules! either {
+    ($e:expr, $s:ident => $body:expr) => {
+        match $e {
+            Either::Left($s) => $body,
+            Either::Right($s) => $body,
+        }
+    };
+}
+
+impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
+    fn model(&self) -> &Model {
+        either!(self, s => s.model())
+    }
+    fn dt(&self) -> f64 {
+        either!(self, s => s.dt())
+    }
+    #[inline(always)]
+    fn cursor(&self, st: &SimState) -> Cursor {
+        either!(self, s => s.cursor(st))
+    }
+    #[inline(always)]
+    fn before_plant<R: ReferenceSource>(
+        &self,
+        st: &mut SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        t5: (f64, f64),
+    ) -> Result<(), Outcome> {
+        either!(self, s => s.before_plant(st, cur, reference, t5))
+    }
+    #[inline(always)]
+    fn after_plant(&self, st: &mut SimState, cur: &mut Cursor) -> Option<Outcome> {
+        either!(self, s => s.after_plant(st, cur))
+    }
+    fn finish(&self, st: &mut SimState) -> Outcome {
+        either!(self, s => s.finish(st))
+    }
+}
+
 /// One flight for a lane: from `state`, following `reference`, to step `k_end`.
-#[derive(Debug)]
-pub struct LaneFlight<'s, T: TauField, D: Disturbance, R> {
+#[derive(Clone, Debug)]
+pub struct LaneFlight<S, R> {
     /// The closed loop it flies in (each flight may have its own world).
-    pub sim: &'s Simulator<'s, T, D>,
+    pub sim: S,
     /// Where it starts.
     pub state: SimState,
     /// What it follows.
@@ -32,113 +139,132 @@ pub struct LaneFlight<'s, T: TauField, D: Disturbance, R> {
     pub tag: usize,
 }
 
-impl<T: TauField, D: Disturbance, R: Clone> Clone for LaneFlight<'_, T, D, R> {
-    fn clone(&self) -> Self {
-        Self {
-            sim: self.sim,
-            state: self.state,
-            reference: self.reference.clone(),
-            k_end: self.k_end,
-            tag: self.tag,
-        }
-    }
-}
-
 /// Where [`fly_lanes`] gets its flights and where it reports their ends.
-pub trait LaneFeed<'s, T: TauField, D: Disturbance, R> {
+pub trait LaneFeed<S, R> {
     /// The next flight to start, or `None` when there is none now (the
     /// lanes stop when every lane is idle and this gives `None`).
-    fn next(&mut self) -> Option<LaneFlight<'s, T, D, R>>;
+    fn next(&mut self) -> Option<LaneFlight<S, R>>;
     /// Flight `tag` ended with `outcome` at `state` (for a completed flight,
     /// its state at `k_end`). Returning `false` stops every lane at once.
     fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool;
+    /// False when flight `tag` is no longer wanted: asked after every step,
+    /// and such a flight is dropped from its lane without a [`LaneFeed::done`].
+    #[inline(always)]
+    fn wanted(&self, _tag: usize) -> bool {
+        true
+    }
 }
 
-struct Active<'s, T: TauField, D: Disturbance, R> {
-    flight: LaneFlight<'s, T, D, R>,
+/// Steps between asking the feed again for flights while a lane idles
+/// (another thread's results may have made some).
+const ASK_EVERY: u32 = 16;
+
+struct Active<S, R> {
+    flight: LaneFlight<S, R>,
     cur: Cursor,
 }
 
 /// Flies every flight `feed` gives, `W` at a time (see the module doc).
-/// Allocation-free.
+/// Allocation-free. Lanes are filled lowest first, and four idle lanes of
+/// one AVX2 register skip the plant step. The feed is asked for flights when
+/// one ended, and every few steps while a lane idles; once it has none, the
+/// call returns when every lane is idle.
 #[allow(clippy::needless_range_loop)] // lane `l` indexes several arrays
-pub fn fly_lanes<'s, const W: usize, T, D, R, F>(feed: &mut F)
+pub fn fly_lanes<const W: usize, S, R, F>(feed: &mut F)
 where
-    T: TauField + 's,
-    D: Disturbance + 's,
+    S: LaneSim,
     R: ReferenceSource,
-    F: LaneFeed<'s, T, D, R>,
+    F: LaneFeed<S, R>,
 {
-    let mut lanes: [Option<Active<'s, T, D, R>>; W] = std::array::from_fn(|_| None);
+    let mut lanes: [Option<Active<S, R>>; W] = std::array::from_fn(|_| None);
     let mut models: Option<LaneModels<W>> = None;
     let mut x = [State::default(); W];
     let mut inp = [Inputs::default(); W];
     let mut t5 = [(0.0, 1.0); W];
     let mut dt = 0.0;
+    // Steps since the feed was last asked for flights (it is asked when a
+    // flight ended, and every `ASK_EVERY` steps while a lane is idle).
+    let mut since_ask = ASK_EVERY;
     loop {
         // Fill idle lanes; a flight already at its end finishes at once.
-        for l in 0..W {
-            while lanes[l].is_none() {
-                let Some(mut f) = feed.next() else { break };
-                if f.state.k >= f.k_end {
-                    let o = f.sim.finish(&mut f.state, None);
-                    if !feed.done(f.tag, o, &f.state) {
-                        return;
+        if since_ask >= ASK_EVERY && lanes.iter().any(Option::is_none) {
+            since_ask = 0;
+            'fill: for l in 0..W {
+                while lanes[l].is_none() {
+                    let Some(mut f) = feed.next() else {
+                        break 'fill;
+                    };
+                    if f.state.k >= f.k_end {
+                        let o = f.sim.finish(&mut f.state);
+                        if !feed.done(f.tag, o, &f.state) {
+                            return;
+                        }
+                        continue;
                     }
-                    continue;
+                    debug_assert!(dt == 0.0 || dt == f.sim.dt(), "one step for all lanes");
+                    dt = f.sim.dt();
+                    match &mut models {
+                        Some(m) => m.set(l, f.sim.model()),
+                        None => models = Some(LaneModels::splat(f.sim.model())),
+                    }
+                    let cur = f.sim.cursor(&f.state);
+                    t5[l] = crate::trig::sin_cos(f.state.x.q[2]);
+                    lanes[l] = Some(Active { flight: f, cur });
                 }
-                debug_assert!(dt == 0.0 || dt == f.sim.cfg.dt, "one step for all lanes");
-                dt = f.sim.cfg.dt;
-                match &mut models {
-                    Some(m) => m.set(l, f.sim.model),
-                    None => models = Some(LaneModels::splat(f.sim.model)),
-                }
-                let cur = f.sim.cursor(&f.state);
-                t5[l] = crate::trig::sin_cos(f.state.x.q[2]);
-                lanes[l] = Some(Active { flight: f, cur });
             }
         }
         let Some(p) = &models else { return };
         if lanes.iter().all(Option::is_none) {
             return;
         }
+        since_ask = since_ask.saturating_add(1);
         // Before the plant, per flight.
+        let mut live = [false; W];
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let f = &mut a.flight;
             match f
                 .sim
-                .before_plant(&mut f.state, &mut a.cur, &f.reference, None, None, t5[l])
+                .before_plant(&mut f.state, &mut a.cur, &f.reference, t5[l])
             {
-                Ok(_) => {
+                Ok(()) => {
                     x[l] = f.state.x;
                     inp[l] = f.state.inp;
+                    live[l] = true;
                 }
                 Err(o) => {
                     let (tag, st) = (f.tag, f.state);
                     lanes[l] = None;
+                    since_ask = ASK_EVERY;
                     if !feed.done(tag, o, &st) {
                         return;
                     }
                 }
             }
         }
-        // The plants, together (idle lanes move whatever they last held),
-        // and the new states' sin_cos(q5) for the next step.
-        rk4_lanes(p, &mut x, &inp, &mut t5, dt);
+        // The plants, together (idle lanes move whatever they last held, or
+        // nothing when a whole register is idle), and the new states'
+        // sin_cos(q5) for the next step.
+        rk4_lanes(p, &mut x, &inp, &mut t5, dt, &live);
         // After the plant, per flight.
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let f = &mut a.flight;
+            if !feed.wanted(f.tag) {
+                lanes[l] = None;
+                since_ask = ASK_EVERY;
+                continue;
+            }
             f.state.x = x[l];
             let ended = match f.sim.after_plant(&mut f.state, &mut a.cur) {
                 Some(o) => Some(o),
-                None if f.state.k >= f.k_end => Some(f.sim.finish(&mut f.state, None)),
+                None if f.state.k >= f.k_end => Some(f.sim.finish(&mut f.state)),
                 None => None,
             };
             if let Some(o) = ended {
                 let (tag, st) = (f.tag, f.state);
                 lanes[l] = None;
+                since_ask = ASK_EVERY;
                 if !feed.done(tag, o, &st) {
                     return;
                 }

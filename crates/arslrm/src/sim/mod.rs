@@ -26,7 +26,7 @@ mod state;
 mod trace;
 
 pub use disturbance::{Calm, Disturbance};
-pub use lanes::{fly_lanes, LaneFeed, LaneFlight};
+pub use lanes::{fly_lanes, Either, LaneFeed, LaneFlight, LaneSim};
 pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
 
@@ -247,7 +247,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         );
         if ticked || self.cfg.aero_every_step {
             (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, t5);
-            [s.inp.fx, s.inp.fz] = self.disturbance.force(self.time(s), &s.x);
+            [s.inp.fx, s.inp.fz] = self.disturbance.force(s.k, self.time(s), &s.x);
         }
         if let Some(tr) = trace {
             tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
@@ -331,8 +331,9 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
 
 /// What a flight's loop carries between steps besides its [`SimState`]
 /// (both are derived from the state, so a flight may stop and go on).
+#[doc(hidden)]
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Cursor {
+pub struct Cursor {
     /// Steps until the next controller sample.
     to_tick: u64,
     /// Speed bound of the current state (`Simulator::speed_bound`).

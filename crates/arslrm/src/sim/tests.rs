@@ -232,13 +232,13 @@ fn bad_period_is_an_error() {
 
 /// A feed of prepared flights that records how each ended.
 struct Recorder<'s, T: TauField> {
-    flights: Vec<LaneFlight<'s, T, Calm, PathReference>>,
+    flights: Vec<LaneFlight<&'s Simulator<'s, T>, PathReference>>,
     ends: Vec<Option<(Outcome, SimState)>>,
     stop_at_first_failure: bool,
 }
 
-impl<'s, T: TauField> LaneFeed<'s, T, Calm, PathReference> for Recorder<'s, T> {
-    fn next(&mut self) -> Option<LaneFlight<'s, T, Calm, PathReference>> {
+impl<'s, T: TauField> LaneFeed<&'s Simulator<'s, T>, PathReference> for Recorder<'s, T> {
+    fn next(&mut self) -> Option<LaneFlight<&'s Simulator<'s, T>, PathReference>> {
         let i = self.ends.len();
         let f = self.flights.get(i)?.clone();
         self.ends.push(None);
@@ -257,7 +257,7 @@ impl<'s, T: TauField> LaneFeed<'s, T, Calm, PathReference> for Recorder<'s, T> {
 /// already at its end.
 fn mixed_flights<'s>(
     sims: &'s [Simulator<'s, UniformTau>],
-) -> Vec<LaneFlight<'s, UniformTau, Calm, PathReference>> {
+) -> Vec<LaneFlight<&'s Simulator<'s, UniformTau>, PathReference>> {
     let mut out = Vec::new();
     for i in 0..23u64 {
         // The last simulator allows only slow flight: flight 11 runs away in it.
@@ -343,7 +343,7 @@ fn flights_in_lanes_end_bit_for_bit_as_alone() {
         assert!(kinds.contains(&k), "the fixture has a {k:?}: {kinds:?}");
     }
     fn lanes<'s, const W: usize>(
-        flights: &[LaneFlight<'s, UniformTau, Calm, PathReference>],
+        flights: &[LaneFlight<&'s Simulator<'s, UniformTau>, PathReference>],
         stop: bool,
     ) -> Vec<Option<(Outcome, SimState)>> {
         let mut feed = Recorder {
@@ -351,7 +351,7 @@ fn flights_in_lanes_end_bit_for_bit_as_alone() {
             ends: Vec::new(),
             stop_at_first_failure: stop,
         };
-        fly_lanes::<W, _, _, _, _>(&mut feed);
+        fly_lanes::<W, _, _, _>(&mut feed);
         feed.ends
     }
     for (w, ends) in [

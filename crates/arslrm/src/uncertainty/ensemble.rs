@@ -1,10 +1,10 @@
 //! An ensemble of closed loops flying one reference: the nominal world with
 //! aerodynamics and M perturbed worlds (MP-ARM-RADA's edge check).
 
-use super::{mix64, Perturbation, PerturbedTau, PerturbedWorld};
+use super::{mix64, Drawn, Perturbation, PerturbedTau, PerturbedWorld};
 use crate::aero::map::TauMap;
 use crate::scene::Scene;
-use crate::sim::{fly_lanes, LaneFeed, LaneFlight, Outcome, SimState, Simulator};
+use crate::sim::{fly_lanes, Either, LaneFeed, LaneFlight, Outcome, SimState, Simulator};
 use crate::trajectory::ReferenceSource;
 use crate::world::World;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -33,6 +33,10 @@ pub fn ensemble_worlds(
         .collect()
 }
 
+/// A member's closed loop: the nominal world, or a perturbed one.
+pub(crate) type MemberSim<'s, 'a> =
+    Either<&'s Simulator<'a, TauMap>, &'s Simulator<'a, PerturbedTau<'a>, Drawn<'a>>>;
+
 /// Lanes the perturbed members are flown in (`sim::fly_lanes`): the default
 /// ensemble of 8 fills them once.
 pub const LANES: usize = 8;
@@ -43,7 +47,8 @@ pub const LANES: usize = 8;
 pub struct Ensemble<'a> {
     nominal: Simulator<'a, TauMap>,
     worlds: &'a [PerturbedWorld<'a>],
-    members: Vec<Simulator<'a, PerturbedTau<'a>, &'a Perturbation>>,
+    /// The perturbed members, their noise and wind kept as drawn ([`Drawn`]).
+    members: Vec<Simulator<'a, PerturbedTau<'a>, Drawn<'a>>>,
     /// The perturbed member that last failed a flight of [`Ensemble::check`]
     /// in the lanes: the one it flies alone first. Only a hint: it orders
     /// the flights, never changes a verdict or a state.
@@ -77,7 +82,8 @@ impl<'a> Ensemble<'a> {
                 s.scene = members_scene;
                 // Only the margin matters for validation.
                 s.min_clearance_resolution = None;
-                s
+                let drawn = Drawn::new(&w.perturbation, s.ctrl_every(), s.cfg.dt);
+                s.with_disturbance(drawn)
             })
             .collect();
         Self {
@@ -166,6 +172,27 @@ impl<'a> Ensemble<'a> {
         self.suspect.store(i, Ordering::Relaxed);
     }
 
+    /// The perturbed member flown alone first (index among the perturbed).
+    pub(crate) fn suspect(&self) -> usize {
+        self.suspect
+            .load(Ordering::Relaxed)
+            .min(self.members.len().saturating_sub(1))
+    }
+
+    /// Perturbed member `i` failed beside others: fly it alone first next time.
+    pub(crate) fn note_failed(&self, i: usize) {
+        self.suspect.store(i, Ordering::Relaxed);
+    }
+
+    /// Member `i`'s closed loop (0: the nominal world), for lanes that fly
+    /// several edges' members together (`plan::batch`).
+    pub(crate) fn member_sim(&self, i: usize) -> MemberSim<'_, 'a> {
+        match i {
+            0 => Either::Left(&self.nominal),
+            _ => Either::Right(&self.members[i - 1]),
+        }
+    }
+
     /// The nominal member over the whole span (most rejections end there),
     /// then the perturbed members `alone` (clipped to the ensemble) one
     /// after another, each to its first violation, then the rest side by
@@ -206,7 +233,7 @@ impl<'a> Ensemble<'a> {
             k_end,
             failed: None,
         };
-        fly_lanes::<LANES, _, _, _, _>(&mut feed);
+        fly_lanes::<LANES, _, _, _>(&mut feed);
         feed.failed.map_or(Ok(()), |i| Err(Some(i)))
     }
 
@@ -237,13 +264,13 @@ struct Members<'s, 'm, T: crate::aero::TauField, D: crate::sim::Disturbance, R> 
     failed: Option<usize>,
 }
 
-impl<'s, T, D, R> LaneFeed<'s, T, D, &'s R> for Members<'s, '_, T, D, R>
+impl<'s, T, D, R> LaneFeed<&'s Simulator<'s, T, D>, &'s R> for Members<'s, '_, T, D, R>
 where
     T: crate::aero::TauField,
     D: crate::sim::Disturbance,
     R: ReferenceSource,
 {
-    fn next(&mut self) -> Option<LaneFlight<'s, T, D, &'s R>> {
+    fn next(&mut self) -> Option<LaneFlight<&'s Simulator<'s, T, D>, &'s R>> {
         if self.alone.contains(&self.next) {
             self.next = self.alone.end;
         }

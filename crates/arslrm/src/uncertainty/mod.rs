@@ -12,6 +12,7 @@
 //! * Wind and noise are pure functions of time and step ([`Disturbance`]);
 //!   see [`wind`] for the gust and drag models.
 
+mod drawn;
 mod ensemble;
 pub mod wind;
 
@@ -26,6 +27,8 @@ use crate::sim::{Disturbance, Outcome, SimState, Simulator, Trace};
 use crate::trajectory::ReferenceSource;
 use crate::trig::sin_cos;
 use crate::world::World;
+pub(crate) use drawn::Drawn;
+pub(crate) use ensemble::MemberSim;
 pub use ensemble::{ensemble_worlds, Ensemble, LANES};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -84,17 +87,34 @@ impl Noise {
     /// The state the controller is fed at step `k`.
     #[inline]
     pub fn apply(&self, k: u64, x: &State) -> State {
+        Self::add(&self.offsets(k), x)
+    }
+
+    /// The noise at step `k`: what is added to `q` and to `u`.
+    #[inline]
+    pub fn offsets(&self, k: u64) -> State {
         let h = mix64(self.key ^ k.wrapping_mul(0xD6E8_FEB8_6659_FD93));
         // Four Box-Muller pairs (`gauss_pair`), their sines and cosines
         // side by side.
         let bits: [(u64, u64); 4] =
             std::array::from_fn(|i| (mix64(h ^ (2 * i as u64 + 1)), mix64(h ^ (2 * i as u64 + 2))));
         let (s, c) = crate::trig::sin_cos4(&bits.map(|(_, b)| gauss_angle(b)));
-        let mut out = *x;
+        let mut d = State::default();
         for i in 0..4 {
             let r = gauss_radius(bits[i].0);
-            out.q[i] += self.sigma_q[i] * (r * c[i]);
-            out.u[i] += self.sigma_u[i] * (r * s[i]);
+            d.q[i] = self.sigma_q[i] * (r * c[i]);
+            d.u[i] = self.sigma_u[i] * (r * s[i]);
+        }
+        d
+    }
+
+    /// `x` with the noise `d` ([`Noise::offsets`]) added.
+    #[inline]
+    pub fn add(d: &State, x: &State) -> State {
+        let mut out = *x;
+        for i in 0..4 {
+            out.q[i] += d.q[i];
+            out.u[i] += d.u[i];
         }
         out
     }
@@ -264,7 +284,7 @@ impl Disturbance for Perturbation {
         self.noise.apply(k, x)
     }
     #[inline]
-    fn force(&self, t: f64, x: &State) -> [f64; 2] {
+    fn force(&self, _k: u64, t: f64, x: &State) -> [f64; 2] {
         self.wind.force(t, x)
     }
 }

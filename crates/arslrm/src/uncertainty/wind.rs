@@ -118,7 +118,13 @@ impl Wind {
     /// Drag force `(Fx, Fz)` \[N\] on a vehicle in state `x` at time `t`.
     #[inline]
     pub fn force(&self, t: f64, x: &State) -> [f64; 2] {
-        let w = self.velocity(t);
+        self.drag(self.velocity(t), x)
+    }
+
+    /// Drag force `(Fx, Fz)` \[N\] on a vehicle in state `x` in wind of
+    /// velocity `w` \[m/s\].
+    #[inline]
+    pub fn drag(&self, w: [f64; 2], x: &State) -> [f64; 2] {
         let r = [w[0] - x.u[0], w[1] - x.u[1]];
         let k = self.mass * self.rotor_drag + self.drag_factor * r[0].hypot(r[1]);
         [k * r[0], k * r[1]]

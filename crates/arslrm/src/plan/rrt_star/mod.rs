@@ -27,6 +27,7 @@
 //! * TRAJECTORY: the cheapest node whose end effector is within the goal
 //!   tolerance and whose inspection hover (`sim.hold_s`) was validated.
 
+use super::batch::BatchJob;
 use super::cost::{CostModel, EdgeCost};
 use super::edge::EdgeValidator;
 use crate::angles::wrap_angle;
@@ -344,61 +345,85 @@ pub(crate) fn search<V: EdgeValidator>(
             .collect();
         let it0 = it;
         it += draws.len();
+        // NEAREST, STEER and NEAR (against the tree as it was before the batch).
+        let prepare = |sample: usize, q_rand: &[f64; 3]| -> Option<Job> {
+            let nearest = index.k_nearest(q_rand, 1)[0];
+            let q_new = steer(&nodes[nearest].q, q_rand, cfg);
+            if !state_valid(space, &q_new) {
+                return None;
+            }
+            let n = nodes.len() as f64;
+            let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
+            let mut near = index.k_nearest(&q_new, k);
+            if !near.contains(&nearest) {
+                near.push(nearest);
+            }
+            let cands = Cands::new(space, &nodes, &near, &q_new);
+            Some(Job {
+                sample,
+                q: q_new,
+                near,
+                cands,
+            })
+        };
         // ADD: each sample takes the cheapest valid parent (candidates
         // validated in cost order), and a sample in the goal region also
         // gets its inspection hover validated.
-        let add = |job: &mut Job| -> Option<Added<V::Data>> {
-            // The first valid candidate in cost order.
-            let check = |&(_, p, seg, ec): &Cand| {
-                validations.fetch_add(1, Ordering::Relaxed);
-                v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
-            };
-            let (p, seg, ec, d) = if V::PRICE_ALL {
-                // Idle threads may check later candidates speculatively;
-                // the choice is the same.
-                job.cands
-                    .all(space, &nodes)
-                    .par_iter()
-                    .find_map_first(check)?
-            } else {
-                std::iter::from_fn(|| job.cands.next(space, &nodes)).find_map(|c| check(&c))?
-            };
-            let hold = if ee_in_goal(space, &job.q) {
-                validations.fetch_add(1, Ordering::Relaxed);
-                v.check_hold(&d, &seg, space.hold_steps)
-            } else {
-                None
-            };
-            Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
+        let done: Vec<(Job, Option<Added<V::Data>>)> = if V::PRICE_ALL {
+            // Every candidate priced, in parallel over the batch; then the
+            // validator checks the whole batch (closed-loop flights of
+            // different samples side by side).
+            let (jobs, cands): (Vec<Job>, Vec<Vec<Cand>>) = draws
+                .par_iter()
+                .enumerate()
+                .filter_map(|(sample, q_rand)| {
+                    let mut job = prepare(sample, q_rand)?;
+                    let cands = job.cands.all(space, &nodes);
+                    Some((job, cands))
+                })
+                .unzip();
+            let batch: Vec<BatchJob<'_, V::Data>> = jobs
+                .iter()
+                .zip(&cands)
+                .map(|(job, cs)| BatchJob {
+                    cands: cs.iter().map(|c| (&nodes[c.1].data, c.2)).collect(),
+                    hold: ee_in_goal(space, &job.q),
+                })
+                .collect();
+            let added = v.add_batch(&batch, space.hold_steps, t0, &validations);
+            jobs.into_iter()
+                .zip(added.into_iter().zip(&cands).map(|(r, cs)| {
+                    r.map(|(i, d, hold, t)| {
+                        let (_, p, seg, ec) = cs[i];
+                        (p, seg, ec, d, hold, t)
+                    })
+                }))
+                .collect()
+        } else {
+            // One task per sample; candidates priced lazily, checked in cost order.
+            draws
+                .par_iter()
+                .enumerate()
+                .filter_map(|(sample, q_rand)| {
+                    let mut job = prepare(sample, q_rand)?;
+                    let added = (|| {
+                        let (p, seg, ec, d) = std::iter::from_fn(|| job.cands.next(space, &nodes))
+                            .find_map(|(_, p, seg, ec)| {
+                                validations.fetch_add(1, Ordering::Relaxed);
+                                v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
+                            })?;
+                        let hold = if ee_in_goal(space, &job.q) {
+                            validations.fetch_add(1, Ordering::Relaxed);
+                            v.check_hold(&d, &seg, space.hold_steps)
+                        } else {
+                            None
+                        };
+                        Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
+                    })();
+                    Some((job, added))
+                })
+                .collect()
         };
-        // NEAREST, STEER, NEAR and ADD, in parallel over the batch (one task
-        // per sample, against the tree as it was before the batch).
-        let done: Vec<(Job, Option<Added<V::Data>>)> = draws
-            .par_iter()
-            .enumerate()
-            .filter_map(|(sample, q_rand)| {
-                let nearest = index.k_nearest(q_rand, 1)[0];
-                let q_new = steer(&nodes[nearest].q, q_rand, cfg);
-                if !state_valid(space, &q_new) {
-                    return None;
-                }
-                let n = nodes.len() as f64;
-                let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
-                let mut near = index.k_nearest(&q_new, k);
-                if !near.contains(&nearest) {
-                    near.push(nearest);
-                }
-                let cands = Cands::new(space, &nodes, &near, &q_new);
-                let mut job = Job {
-                    sample,
-                    q: q_new,
-                    near,
-                    cands,
-                };
-                let added = add(&mut job);
-                Some((job, added))
-            })
-            .collect();
         if let Some(p) = hooks.progress {
             p(&Progress {
                 iteration: it,

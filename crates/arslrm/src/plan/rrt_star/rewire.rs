@@ -1,16 +1,20 @@
 //! REWIRE: near nodes that get cheaper through a new node. With a
 //! path-dependent validator the whole subtree's flight changes, so the new
-//! edge and every edge and goal hover below it are re-simulated (siblings in
-//! parallel); candidates are validated in parallel and applied in a fixed
-//! order, so the tree does not depend on the thread count.
+//! edge and every edge and goal hover below it are re-simulated: level by
+//! level, each level of every candidate's subtree one batch of the
+//! validator's checks (`EdgeValidator::add_batch`: closed-loop flights side
+//! by side in lanes). Candidates are validated together and applied in a
+//! fixed order, so the tree does not depend on the thread count.
 
 use super::{price_segment, timed_segment, Node, SearchSpace, NO_PARENT};
 use crate::params::PlannerConfig;
+use crate::plan::batch::BatchJob;
 use crate::plan::cost::EdgeCost;
 use crate::plan::edge::EdgeValidator;
 use crate::trajectory::Segment;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
 
 /// `(node, new seg, new data, new goal hold)` for one re-validated node.
 type NodeUpdate<D> = (usize, Segment, D, Option<D>);
@@ -31,7 +35,7 @@ struct RewirePlan<D> {
     node: usize,
     seg: Segment,
     edge: EdgeCost,
-    /// `(node, new seg, new data, new goal hold)` for every node of the subtree, in DFS order.
+    /// `(node, new seg, new data, new goal hold)` for every node of the subtree, parents first.
     updates: Vec<NodeUpdate<D>>,
 }
 
@@ -71,10 +75,23 @@ pub(super) fn rewire_batch<V: EdgeValidator>(
     if rewire_cands.is_empty() {
         return (0, 0);
     }
-    let plans: Vec<Option<RewirePlan<V::Data>>> = rewire_cands
-        .par_iter()
-        .map(|&(new, p, seg, ec)| plan_rewire(space, cfg, v, ro, new, p, seg, ec, validations))
-        .collect();
+    let plans: Vec<Option<RewirePlan<V::Data>>> = if V::PATH_DEPENDENT {
+        resimulate_all(space, cfg, v, ro, &rewire_cands, validations)
+    } else {
+        rewire_cands
+            .par_iter()
+            .map(|&(new, p, seg, ec)| {
+                validations.fetch_add(1, Ordering::Relaxed);
+                v.check_edge(&ro[new].data, &seg)?;
+                Some(RewirePlan {
+                    node: p,
+                    seg,
+                    edge: ec,
+                    updates: Vec::new(),
+                })
+            })
+            .collect()
+    };
     let mut touched: Vec<usize> = Vec::new();
     for ((new, ..), plan) in rewire_cands.iter().zip(plans) {
         let Some(plan) = plan else {
@@ -112,75 +129,88 @@ fn subtree(nodes: &[Node<impl Sized>], root: usize, cap: usize) -> Option<Vec<us
     Some(out)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn plan_rewire<V: EdgeValidator>(
+/// A flight of [`resimulate_all`]'s level: `(candidate, node, its new
+/// edge, where its start comes from)`: `None` for the candidate's new node,
+/// `Some(j)` for the node of the candidate's `j`-th update.
+type Pending = (usize, usize, Segment, Option<usize>);
+
+/// Re-simulates each candidate `(new, p, seg, price)`: `p` on its new edge
+/// `seg` from `new`'s data, then every node below `p` from its parent's new
+/// data, with goal hovers. Level by level: the flights of one depth, of
+/// every candidate, are one batch of [`EdgeValidator::add_batch`] (one
+/// candidate edge each). `None` for a candidate whose subtree is larger
+/// than `rewire_subtree_max` (nothing simulated) or any of whose flights
+/// fails; otherwise its updates, parents before children.
+fn resimulate_all<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     cfg: &PlannerConfig,
     v: &V,
     nodes: &[Node<V::Data>],
-    new: usize,
-    p: usize,
-    seg: Segment,
-    ec: EdgeCost,
+    cands: &[(usize, usize, Segment, EdgeCost)],
     validations: &AtomicU64,
-) -> Option<RewirePlan<V::Data>> {
-    if !V::PATH_DEPENDENT {
-        validations.fetch_add(1, Ordering::Relaxed);
-        v.check_edge(&nodes[new].data, &seg)?;
-        return Some(RewirePlan {
-            node: p,
-            seg,
-            edge: ec,
-            updates: Vec::new(),
-        });
+) -> Vec<Option<RewirePlan<V::Data>>> {
+    let cap = cfg.rewire_subtree_max.max(1);
+    let mut updates: Vec<Option<Vec<NodeUpdate<V::Data>>>> = cands
+        .iter()
+        .map(|&(_, p, ..)| subtree(nodes, p, cap).map(|_| Vec::new()))
+        .collect();
+    let mut level: Vec<Pending> = cands
+        .iter()
+        .enumerate()
+        .filter(|(r, _)| updates[*r].is_some())
+        .map(|(r, &(_, p, seg, _))| (r, p, seg, None))
+        .collect();
+    let t0 = Instant::now();
+    while !level.is_empty() {
+        let jobs: Vec<BatchJob<'_, V::Data>> = level
+            .iter()
+            .map(|&(r, i, seg, from)| {
+                let start = match (from, &updates[r]) {
+                    (Some(j), Some(u)) => &u[j].2,
+                    _ => &nodes[cands[r].0].data,
+                };
+                BatchJob {
+                    cands: vec![(start, seg)],
+                    hold: nodes[i].goal_hold.is_some(),
+                }
+            })
+            .collect();
+        let results = v.add_batch(&jobs, space.hold_steps, t0, validations);
+        drop(jobs);
+        let mut next = Vec::new();
+        for ((r, i, seg, _), res) in level.into_iter().zip(results) {
+            let Some(u) = &mut updates[r] else { continue };
+            match res {
+                // A goal keeps its hover only if that still holds.
+                Some((_, d, hold, _)) if hold.is_some() == nodes[i].goal_hold.is_some() => {
+                    let j = u.len();
+                    u.push((i, seg, d, hold));
+                    next.extend(nodes[i].children.iter().map(|&c| {
+                        let s = Segment {
+                            k0: seg.k_end(),
+                            ..nodes[c].seg
+                        };
+                        (r, c, s, Some(j))
+                    }));
+                }
+                _ => updates[r] = None,
+            }
+        }
+        next.retain(|&(r, ..)| updates[r].is_some());
+        level = next;
     }
-    // Refuse a subtree larger than the cap before simulating anything.
-    subtree(nodes, p, cfg.rewire_subtree_max.max(1))?;
-    let updates = resimulate(space, v, nodes, p, seg, &nodes[new].data, validations)?;
-    Some(RewirePlan {
-        node: p,
-        seg,
-        edge: ec,
-        updates,
-    })
-}
-
-/// Re-simulates node `i` on its new edge `seg` from `parent_data`, then its
-/// children (in parallel: each depends only on its own parent), with goal
-/// hovers; `None` as soon as any flight fails. Parents come before children
-/// in the result, siblings in tree order.
-fn resimulate<V: EdgeValidator>(
-    space: &SearchSpace<'_>,
-    v: &V,
-    nodes: &[Node<V::Data>],
-    i: usize,
-    seg: Segment,
-    parent_data: &V::Data,
-    validations: &AtomicU64,
-) -> Option<Vec<NodeUpdate<V::Data>>> {
-    validations.fetch_add(1, Ordering::Relaxed);
-    let d = v.check_edge(parent_data, &seg)?;
-    let hold = if nodes[i].goal_hold.is_some() {
-        validations.fetch_add(1, Ordering::Relaxed);
-        Some(v.check_hold(&d, &seg, space.hold_steps)?)
-    } else {
-        None
-    };
-    let below: Vec<Vec<NodeUpdate<V::Data>>> = nodes[i]
-        .children
-        .par_iter()
-        .map(|&c| {
-            let s = Segment {
-                k0: seg.k_end(),
-                ..nodes[c].seg
-            };
-            resimulate(space, v, nodes, c, s, &d, validations)
+    updates
+        .into_iter()
+        .zip(cands)
+        .map(|(u, &(_, p, seg, ec))| {
+            Some(RewirePlan {
+                node: p,
+                seg,
+                edge: ec,
+                updates: u?,
+            })
         })
-        .collect::<Option<Vec<_>>>()?;
-    let mut out = Vec::with_capacity(1 + below.iter().map(Vec::len).sum::<usize>());
-    out.push((i, seg, d, hold));
-    out.extend(below.into_iter().flatten());
-    Some(out)
+        .collect()
 }
 
 fn apply_rewire<D: Clone>(
