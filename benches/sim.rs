@@ -92,7 +92,8 @@ fn bench_sim(c: &mut Criterion) {
 
 /// MP-ARM-RADA's edge check: one simulated second flown by the nominal
 /// world and M = 8 perturbed worlds, in lockstep against one member after
-/// another (throughput in member-steps).
+/// another; then four such ensembles together in the lanes, as the
+/// planner's batches fly them (throughput in member-steps).
 fn bench_ensemble(c: &mut Criterion) {
     use arslrm::uncertainty::{ensemble_worlds, Ensemble};
     let world = common::bridge_world();
@@ -125,6 +126,52 @@ fn bench_ensemble(c: &mut Criterion) {
         bn.iter(|| {
             let mut s = black_box(root.clone());
             (ens.fly_sequential(&mut s, black_box(&reference), k_end), s)
+        })
+    });
+    g.finish();
+
+    // The planner's batches fly several edges' members together
+    // (`plan::batch`): four ensembles, each along its own reference, all
+    // 36 members in the lanes (`Ensemble::fly_many`), against the four one
+    // member after another.
+    let refs: Vec<_> = [1.0, -0.5, 0.7, -0.3]
+        .iter()
+        .map(|f| {
+            let mut r = reference.clone();
+            let d = &mut r.segments[1].delta;
+            *d = [d[0] * f, d[1] * f.abs(), d[2] * f];
+            r
+        })
+        .collect();
+    let k_ends = vec![k_end; refs.len()];
+    let roots = vec![root.clone(); refs.len()];
+    let mut a = roots.clone();
+    let v = ens.fly_many(&mut a, &refs, &k_ends);
+    assert!(v.iter().all(|&c| c), "{v:?}");
+    for (e, r) in refs.iter().enumerate() {
+        let mut b = root.clone();
+        assert!(ens.fly_sequential(&mut b, r, k_end));
+        assert_eq!(a[e], b, "ensemble {e}: lanes and sequential flights agree");
+    }
+    let mut g = c.benchmark_group("ensembles_4x_1s");
+    g.throughput(criterion::Throughput::Elements(
+        (refs.len() * ens.len()) as u64 * k_end,
+    ));
+    g.bench_function("lanes_m8", |bn| {
+        bn.iter(|| {
+            let mut s = black_box(roots.clone());
+            (ens.fly_many(&mut s, black_box(&refs), &k_ends), s)
+        })
+    });
+    g.bench_function("sequential_m8", |bn| {
+        bn.iter(|| {
+            let mut s = black_box(roots.clone());
+            let clear: Vec<bool> = s
+                .iter_mut()
+                .zip(&refs)
+                .map(|(s, r)| ens.fly_sequential(s, black_box(r), k_end))
+                .collect();
+            (clear, s)
         })
     });
     g.finish();

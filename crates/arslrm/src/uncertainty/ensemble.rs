@@ -250,6 +250,88 @@ impl<'a> Ensemble<'a> {
     }
 }
 
+impl Ensemble<'_> {
+    /// Flies several ensemble states at once, ensemble `e` from `states[e]`
+    /// along `references[e]` to step `k_ends[e]`: all members of all of them
+    /// side by side in [`LANES`] lanes (the nominal members beside the
+    /// perturbed ones, as the planner's batches fly them, `plan::batch`);
+    /// an ensemble's first failing member drops its other flights. Returns
+    /// each ensemble's verdict; the states of an ensemble that stayed clear
+    /// are [`Ensemble::fly`]'s, bit for bit.
+    pub fn fly_many<R: ReferenceSource>(
+        &self,
+        states: &mut [Box<[SimState]>],
+        references: &[R],
+        k_ends: &[u64],
+    ) -> Vec<bool> {
+        assert!(
+            states.len() == references.len() && states.len() == k_ends.len(),
+            "one reference and one last step per ensemble state"
+        );
+        assert!(
+            states.iter().all(|s| s.len() == self.len()),
+            "a state per member"
+        );
+        let mut feed = Many {
+            ens: self,
+            failed: vec![false; states.len()],
+            states,
+            references,
+            k_ends,
+            next: 0,
+        };
+        fly_lanes::<LANES, _, _, _>(&mut feed);
+        feed.failed.iter().map(|f| !f).collect()
+    }
+}
+
+/// Every member of several ensemble flights as one lane feed.
+struct Many<'e, 'a, 's, R> {
+    ens: &'e Ensemble<'a>,
+    states: &'s mut [Box<[SimState]>],
+    references: &'e [R],
+    k_ends: &'s [u64],
+    /// Next flight to start: ensemble `next / n`, member `next % n`.
+    next: usize,
+    failed: Vec<bool>,
+}
+
+impl<'e, 'a, R: ReferenceSource> LaneFeed<MemberSim<'e, 'a>, &'e R> for Many<'e, 'a, '_, R> {
+    fn next(&mut self) -> Option<LaneFlight<MemberSim<'e, 'a>, &'e R>> {
+        let n = self.ens.len();
+        loop {
+            let (e, m) = (self.next / n, self.next % n);
+            let state = *self.states.get(e)?.get(m)?;
+            self.next += 1;
+            if self.failed[e] {
+                continue;
+            }
+            return Some(LaneFlight {
+                sim: self.ens.member_sim(m),
+                state,
+                reference: &self.references[e],
+                k_end: self.k_ends[e],
+                tag: self.next - 1,
+            });
+        }
+    }
+
+    fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool {
+        let n = self.ens.len();
+        let (e, m) = (tag / n, tag % n);
+        self.states[e][m] = *state;
+        if !outcome.is_completed() {
+            self.failed[e] = true;
+        }
+        true
+    }
+
+    #[inline(always)]
+    fn wanted(&self, tag: usize) -> bool {
+        !self.failed[tag / self.ens.len()]
+    }
+}
+
 /// The perturbed members as a lane feed: each starts from its state, and the
 /// first that fails stops them all.
 struct Members<'s, 'm, T: crate::aero::TauField, D: crate::sim::Disturbance, R> {

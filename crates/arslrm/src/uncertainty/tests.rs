@@ -320,6 +320,44 @@ fn lockstep_and_sequential_ensemble_flights_agree() {
     }
 }
 
+/// Several ensemble flights at once (`fly_many`): clear ones end in the
+/// states of flying each alone, and one into the deck fails, next to them.
+#[test]
+fn many_ensemble_flights_in_lanes_are_each_flown_alone() {
+    let w = world();
+    let worlds = ensemble_worlds(&w, 5, 6, 2);
+    let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds, &w.scene);
+    let up = |dz: f64, n: u64| PathReference {
+        dt: 1e-3,
+        segments: vec![Segment {
+            k0: 0,
+            n,
+            from: [0.0, 5.0, std::f64::consts::FRAC_PI_2],
+            delta: [0.5, dz, -0.8],
+        }],
+    };
+    // Climbing 1.2 m takes the arm (1 m, pointing up) into the deck at z = 6.
+    let refs = [
+        moving(),
+        up(-0.5, 1200),
+        up(1.2, 1500),
+        up(0.1, 900),
+        moving(),
+    ];
+    let k_ends = [3000, 2000, 2500, 2200, 4000];
+    let mut many: Vec<_> = refs.iter().map(|_| ens.root(&w)).collect();
+    let verdicts = ens.fly_many(&mut many, &refs, &k_ends);
+    for (e, r) in refs.iter().enumerate() {
+        let mut alone = ens.root(&w);
+        let clear = ens.fly_sequential(&mut alone, r, k_ends[e]);
+        assert_eq!(verdicts[e], clear, "ensemble {e}");
+        if clear {
+            assert_eq!(many[e], alone, "ensemble {e}");
+        }
+    }
+    assert_eq!(verdicts, [true, true, false, true, true]);
+}
+
 #[test]
 fn perturbed_members_keep_the_buffer_beyond_the_margin_and_the_nominal_the_margin() {
     let w = world();

@@ -30,6 +30,37 @@ pub(super) fn ancestors_of<D>(nodes: &[Node<D>], i: usize) -> Vec<usize> {
     a
 }
 
+/// A candidate rewire: `(new node, near node p, p's new edge, its price)`.
+type Cand = (usize, usize, Segment, EdgeCost);
+
+/// The rewire candidates of new node `new`: those of its near nodes that
+/// would get cheaper through it.
+fn candidates<'a, D>(
+    space: &'a SearchSpace<'_>,
+    ro: &'a [Node<D>],
+    (new, near): &'a (usize, Vec<usize>),
+) -> impl Iterator<Item = Cand> + 'a {
+    let new = *new;
+    let ancestors = ancestors_of(ro, new);
+    near.iter().filter_map(move |&p| {
+        if p == ro[new].parent || ancestors.contains(&p) {
+            return None;
+        }
+        // An edge whose lower bound already cannot improve `p` is not
+        // priced (the bound never exceeds the price).
+        let seg = timed_segment(space, &ro[new].q, ro[new].arrival(), &ro[p].q);
+        let lb = space.cost.lower_bound(&seg.delta, seg.n);
+        if ro[new].cost + lb >= ro[p].cost - 1e-9 {
+            return None;
+        }
+        let ec = price_segment(space, &seg);
+        (ro[new].cost + ec.total < ro[p].cost - 1e-9).then_some((new, p, seg, ec))
+    })
+}
+
+/// A candidate's validation: its plan, or `None` when refused.
+type Checked<D> = Option<RewirePlan<D>>;
+
 /// A candidate rewire, validated: new edge and re-simulated subtree.
 struct RewirePlan<D> {
     node: usize,
@@ -51,46 +82,29 @@ pub(super) fn rewire_batch<V: EdgeValidator>(
 ) -> (u64, u64) {
     let (mut rewires, mut refused) = (0u64, 0u64);
     let ro: &[Node<V::Data>] = nodes;
-    let rewire_cands: Vec<(usize, usize, Segment, EdgeCost)> = fresh
-        .par_iter()
-        .flat_map_iter(|(new, near)| {
-            let new = *new;
-            let ancestors = ancestors_of(ro, new);
-            near.iter().filter_map(move |&p| {
-                if p == ro[new].parent || ancestors.contains(&p) {
-                    return None;
-                }
-                // An edge whose lower bound already cannot improve `p` is
-                // not priced (the bound never exceeds the price).
-                let seg = timed_segment(space, &ro[new].q, ro[new].arrival(), &ro[p].q);
-                let lb = space.cost.lower_bound(&seg.delta, seg.n);
-                if ro[new].cost + lb >= ro[p].cost - 1e-9 {
-                    return None;
-                }
-                let ec = price_segment(space, &seg);
-                (ro[new].cost + ec.total < ro[p].cost - 1e-9).then_some((new, p, seg, ec))
-            })
-        })
-        .collect();
-    if rewire_cands.is_empty() {
-        return (0, 0);
-    }
-    let plans: Vec<Option<RewirePlan<V::Data>>> = if V::PATH_DEPENDENT {
-        resimulate_all(space, cfg, v, ro, &rewire_cands, validations)
-    } else {
-        rewire_cands
+    let (rewire_cands, plans): (Vec<Cand>, Vec<Checked<V::Data>>) = if V::PATH_DEPENDENT {
+        let rewire_cands: Vec<Cand> = fresh
             .par_iter()
-            .map(|&(new, p, seg, ec)| {
+            .flat_map_iter(|f| candidates(space, ro, f))
+            .collect();
+        let plans = resimulate_all(space, cfg, v, ro, &rewire_cands, validations);
+        (rewire_cands, plans)
+    } else {
+        // Only the new edge needs a check: found and checked in one pass.
+        fresh
+            .par_iter()
+            .flat_map_iter(|f| candidates(space, ro, f))
+            .map(|c @ (new, p, seg, ec)| {
                 validations.fetch_add(1, Ordering::Relaxed);
-                v.check_edge(&ro[new].data, &seg)?;
-                Some(RewirePlan {
+                let plan = v.check_edge(&ro[new].data, &seg).map(|_| RewirePlan {
                     node: p,
                     seg,
                     edge: ec,
                     updates: Vec::new(),
-                })
+                });
+                (c, plan)
             })
-            .collect()
+            .unzip()
     };
     let mut touched: Vec<usize> = Vec::new();
     for ((new, ..), plan) in rewire_cands.iter().zip(plans) {
@@ -146,9 +160,9 @@ fn resimulate_all<V: EdgeValidator>(
     cfg: &PlannerConfig,
     v: &V,
     nodes: &[Node<V::Data>],
-    cands: &[(usize, usize, Segment, EdgeCost)],
+    cands: &[Cand],
     validations: &AtomicU64,
-) -> Vec<Option<RewirePlan<V::Data>>> {
+) -> Vec<Checked<V::Data>> {
     let cap = cfg.rewire_subtree_max.max(1);
     let mut updates: Vec<Option<Vec<NodeUpdate<V::Data>>>> = cands
         .iter()
