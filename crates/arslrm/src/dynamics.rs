@@ -471,10 +471,8 @@ fn rk4_lanes_x4<const W: usize>(
             fx: V::from_array(std::array::from_fn(|l| inp[at + l].fx)),
             fz: V::from_array(std::array::from_fn(|l| inp[at + l].fz)),
         };
-        let mut q: [V; 4] =
-            std::array::from_fn(|i| V::from_array(std::array::from_fn(|l| x[at + l].q[i])));
-        let mut u: [V; 4] =
-            std::array::from_fn(|i| V::from_array(std::array::from_fn(|l| x[at + l].u[i])));
+        let mut q = V::transpose(std::array::from_fn(|l| V::load(&x[at + l].q, 0)));
+        let mut u = V::transpose(std::array::from_fn(|l| V::load(&x[at + l].u, 0)));
         let tr = (
             V::from_array(std::array::from_fn(|l| t5[at + l].0)),
             V::from_array(std::array::from_fn(|l| t5[at + l].1)),
@@ -482,12 +480,9 @@ fn rk4_lanes_x4<const W: usize>(
         crate::x4::rk4(&pm, &inp4, &mut q, &mut u, tr, dt);
         let (s5, c5) = crate::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
-        for i in 0..4 {
-            let (qa, ua) = (q[i].to_array(), u[i].to_array());
-            for l in 0..N {
-                x[at + l].q[i] = qa[l];
-                x[at + l].u[i] = ua[l];
-            }
+        for (l, (qs, us)) in V::transpose(q).into_iter().zip(V::transpose(u)).enumerate() {
+            qs.store(&mut x[at + l].q, 0);
+            us.store(&mut x[at + l].u, 0);
         }
         for l in 0..N {
             t5[at + l] = (s5[l], c5[l]);

@@ -60,6 +60,37 @@ impl V {
         Self([_mm256_set1_pd(v); R])
     }
 
+    /// Stores the lanes into `a[at..at + N]`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn store(self, a: &mut [f64], at: usize) {
+        let s = &mut a[at..at + N];
+        for r in 0..R {
+            // SAFETY: `s` holds `N` `f64` (the slice index checked it).
+            unsafe { _mm256_storeu_pd(s.as_mut_ptr().add(4 * r), self.0[r]) };
+        }
+    }
+
+    /// The 4 × 4 transpose of `rows` (lane `l` of result `i` is lane `i`
+    /// of `rows[l]`): four flights' `[f64; 4]` to one register per
+    /// component and back, in whole-register loads and stores (a
+    /// flight's state written lane by lane and then read in wider pieces
+    /// stalls the processor's store forwarding).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn transpose(rows: [Self; 4]) -> [Self; 4] {
+        const { assert!(R == 1, "a 4 x 4 transpose of one register each") };
+        let [a, b, c, d] = rows.map(|v| v.0[0]);
+        let (t0, t1) = (_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b));
+        let (t2, t3) = (_mm256_unpacklo_pd(c, d), _mm256_unpackhi_pd(c, d));
+        [
+            Self([_mm256_permute2f128_pd(t0, t2, 0x20)]),
+            Self([_mm256_permute2f128_pd(t1, t3, 0x20)]),
+            Self([_mm256_permute2f128_pd(t0, t2, 0x31)]),
+            Self([_mm256_permute2f128_pd(t1, t3, 0x31)]),
+        ]
+    }
+
     #[inline]
     #[target_feature(enable = "avx2")]
     pub(crate) fn to_array(self) -> [f64; N] {

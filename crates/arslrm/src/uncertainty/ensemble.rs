@@ -269,7 +269,7 @@ impl Ensemble<'_> {
             "one reference and one last step per ensemble state"
         );
         assert!(
-            states.iter().all(|s| s.len() == self.len()),
+            states.iter().all(|s| s.len() == self.len()) && self.len() <= 0xffff,
             "a state per member"
         );
         let mut feed = Many {
@@ -291,7 +291,8 @@ struct Many<'e, 'a, 's, R> {
     states: &'s mut [Box<[SimState]>],
     references: &'e [R],
     k_ends: &'s [u64],
-    /// Next flight to start: ensemble `next / n`, member `next % n`.
+    /// Next flight to start: ensemble `next / n`, member `next % n` (its
+    /// tag: `ensemble << 16 | member`).
     next: usize,
     failed: Vec<bool>,
 }
@@ -311,14 +312,13 @@ impl<'e, 'a, R: ReferenceSource> LaneFeed<MemberSim<'e, 'a>, &'e R> for Many<'e,
                 state,
                 reference: &self.references[e],
                 k_end: self.k_ends[e],
-                tag: self.next - 1,
+                tag: e << 16 | m,
             });
         }
     }
 
     fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool {
-        let n = self.ens.len();
-        let (e, m) = (tag / n, tag % n);
+        let (e, m) = (tag >> 16, tag & 0xffff);
         self.states[e][m] = *state;
         if !outcome.is_completed() {
             self.failed[e] = true;
@@ -326,9 +326,11 @@ impl<'e, 'a, R: ReferenceSource> LaneFeed<MemberSim<'e, 'a>, &'e R> for Many<'e,
         true
     }
 
+    /// Asked every step of every lane: the tag holds the ensemble in its
+    /// high bits (a shift, where a division by the members would cost).
     #[inline(always)]
     fn wanted(&self, tag: usize) -> bool {
-        !self.failed[tag / self.ens.len()]
+        !self.failed[tag >> 16]
     }
 }
 
