@@ -14,12 +14,14 @@
 //!   inserted in sample order (batch RRT*: samples of one batch do not see
 //!   each other).
 //! * ADD: near nodes sorted by the cost through them; the first valid one in
-//!   that order becomes the parent (idle threads may check later candidates
-//!   speculatively; the choice is the same).
+//!   that order becomes the parent (idle threads, and for the closed-loop
+//!   validators idle lanes, may check later candidates speculatively; the
+//!   choice is the same). Closed-loop validators check the whole batch at
+//!   once, the flights of different samples side by side (`plan::batch`).
 //! * REWIRE: near nodes that get cheaper through a new node. With a
 //!   path-dependent validator the whole subtree's flight changes, so the new
-//!   edge *and every edge and goal hover below it* are re-simulated (siblings
-//!   in parallel); a rewire whose subtree is larger than `rewire_subtree_max`,
+//!   edge *and every edge and goal hover below it* are re-simulated (level by
+//!   level, one depth of every candidate's subtree at once); a rewire whose subtree is larger than `rewire_subtree_max`,
 //!   or any of whose re-simulations fails, is refused, and so is one that an
 //!   earlier rewire of the same batch made stale. Candidates are validated in
 //!   parallel and applied in a fixed order.
