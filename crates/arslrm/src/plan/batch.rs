@@ -53,9 +53,8 @@ pub(crate) trait LaneChecks: EdgeValidator {
     /// A node's data from the members' states.
     fn data_of(states: &[SimState]) -> Self::Data;
     /// The members in the order they fly, and where each stage ends (the
-    /// last at [`LaneChecks::members`]): a stage's flights go first once
-    /// the stages before it completed, and earlier only into lanes that
-    /// would otherwise idle.
+    /// last at [`LaneChecks::members`]): a stage's flights start once the
+    /// stages before it completed.
     fn stages(&self) -> (Vec<usize>, Vec<usize>);
     /// Member `i` failed a check.
     fn failed(&self, _i: usize) {}
@@ -126,22 +125,24 @@ struct Run {
     k_end: u64,
     /// Flights started: the first `started` members of the order.
     started: usize,
-    /// Flights completed, by order position.
+    /// Flights completed, by member.
     completed: Vec<bool>,
 }
 
 impl Run {
     /// End (order position) of the first stage not yet completed.
-    fn stage_end(&self, ends: &[usize]) -> usize {
-        let first_open = self
-            .completed
+    fn stage_end(&self, plan: &Plan) -> usize {
+        let n = plan.order.len();
+        let first_open = plan
+            .order
             .iter()
-            .position(|c| !c)
-            .unwrap_or(self.completed.len());
-        ends.iter()
+            .position(|&m| !self.completed[m])
+            .unwrap_or(n);
+        plan.ends
+            .iter()
             .copied()
             .find(|&e| e > first_open)
-            .unwrap_or(self.completed.len())
+            .unwrap_or(n)
     }
 }
 
@@ -240,10 +241,9 @@ type Start = (usize, usize, usize, SimState, Segment, u64);
 impl<V: LaneChecks> Shared<'_, '_, V> {
     /// What to start next, if anything (see [`Shared::take`]).
     fn choose(&self, b: &Board<V::Data>) -> Option<Choice> {
-        let ends = &self.plan.ends;
         for (i, s) in b.slots.iter().enumerate() {
             for (j, r) in s.runs.iter().enumerate() {
-                if r.started < r.stage_end(ends) {
+                if r.started < r.stage_end(&self.plan) {
                     return Some(Choice::Next(i, j));
                 }
             }
@@ -338,13 +338,7 @@ impl<V: LaneChecks> Shared<'_, '_, V> {
         let r = &mut s.runs[at];
         let verdict = if outcome.is_completed() {
             r.states[m] = *state;
-            let pos = self
-                .plan
-                .order
-                .iter()
-                .position(|&o| o == m)
-                .expect("a member");
-            r.completed[pos] = true;
+            r.completed[m] = true;
             if !r.completed.iter().all(|&c| c) {
                 return;
             }
@@ -369,7 +363,7 @@ impl<V: LaneChecks> Shared<'_, '_, V> {
                     Some(answer) => {
                         // Later candidates' checks are not needed.
                         for r in s.runs.drain(..) {
-                            self.wanted[r.serial].store(false, Ordering::Relaxed);
+                            self.drop_run(r.serial);
                         }
                         let hold = answer.is_some() && self.jobs[i].hold;
                         s.found = answer;

@@ -297,7 +297,7 @@ impl<'a> LaneChecks for Ensemble<'a> {
     }
     fn failed(&self, i: usize) {
         if i > 0 {
-            self.note_failed(i - 1);
+            self.set_suspect(i - 1);
         }
     }
 }

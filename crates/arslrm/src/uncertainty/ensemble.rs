@@ -153,23 +153,16 @@ impl<'a> Ensemble<'a> {
     /// the verdict and the states do not (each member's flight is its own,
     /// and all must stay clear).
     pub fn check<R: ReferenceSource>(&self, states: &mut [SimState], r: &R, k_end: u64) -> bool {
-        let first = self.suspect.load(Ordering::Relaxed);
+        let first = self.suspect();
         match self.fly_split(states, r, k_end, first..first + 1) {
             Ok(()) => true,
             Err(failed) => {
                 if let Some(i) = failed {
-                    self.suspect.store(i, Ordering::Relaxed);
+                    self.set_suspect(i);
                 }
                 false
             }
         }
-    }
-
-    /// Sets the member [`Ensemble::check`] flies alone first (tests of its
-    /// order-independence).
-    #[cfg(test)]
-    pub(crate) fn set_suspect(&self, i: usize) {
-        self.suspect.store(i, Ordering::Relaxed);
     }
 
     /// The perturbed member flown alone first (index among the perturbed).
@@ -179,8 +172,9 @@ impl<'a> Ensemble<'a> {
             .min(self.members.len().saturating_sub(1))
     }
 
-    /// Perturbed member `i` failed beside others: fly it alone first next time.
-    pub(crate) fn note_failed(&self, i: usize) {
+    /// Sets the perturbed member flown alone first: one that just failed
+    /// beside others (also the tests of the order-independence).
+    pub(crate) fn set_suspect(&self, i: usize) {
         self.suspect.store(i, Ordering::Relaxed);
     }
 
@@ -237,20 +231,6 @@ impl<'a> Ensemble<'a> {
         feed.failed.map_or(Ok(()), |i| Err(Some(i)))
     }
 
-    /// The same flights one member after another, each to its first
-    /// violation (`fly_solo` with every member alone); same result as
-    /// [`Ensemble::fly`].
-    pub fn fly_sequential<R: ReferenceSource>(
-        &self,
-        states: &mut [SimState],
-        r: &R,
-        k_end: u64,
-    ) -> bool {
-        self.fly_solo(states, r, k_end, usize::MAX)
-    }
-}
-
-impl Ensemble<'_> {
     /// Flies several ensemble states at once, ensemble `e` from `states[e]`
     /// along `references[e]` to step `k_ends[e]`: all members of all of them
     /// side by side in [`LANES`] lanes (the nominal members beside the
@@ -282,6 +262,18 @@ impl Ensemble<'_> {
         };
         fly_lanes::<LANES, _, _, _>(&mut feed);
         feed.failed.iter().map(|f| !f).collect()
+    }
+
+    /// The same flights one member after another, each to its first
+    /// violation (`fly_solo` with every member alone); same result as
+    /// [`Ensemble::fly`].
+    pub fn fly_sequential<R: ReferenceSource>(
+        &self,
+        states: &mut [SimState],
+        r: &R,
+        k_end: u64,
+    ) -> bool {
+        self.fly_solo(states, r, k_end, usize::MAX)
     }
 }
 

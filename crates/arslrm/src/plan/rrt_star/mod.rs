@@ -402,26 +402,28 @@ pub(crate) fn search<V: EdgeValidator>(
                 }))
                 .collect()
         } else {
-            // One task per sample; candidates priced lazily, checked in cost order.
+            // Candidates priced lazily, checked in cost order.
+            let add = |job: &mut Job| -> Option<Added<V::Data>> {
+                let (p, seg, ec, d) = std::iter::from_fn(|| job.cands.next(space, &nodes))
+                    .find_map(|(_, p, seg, ec)| {
+                        validations.fetch_add(1, Ordering::Relaxed);
+                        v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
+                    })?;
+                let hold = if ee_in_goal(space, &job.q) {
+                    validations.fetch_add(1, Ordering::Relaxed);
+                    v.check_hold(&d, &seg, space.hold_steps)
+                } else {
+                    None
+                };
+                Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
+            };
+            // One task per sample.
             draws
                 .par_iter()
                 .enumerate()
                 .filter_map(|(sample, q_rand)| {
                     let mut job = prepare(sample, q_rand)?;
-                    let added = (|| {
-                        let (p, seg, ec, d) = std::iter::from_fn(|| job.cands.next(space, &nodes))
-                            .find_map(|(_, p, seg, ec)| {
-                                validations.fetch_add(1, Ordering::Relaxed);
-                                v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
-                            })?;
-                        let hold = if ee_in_goal(space, &job.q) {
-                            validations.fetch_add(1, Ordering::Relaxed);
-                            v.check_hold(&d, &seg, space.hold_steps)
-                        } else {
-                            None
-                        };
-                        Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
-                    })();
+                    let added = add(&mut job);
                     Some((job, added))
                 })
                 .collect()
