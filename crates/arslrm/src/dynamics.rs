@@ -679,13 +679,16 @@ mod tests {
                 // The renewed sin_cos(q5), for the next step.
                 let next = sin_cos(want[l].q[2]);
                 assert_eq!(t5g[l], next, "round {round}, lane {l}");
-                if live[l] {
-                    assert_eq!(
-                        (dispatched[l], t5d[l]),
-                        (want[l], next),
-                        "dispatched, round {round}, lane {l}"
-                    );
-                }
+            }
+            // The live lanes (idle ones may keep their states) move as alone.
+            let live_lanes: Vec<usize> = (0..8).filter(|&l| live[l]).collect();
+            assert_eq!(live_lanes.len(), if round % 3 == 1 { 3 } else { 8 });
+            for l in live_lanes {
+                assert_eq!(
+                    (dispatched[l], t5d[l]),
+                    (want[l], sin_cos(want[l].q[2])),
+                    "dispatched, round {round}, lane {l}"
+                );
             }
         }
     }

@@ -347,15 +347,20 @@ fn many_ensemble_flights_in_lanes_are_each_flown_alone() {
     let k_ends = [3000, 2000, 2500, 2200, 4000];
     let mut many: Vec<_> = refs.iter().map(|_| ens.root(&w)).collect();
     let verdicts = ens.fly_many(&mut many, &refs, &k_ends);
-    for (e, r) in refs.iter().enumerate() {
-        let mut alone = ens.root(&w);
-        let clear = ens.fly_sequential(&mut alone, r, k_ends[e]);
-        assert_eq!(verdicts[e], clear, "ensemble {e}");
-        if clear {
-            assert_eq!(many[e], alone, "ensemble {e}");
-        }
-    }
+    let alone: Vec<_> = refs
+        .iter()
+        .zip(&k_ends)
+        .map(|(r, &k_end)| {
+            let mut s = ens.root(&w);
+            (ens.fly_sequential(&mut s, r, k_end), s)
+        })
+        .collect();
     assert_eq!(verdicts, [true, true, false, true, true]);
+    assert_eq!(verdicts, alone.iter().map(|a| a.0).collect::<Vec<_>>());
+    // The clear ones end in the states of flying them alone.
+    for e in [0, 1, 3, 4] {
+        assert_eq!(many[e], alone[e].1, "ensemble {e}");
+    }
 }
 
 #[test]
