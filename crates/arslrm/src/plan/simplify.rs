@@ -9,8 +9,9 @@
 //! stays clear.
 //!
 //! Candidates are drawn from a seeded ChaCha8 stream in batches of a fixed
-//! size, validated in parallel, and the first valid one in draw order is
-//! taken: the result does not depend on the thread count.
+//! size (closed-loop ones validated in parallel, geometric ones in order)
+//! and the first valid one in draw order is taken: the result does not
+//! depend on the thread count.
 
 use super::cost::EdgeCost;
 use super::edge::EdgeValidator;
@@ -74,11 +75,21 @@ pub(crate) fn shortcut<V: EdgeValidator>(
             .collect();
         done += BATCH;
         let old_cost = path[m].cost;
-        let results: Vec<Checked<V::Data>> = moves
-            .par_iter()
-            .map(|(k, qs)| try_path(space, v, &path, *k, qs, old_cost))
-            .collect();
-        if let Some((p, h)) = results.into_iter().flatten().next() {
+        // The first cheaper valid move in draw order. Closed-loop moves are
+        // flown in parallel; geometric ones are too cheap to hand out, and
+        // in order the search stops at the first that succeeds.
+        let found = if !V::PRICE_ALL {
+            moves
+                .iter()
+                .find_map(|(k, qs)| try_path(space, v, &path, *k, qs, old_cost))
+        } else {
+            let results: Vec<Checked<V::Data>> = moves
+                .par_iter()
+                .map(|(k, qs)| try_path(space, v, &path, *k, qs, old_cost))
+                .collect();
+            results.into_iter().flatten().next()
+        };
+        if let Some((p, h)) = found {
             path = p;
             hold = h;
             applied += 1;

@@ -24,7 +24,9 @@
 //!   level, one depth of every candidate's subtree at once); a rewire whose subtree is larger than `rewire_subtree_max`,
 //!   or any of whose re-simulations fails, is refused, and so is one that an
 //!   earlier rewire of the same batch made stale. Candidates are validated in
-//!   parallel and applied in a fixed order.
+//!   parallel and applied in a fixed order. A path-independent validator
+//!   checks only the new edge, and a sample's candidates do not change when
+//!   the batch is inserted: ADD's parallel pass finds and checks them.
 //! * The tree depends on the seed and `batch`, never on the thread count.
 //! * TRAJECTORY: the cheapest node whose end effector is within the goal
 //!   tolerance and whose inspection hover (`sim.hold_s`) was validated.
@@ -49,6 +51,7 @@ mod rewire;
 
 pub(crate) use index::Rng;
 use index::{sample, state_valid, steer, Index};
+use rewire::{Fresh, Prechecked};
 
 const NO_PARENT: usize = usize::MAX;
 
@@ -282,6 +285,10 @@ impl Cands {
 /// the validations ended [s])`.
 type Added<D> = (usize, Segment, EdgeCost, D, Option<D>, f64);
 
+/// A sample of a batch after ADD: its job, its parent if it got one, and
+/// (path-independent validators) its rewire candidates, checked.
+type Done<D> = (Job, Option<Added<D>>, Prechecked);
+
 /// Runs RRT* from `root` with validator `v`.
 pub(crate) fn search<V: EdgeValidator>(
     space: &SearchSpace<'_>,
@@ -371,7 +378,7 @@ pub(crate) fn search<V: EdgeValidator>(
         // ADD: each sample takes the cheapest valid parent (candidates
         // validated in cost order), and a sample in the goal region also
         // gets its inspection hover validated.
-        let done: Vec<(Job, Option<Added<V::Data>>)> = if V::PRICE_ALL {
+        let done: Vec<Done<V::Data>> = if V::PRICE_ALL {
             // Every candidate priced, in parallel over the batch; then the
             // validator checks the whole batch (closed-loop flights of
             // different samples side by side).
@@ -400,6 +407,7 @@ pub(crate) fn search<V: EdgeValidator>(
                         (p, seg, ec, d, hold, t)
                     })
                 }))
+                .map(|(job, a)| (job, a, Vec::new()))
                 .collect()
         } else {
             // Candidates priced lazily, checked in cost order.
@@ -417,6 +425,27 @@ pub(crate) fn search<V: EdgeValidator>(
                 };
                 Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
             };
+            // A path-independent validator checks only the new edge of a
+            // rewire, and the candidates do not change with the insertion
+            // (`Fresh`): they are found and checked here too.
+            let precheck = |job: &Job, a: &Added<V::Data>| -> Prechecked {
+                if V::PATH_DEPENDENT {
+                    return Vec::new();
+                }
+                let &(parent, seg, ec, ref d, ..) = a;
+                let new = Fresh {
+                    q: job.q,
+                    cost: nodes[parent].cost + ec.total,
+                    arrival: seg.k_end(),
+                    parent,
+                };
+                rewire::candidates(space, &nodes, new, &job.near)
+                    .map(|(p, seg, ec)| {
+                        validations.fetch_add(1, Ordering::Relaxed);
+                        (p, seg, ec, v.check_edge(d, &seg).is_some())
+                    })
+                    .collect()
+            };
             // One task per sample.
             draws
                 .par_iter()
@@ -424,7 +453,8 @@ pub(crate) fn search<V: EdgeValidator>(
                 .filter_map(|(sample, q_rand)| {
                     let mut job = prepare(sample, q_rand)?;
                     let added = add(&mut job);
-                    Some((job, added))
+                    let checked = added.as_ref().map_or_else(Vec::new, |a| precheck(&job, a));
+                    Some((job, added, checked))
                 })
                 .collect()
         };
@@ -437,8 +467,8 @@ pub(crate) fn search<V: EdgeValidator>(
             });
         }
         // Insert in sample order.
-        let mut fresh: Vec<(usize, Vec<usize>)> = Vec::new();
-        for (job, a) in done {
+        let mut fresh: Vec<(usize, Vec<usize>, Prechecked)> = Vec::new();
+        for (job, a, checked) in done {
             let Some((parent, seg, ec, data, hold, t_done)) = a else {
                 continue;
             };
@@ -467,7 +497,7 @@ pub(crate) fn search<V: EdgeValidator>(
                     });
                 }
             }
-            fresh.push((new, job.near));
+            fresh.push((new, job.near, checked));
         }
         // REWIRE: candidates of every new node, validated in parallel on the
         // tree after the insertions, applied in a fixed order.

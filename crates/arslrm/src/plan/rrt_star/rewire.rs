@@ -4,7 +4,8 @@
 //! level, each level of every candidate's subtree one batch of the
 //! validator's checks (`EdgeValidator::add_batch`: closed-loop flights side
 //! by side in lanes). Candidates are validated together and applied in a
-//! fixed order, so the tree does not depend on the thread count.
+//! fixed order, so the tree does not depend on the thread count. A
+//! path-independent validator's candidates come found and checked by ADD.
 
 use super::{price_segment, timed_segment, Node, SearchSpace, NO_PARENT};
 use crate::params::PlannerConfig;
@@ -13,7 +14,7 @@ use crate::plan::cost::EdgeCost;
 use crate::plan::edge::EdgeValidator;
 use crate::trajectory::Segment;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
 /// `(node, new seg, new data, new goal hold)` for one re-validated node.
@@ -33,30 +34,60 @@ pub(super) fn ancestors_of<D>(nodes: &[Node<D>], i: usize) -> Vec<usize> {
 /// A candidate rewire: `(new node, near node p, p's new edge, its price)`.
 type Cand = (usize, usize, Segment, EdgeCost);
 
-/// The rewire candidates of new node `new`: those of its near nodes that
-/// would get cheaper through it.
-fn candidates<'a, D>(
+/// What the rewire candidates of a new node depend on: its configuration,
+/// cost and arrival, and its parent (its ancestors are the parent's chain).
+/// Inserting a batch changes none of this for its nodes nor for their near
+/// nodes (older ones), so ADD may look for them before the insertion.
+#[derive(Clone, Copy)]
+pub(super) struct Fresh {
+    pub(super) q: [f64; 3],
+    pub(super) cost: f64,
+    pub(super) arrival: u64,
+    pub(super) parent: usize,
+}
+
+impl Fresh {
+    /// Node `i` of the tree.
+    fn of<D>(nodes: &[Node<D>], i: usize) -> Self {
+        Self {
+            q: nodes[i].q,
+            cost: nodes[i].cost,
+            arrival: nodes[i].arrival(),
+            parent: nodes[i].parent,
+        }
+    }
+}
+
+/// The rewire candidates `(p, p's new edge, its price)` of a new node
+/// `new` with near nodes `near`: those that would get cheaper through it.
+pub(super) fn candidates<'a, D>(
     space: &'a SearchSpace<'_>,
     ro: &'a [Node<D>],
-    (new, near): &'a (usize, Vec<usize>),
-) -> impl Iterator<Item = Cand> + 'a {
-    let new = *new;
-    let ancestors = ancestors_of(ro, new);
+    new: Fresh,
+    near: &'a [usize],
+) -> impl Iterator<Item = (usize, Segment, EdgeCost)> + 'a {
+    let mut ancestors = ancestors_of(ro, new.parent);
+    ancestors.push(new.parent);
     near.iter().filter_map(move |&p| {
-        if p == ro[new].parent || ancestors.contains(&p) {
+        if ancestors.contains(&p) {
             return None;
         }
         // An edge whose lower bound already cannot improve `p` is not
         // priced (the bound never exceeds the price).
-        let seg = timed_segment(space, &ro[new].q, ro[new].arrival(), &ro[p].q);
+        let seg = timed_segment(space, &new.q, new.arrival, &ro[p].q);
         let lb = space.cost.lower_bound(&seg.delta, seg.n);
-        if ro[new].cost + lb >= ro[p].cost - 1e-9 {
+        if new.cost + lb >= ro[p].cost - 1e-9 {
             return None;
         }
         let ec = price_segment(space, &seg);
-        (ro[new].cost + ec.total < ro[p].cost - 1e-9).then_some((new, p, seg, ec))
+        (new.cost + ec.total < ro[p].cost - 1e-9).then_some((p, seg, ec))
     })
 }
+
+/// The rewire candidates of a new node, each with whether its edge is
+/// valid: what a path-independent validator needs, found and checked in
+/// ADD's parallel pass (`(p, edge, price, valid)`).
+pub(super) type Prechecked = Vec<(usize, Segment, EdgeCost, bool)>;
 
 /// A candidate's validation: its plan, or `None` when refused.
 type Checked<D> = Option<RewirePlan<D>>;
@@ -71,13 +102,14 @@ struct RewirePlan<D> {
 }
 
 /// Rewires around the nodes inserted in this batch (`fresh`: each new node
-/// with its near set); returns `(applied, refused)`.
+/// with its near set and, for a path-independent validator, its candidates
+/// already checked); returns `(applied, refused)`.
 pub(super) fn rewire_batch<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     cfg: &PlannerConfig,
     v: &V,
     nodes: &mut [Node<V::Data>],
-    fresh: &[(usize, Vec<usize>)],
+    fresh: &[(usize, Vec<usize>, Prechecked)],
     validations: &AtomicU64,
 ) -> (u64, u64) {
     let (mut rewires, mut refused) = (0u64, 0u64);
@@ -85,24 +117,27 @@ pub(super) fn rewire_batch<V: EdgeValidator>(
     let (rewire_cands, plans): (Vec<Cand>, Vec<Checked<V::Data>>) = if V::PATH_DEPENDENT {
         let rewire_cands: Vec<Cand> = fresh
             .par_iter()
-            .flat_map_iter(|f| candidates(space, ro, f))
+            .flat_map_iter(|(new, near, _)| {
+                candidates(space, ro, Fresh::of(ro, *new), near)
+                    .map(|(p, seg, ec)| (*new, p, seg, ec))
+            })
             .collect();
         let plans = resimulate_all(space, cfg, v, ro, &rewire_cands, validations);
         (rewire_cands, plans)
     } else {
-        // Only the new edge needs a check: found and checked in one pass.
+        // Only the new edge needs a check: ADD has made it.
         fresh
-            .par_iter()
-            .flat_map_iter(|f| candidates(space, ro, f))
-            .map(|c @ (new, p, seg, ec)| {
-                validations.fetch_add(1, Ordering::Relaxed);
-                let plan = v.check_edge(&ro[new].data, &seg).map(|_| RewirePlan {
-                    node: p,
-                    seg,
-                    edge: ec,
-                    updates: Vec::new(),
-                });
-                (c, plan)
+            .iter()
+            .flat_map(|(new, _, checked)| {
+                checked.iter().map(|&(p, seg, ec, valid)| {
+                    let plan = valid.then(|| RewirePlan {
+                        node: p,
+                        seg,
+                        edge: ec,
+                        updates: Vec::new(),
+                    });
+                    ((*new, p, seg, ec), plan)
+                })
             })
             .unzip()
     };
