@@ -402,12 +402,20 @@ fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [La
     o
 }
 
-/// `W` flights' [`Model::rk4_step_trig`] side by side: lane `l` moves `x[l]`
-/// under `inp[l]` with the model in lane `l` of `p`, bit-identical to the
-/// one-flight step (same operations, same order), but the lanes' independent
-/// chains overlap instead of waiting on each other's latency. `t5[l]` holds
-/// `sin_cos(q5)` of `x[l]` and is renewed for the moved state (as `sin_cos`
-/// would give it).
+/// One lane of [`rk4_lanes`]: the flight's plant state, moved in place,
+/// and the inputs it is moved under (a flight's own [`State`] and
+/// [`Inputs`], so a step copies nothing per lane).
+pub(crate) struct Plant<'a> {
+    pub(crate) x: &'a mut State,
+    pub(crate) inp: &'a Inputs,
+}
+
+/// `W` flights' [`Model::rk4_step_trig`] side by side: lane `l` moves
+/// `plants[l].x` under `plants[l].inp` with the model in lane `l` of `p`,
+/// bit-identical to the one-flight step (same operations, same order), but
+/// the lanes' independent chains overlap instead of waiting on each other's
+/// latency. `t5[l]` holds `sin_cos(q5)` of the state and is renewed for the
+/// moved state (as `sin_cos` would give it).
 ///
 /// On x86-64 with AVX2 (detected at run time) the step runs four lanes per
 /// register (`x4`, intrinsics in the same order) when `W` is a multiple of
@@ -418,26 +426,35 @@ fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [La
 #[inline]
 pub(crate) fn rk4_lanes<const W: usize>(
     p: &LaneModels<W>,
-    x: &mut [State; W],
-    inp: &[Inputs; W],
+    plants: &mut [Plant<'_>; W],
     t5: &mut [(f64, f64); W],
     dt: f64,
     live: &[bool; W],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            if W.is_multiple_of(crate::x4::N) {
-                // SAFETY: the CPU has AVX2 (checked just above).
-                unsafe { rk4_lanes_x4(p, x, inp, t5, dt, live) };
-            } else {
-                // SAFETY: as above.
-                unsafe { rk4_lanes_avx2(p, x, inp, t5, dt) };
-            }
+        if std::arch::is_x86_feature_detected!("avx2") && W.is_multiple_of(crate::x4::N) {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { rk4_lanes_x4(p, plants, t5, dt, live) };
             return;
         }
     }
-    rk4_lanes_generic(p, x, inp, t5, dt)
+    let mut x: [State; W] = std::array::from_fn(|l| *plants[l].x);
+    let inp: [Inputs; W] = std::array::from_fn(|l| *plants[l].inp);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: as above.
+            unsafe { rk4_lanes_avx2(p, &mut x, &inp, t5, dt) };
+        } else {
+            rk4_lanes_generic(p, &mut x, &inp, t5, dt);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    rk4_lanes_generic(p, &mut x, &inp, t5, dt);
+    for (pl, x) in plants.iter_mut().zip(x) {
+        *pl.x = x;
+    }
 }
 
 /// [`rk4_lanes`] four lanes at a time in AVX2 registers (`x4::rk4`).
@@ -445,8 +462,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
 #[target_feature(enable = "avx2")]
 fn rk4_lanes_x4<const W: usize>(
     p: &LaneModels<W>,
-    x: &mut [State; W],
-    inp: &[Inputs; W],
+    plants: &mut [Plant<'_>; W],
     t5: &mut [(f64, f64); W],
     dt: f64,
     live: &[bool; W],
@@ -465,14 +481,14 @@ fn rk4_lanes_x4<const W: usize>(
             inv_schur: V::load(&p.inv_schur, at),
         };
         let inp4 = In4 {
-            f3: V::from_array(std::array::from_fn(|l| inp[at + l].f3)),
-            t2: V::from_array(std::array::from_fn(|l| inp[at + l].t2)),
-            t7: V::from_array(std::array::from_fn(|l| inp[at + l].t7)),
-            fx: V::from_array(std::array::from_fn(|l| inp[at + l].fx)),
-            fz: V::from_array(std::array::from_fn(|l| inp[at + l].fz)),
+            f3: V::from_array(std::array::from_fn(|l| plants[at + l].inp.f3)),
+            t2: V::from_array(std::array::from_fn(|l| plants[at + l].inp.t2)),
+            t7: V::from_array(std::array::from_fn(|l| plants[at + l].inp.t7)),
+            fx: V::from_array(std::array::from_fn(|l| plants[at + l].inp.fx)),
+            fz: V::from_array(std::array::from_fn(|l| plants[at + l].inp.fz)),
         };
-        let mut q = V::transpose(std::array::from_fn(|l| V::load(&x[at + l].q, 0)));
-        let mut u = V::transpose(std::array::from_fn(|l| V::load(&x[at + l].u, 0)));
+        let mut q = V::transpose(std::array::from_fn(|l| V::load(&plants[at + l].x.q, 0)));
+        let mut u = V::transpose(std::array::from_fn(|l| V::load(&plants[at + l].x.u, 0)));
         let tr = (
             V::from_array(std::array::from_fn(|l| t5[at + l].0)),
             V::from_array(std::array::from_fn(|l| t5[at + l].1)),
@@ -481,8 +497,8 @@ fn rk4_lanes_x4<const W: usize>(
         let (s5, c5) = crate::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
         for (l, (qs, us)) in V::transpose(q).into_iter().zip(V::transpose(u)).enumerate() {
-            qs.store(&mut x[at + l].q, 0);
-            us.store(&mut x[at + l].u, 0);
+            qs.store(&mut plants[at + l].x.q, 0);
+            us.store(&mut plants[at + l].x.u, 0);
         }
         for l in 0..N {
             t5[at + l] = (s5[l], c5[l]);
@@ -673,7 +689,14 @@ mod tests {
             } else {
                 [true; 8]
             };
-            rk4_lanes(&lm, &mut dispatched, &inp, &mut t5d, 1e-3, &live);
+            let mut plants = {
+                let mut lanes = dispatched.iter_mut().zip(&inp);
+                std::array::from_fn(|_| {
+                    let (x, inp) = lanes.next().expect("eight lanes");
+                    Plant { x, inp }
+                })
+            };
+            rk4_lanes(&lm, &mut plants, &mut t5d, 1e-3, &live);
             for l in 0..8 {
                 assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
                 // The renewed sin_cos(q5), for the next step.

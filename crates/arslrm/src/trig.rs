@@ -79,9 +79,6 @@ pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
     (s, c)
 }
 
-/// The C library's `sin_cos`, out of line: LLVM treats `f64::sin_cos` as
-/// free of side effects and would otherwise compute it on every call and
-/// select, so the fast path would pay for both.
 /// Four [`sin_cos`] at once, each bit-identical to it: in one AVX2
 /// register where the CPU has it (`x4::sin_cos`), else [`sin_cos_lanes`].
 #[inline]
@@ -106,6 +103,9 @@ fn sin_cos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
     (s, c)
 }
 
+/// The C library's `sin_cos`, out of line: LLVM treats `f64::sin_cos` as
+/// free of side effects and would otherwise compute it on every call and
+/// select, so the fast path would pay for both.
 #[cold]
 #[inline(never)]
 fn far_sin_cos(x: f64) -> (f64, f64) {

@@ -15,7 +15,7 @@
 
 use super::{Cursor, Disturbance, Outcome, SimState, Simulator};
 use crate::aero::TauField;
-use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, State};
+use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State};
 use crate::trajectory::ReferenceSource;
 
 /// A closed loop a lane can fly: a [`Simulator`] (by reference), or
@@ -178,8 +178,9 @@ where
 {
     let mut lanes: [Option<Active<S, R>>; W] = std::array::from_fn(|_| None);
     let mut models: Option<LaneModels<W>> = None;
-    let mut x = [State::default(); W];
-    let mut inp = [Inputs::default(); W];
+    // What the plant moves in a lane without a flight.
+    let mut spare = [State::default(); W];
+    let spare_inputs = Inputs::default();
     let mut t5 = [(0.0, 1.0); W];
     let mut dt = 0.0;
     // Steps since the feed was last asked for flights (it is asked when a
@@ -227,11 +228,7 @@ where
                 .sim
                 .before_plant(&mut f.state, &mut a.cur, &f.reference, t5[l])
             {
-                Ok(()) => {
-                    x[l] = f.state.x;
-                    inp[l] = f.state.inp;
-                    live[l] = true;
-                }
+                Ok(()) => live[l] = true,
                 Err(o) => {
                     let (tag, st) = (f.tag, f.state);
                     lanes[l] = None;
@@ -242,10 +239,27 @@ where
                 }
             }
         }
-        // The plants, together (idle lanes move whatever they last held, or
-        // nothing when a whole register is idle), and the new states'
-        // sin_cos(q5) for the next step.
-        rk4_lanes(p, &mut x, &inp, &mut t5, dt, &live);
+        // The plants, together, each flight's own state moved in place
+        // (idle lanes move a spare state, or nothing when a whole register
+        // is idle), and the new states' sin_cos(q5) for the next step.
+        {
+            let mut lanes = lanes.iter_mut().zip(&mut spare);
+            let mut plants: [Plant<'_>; W] = std::array::from_fn(|_| match lanes.next() {
+                Some((Some(a), _)) => {
+                    let s = &mut a.flight.state;
+                    Plant {
+                        x: &mut s.x,
+                        inp: &s.inp,
+                    }
+                }
+                Some((None, x)) => Plant {
+                    x,
+                    inp: &spare_inputs,
+                },
+                None => unreachable!("W lanes"),
+            });
+            rk4_lanes(p, &mut plants, &mut t5, dt, &live);
+        }
         // After the plant, per flight.
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
@@ -255,7 +269,6 @@ where
                 since_ask = ASK_EVERY;
                 continue;
             }
-            f.state.x = x[l];
             let ended = match f.sim.after_plant(&mut f.state, &mut a.cur) {
                 Some(o) => Some(o),
                 None if f.state.k >= f.k_end => Some(f.sim.finish(&mut f.state)),
