@@ -9,7 +9,11 @@
 //! `V` stepped one after the other). With `R = 2`, two registers whose
 //! chains the processor could overlap, MP-ARM-RADA planned no faster
 //! (bridge seed 1, one thread, alternated on 2026-12-18: 18.4-20.0 s against
-//! 18.5-20.5 s), and `trig::sin_cos4` fills one register. Every operation is the scalar
+//! 18.5-20.5 s); on the EPYC, stepping two live registers as one
+//! two-register value made four ensembles in lanes slower (2.85-2.88 ms,
+//! best of 300, against 2.76-2.79 ms without it, 2026-12-18): twice the
+//! live values spill out of the sixteen `ymm` registers. `trig::sin_cos4`
+//! fills one register. Every operation is the scalar
 //! code's operation in the scalar code's order (never fused: `_mm256_mul_pd`
 //! and `_mm256_add_pd` round as `*` and `+` do), so each lane stays
 //! bit-identical to the one-flight step. Lanes whose increment or argument
