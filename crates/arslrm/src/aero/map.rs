@@ -127,19 +127,39 @@ impl TauMap {
     /// only, so a perturbed world needs no map of its own.
     #[inline]
     pub fn sample_with(&self, m: &AeroModel, p: P2) -> TauSample {
+        let (below, above) = self.surfaces(m, p);
+        m.combine(below, above)
+    }
+
+    /// [`TauMap::sample_with`]'s `tau` alone, bit for bit: what the
+    /// simulator's aerodynamic block reads at each rotor.
+    #[inline]
+    pub fn tau_with(&self, m: &AeroModel, p: P2) -> f64 {
+        let (below, above) = self.surfaces(m, p);
+        m.tau_of(below, above)
+    }
+
+    /// The surfaces below and above a rotor at `p` that `m` looks at.
+    #[inline]
+    fn surfaces(&self, m: &AeroModel, p: P2) -> (Option<Surface>, Option<Surface>) {
         debug_assert_eq!(
             m.r, self.exact.model.r,
             "the map was built for one rotor radius"
         );
         let fx = (p[0] - self.origin[0]) * self.inv_h;
         let fz = (p[1] - self.origin[1]) * self.inv_h;
+        let exact = || {
+            let below = m.ground.then(|| self.exact.nearest(true, p)).flatten();
+            let above = m.ceiling.then(|| self.exact.nearest(false, p)).flatten();
+            (below, above)
+        };
         // Outside the grid (or NaN): exact evaluation.
         if !(fx >= 0.0 && fz >= 0.0) {
-            return self.exact.sample_with(m, p);
+            return exact();
         }
         let (i, j) = (fx as usize, fz as usize);
         if i + 1 >= self.nx || j + 1 >= self.nz {
-            return self.exact.sample_with(m, p);
+            return exact();
         }
         let cell = j * (self.nx - 1) + i;
         let below = if m.ground {
@@ -152,14 +172,14 @@ impl TauMap {
         } else {
             None
         };
-        m.combine(below, above)
+        (below, above)
     }
 }
 
 impl TauField for TauMap {
     #[inline]
     fn tau(&self, p: P2) -> f64 {
-        self.sample(p).tau
+        self.tau_with(&self.exact.model, p)
     }
 }
 
@@ -230,16 +250,25 @@ mod tests {
             }
             let m = map.sample(p);
             assert!(!m.non_flyable);
+            // What the simulator reads is the sample's τ, bit for bit.
+            assert_eq!(map.tau(p).to_bits(), m.tau.to_bits(), "{p:?}");
             worst = worst.max((e.tau - m.tau).abs());
             checked += 1;
         }
         assert!(checked > 150_000);
         assert!(worst < 1e-3, "worst map error {worst}");
+        // Outside the grid (and NaN) the map evaluates exactly.
+        for p in [[-9.0, 5.0], [0.5, 10.5], [9.0, -0.5], [f64::NAN, 3.0]] {
+            let (e, m) = (exact.sample(p).tau, map.tau(p));
+            assert!(e.to_bits() == m.to_bits(), "{p:?}: {e} against {m}");
+        }
         // Points near the surfaces, where τ varies fastest.
         for i in 0..4000 {
             let x = -7.0 + 14.0 * (i as f64) / 4000.0;
             for z in [5.6, 5.75, 5.9, 7.1, 7.3, 0.1, 0.3] {
                 let e = exact.sample([x, z]);
+                let m = map.sample([x, z]);
+                assert_eq!(map.tau([x, z]).to_bits(), m.tau.to_bits());
                 if !e.non_flyable {
                     assert!((e.tau - map.sample([x, z]).tau).abs() < 1e-3);
                 }

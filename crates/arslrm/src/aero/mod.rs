@@ -88,6 +88,21 @@ impl AeroModel {
         }
     }
 
+    /// [`AeroModel::combine`]'s `tau` alone (the same operations), for the
+    /// simulator, which needs nothing else of the sample.
+    #[inline]
+    pub fn tau_of(&self, below: Option<Surface>, above: Option<Surface>) -> f64 {
+        let tb = match below {
+            Some(s) if self.ground => self.side(true, s.d, s.f).0,
+            _ => 1.0,
+        };
+        let ta = match above {
+            Some(s) if self.ceiling => self.side(false, s.d, s.f).0,
+            _ => 1.0,
+        };
+        tb * ta
+    }
+
     /// Combines the two sides into a sample.
     #[inline]
     pub fn combine(&self, below: Option<Surface>, above: Option<Surface>) -> TauSample {

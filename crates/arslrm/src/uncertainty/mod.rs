@@ -302,7 +302,7 @@ pub struct PerturbedTau<'a> {
 impl TauField for PerturbedTau<'_> {
     #[inline]
     fn tau(&self, p: P2) -> f64 {
-        self.map.sample_with(&self.model, p).tau
+        self.map.tau_with(&self.model, p)
     }
 }
 
