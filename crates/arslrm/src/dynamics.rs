@@ -265,6 +265,8 @@ pub(crate) struct LaneModels<const W: usize> {
     inv_m: [f64; W],
     inv_ia: [f64; W],
     inv_schur: [f64; W],
+    body_radius: [f64; W],
+    l_b: [f64; W],
 }
 
 impl<const W: usize> LaneModels<W> {
@@ -277,6 +279,8 @@ impl<const W: usize> LaneModels<W> {
             inv_m: [0.0; W],
             inv_ia: [0.0; W],
             inv_schur: [0.0; W],
+            body_radius: [0.0; W],
+            l_b: [0.0; W],
         };
         for l in 0..W {
             out.set(l, model);
@@ -293,7 +297,18 @@ impl<const W: usize> LaneModels<W> {
         self.inv_m[l] = model.inv_m;
         self.inv_ia[l] = model.inv_ia;
         self.inv_schur[l] = model.inv_schur;
+        self.body_radius[l] = model.params.body_radius();
+        self.l_b[l] = model.params.l_b;
     }
+}
+
+/// A bound on the speed of every footprint point \[m/s\] at velocities `u`:
+/// the UAV's centre, the body's rotation at its corner radius
+/// `body_radius`, the arm's at its length `l_b` (the collision monitor's
+/// clearance budget, `sim`).
+#[inline(always)]
+pub(crate) fn speed_bound(u: &[f64; 4], body_radius: f64, l_b: f64) -> f64 {
+    (u[0] * u[0] + u[1] * u[1]).sqrt() + u[2].abs() * body_radius + (u[2] + u[3]).abs() * l_b
 }
 
 /// `W` lanes of `f64`, one per flight.
@@ -415,7 +430,8 @@ pub(crate) struct Plant<'a> {
 /// bit-identical to the one-flight step (same operations, same order), but
 /// the lanes' independent chains overlap instead of waiting on each other's
 /// latency. `t5[l]` holds `sin_cos(q5)` of the state and is renewed for the
-/// moved state (as `sin_cos` would give it).
+/// moved state (as `sin_cos` would give it); `v[l]` gets the moved state's
+/// [`speed_bound`] (the same bits).
 ///
 /// On x86-64 with AVX2 (detected at run time) the step runs four lanes per
 /// register (`x4`, intrinsics in the same order) when `W` is a multiple of
@@ -428,6 +444,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
     p: &LaneModels<W>,
     plants: &mut [Plant<'_>; W],
     t5: &mut [(f64, f64); W],
+    v: &mut [f64; W],
     dt: f64,
     live: &[bool; W],
 ) {
@@ -435,7 +452,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
     {
         if std::arch::is_x86_feature_detected!("avx2") && W.is_multiple_of(crate::x4::N) {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { rk4_lanes_x4(p, plants, t5, dt, live) };
+            unsafe { rk4_lanes_x4(p, plants, t5, v, dt, live) };
             return;
         }
     }
@@ -452,8 +469,9 @@ pub(crate) fn rk4_lanes<const W: usize>(
     }
     #[cfg(not(target_arch = "x86_64"))]
     rk4_lanes_generic(p, &mut x, &inp, t5, dt);
-    for (pl, x) in plants.iter_mut().zip(x) {
+    for (l, (pl, x)) in plants.iter_mut().zip(x).enumerate() {
         *pl.x = x;
+        v[l] = speed_bound(&x.u, p.body_radius[l], p.l_b[l]);
     }
 }
 
@@ -464,6 +482,7 @@ fn rk4_lanes_x4<const W: usize>(
     p: &LaneModels<W>,
     plants: &mut [Plant<'_>; W],
     t5: &mut [(f64, f64); W],
+    v: &mut [f64; W],
     dt: f64,
     live: &[bool; W],
 ) {
@@ -496,6 +515,8 @@ fn rk4_lanes_x4<const W: usize>(
         crate::x4::rk4(&pm, &inp4, &mut q, &mut u, tr, dt);
         let (s5, c5) = crate::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
+        let br = V::load(&p.body_radius, at);
+        crate::x4::speed_bound(&u, br, V::load(&p.l_b, at)).store(v, at);
         for (l, (qs, us)) in V::transpose(q).into_iter().zip(V::transpose(u)).enumerate() {
             qs.store(&mut plants[at + l].x.q, 0);
             us.store(&mut plants[at + l].x.u, 0);
@@ -696,7 +717,8 @@ mod tests {
                     Plant { x, inp }
                 })
             };
-            rk4_lanes(&lm, &mut plants, &mut t5d, 1e-3, &live);
+            let mut vd = [f64::NAN; 8];
+            rk4_lanes(&lm, &mut plants, &mut t5d, &mut vd, 1e-3, &live);
             for l in 0..8 {
                 assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
                 // The renewed sin_cos(q5), for the next step.
@@ -711,6 +733,13 @@ mod tests {
                     (dispatched[l], t5d[l]),
                     (want[l], sin_cos(want[l].q[2])),
                     "dispatched, round {round}, lane {l}"
+                );
+                let m = &models[l];
+                let v = speed_bound(&want[l].u, m.params.body_radius(), m.params.l_b);
+                assert_eq!(
+                    vd[l].to_bits(),
+                    v.to_bits(),
+                    "speed, round {round}, lane {l}"
                 );
             }
         }

@@ -281,6 +281,19 @@ fn shifted((s, c): (V, V), a: V, d: V) -> (V, V) {
     (so, co)
 }
 
+/// `dynamics::speed_bound` in `N` lanes (the same operations;
+/// `_mm256_sqrt_pd` rounds as `f64::sqrt` does).
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn speed_bound(u: &[V; 4], body_radius: V, l_b: V) -> V {
+    let mut r = u[0].mul(u[0]).add(u[1].mul(u[1]));
+    for k in 0..R {
+        r.0[k] = _mm256_sqrt_pd(r.0[k]);
+    }
+    r.add(u[2].abs().mul(body_radius))
+        .add(u[2].add(u[3]).abs().mul(l_b))
+}
+
 /// The constants of `N` models (`dynamics::LaneModels`).
 #[derive(Clone, Copy)]
 pub(crate) struct Models {

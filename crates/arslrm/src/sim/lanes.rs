@@ -37,9 +37,10 @@ pub trait LaneSim: Copy {
         reference: &R,
         t5: (f64, f64),
     ) -> Result<(), Outcome>;
-    /// [`Simulator::run`]'s step after the plant.
+    /// [`Simulator::run`]'s step after the plant (`v1`: the moved state's
+    /// speed bound, computed with the plant step).
     #[doc(hidden)]
-    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor) -> Option<Outcome>;
+    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome>;
     /// The end of a flight that reached its last step.
     #[doc(hidden)]
     fn finish(&self, s: &mut SimState) -> Outcome;
@@ -67,8 +68,8 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
         Simulator::before_plant(self, s, cur, reference, None, None, t5).map(|_| ())
     }
     #[inline(always)]
-    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor) -> Option<Outcome> {
-        Simulator::after_plant(self, s, cur)
+    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome> {
+        Simulator::after_plant(self, s, cur, v1)
     }
     fn finish(&self, s: &mut SimState) -> Outcome {
         Simulator::finish(self, s, None)
@@ -116,8 +117,8 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
         either!(self, s => s.before_plant(st, cur, reference, t5))
     }
     #[inline(always)]
-    fn after_plant(&self, st: &mut SimState, cur: &mut Cursor) -> Option<Outcome> {
-        either!(self, s => s.after_plant(st, cur))
+    fn after_plant(&self, st: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome> {
+        either!(self, s => s.after_plant(st, cur, v1))
     }
     fn finish(&self, st: &mut SimState) -> Outcome {
         either!(self, s => s.finish(st))
@@ -182,6 +183,8 @@ where
     let mut spare = [State::default(); W];
     let spare_inputs = Inputs::default();
     let mut t5 = [(0.0, 1.0); W];
+    // Speed bounds of the moved states (with the plant step).
+    let mut v = [0.0; W];
     let mut dt = 0.0;
     // Steps since the feed was last asked for flights (it is asked when a
     // flight ended, and every `ASK_EVERY` steps while a lane is idle).
@@ -258,7 +261,7 @@ where
                 },
                 None => unreachable!("W lanes"),
             });
-            rk4_lanes(p, &mut plants, &mut t5, dt, &live);
+            rk4_lanes(p, &mut plants, &mut t5, &mut v, dt, &live);
         }
         // After the plant, per flight.
         for l in 0..W {
@@ -269,7 +272,7 @@ where
                 since_ask = ASK_EVERY;
                 continue;
             }
-            let ended = match f.sim.after_plant(&mut f.state, &mut a.cur) {
+            let ended = match f.sim.after_plant(&mut f.state, &mut a.cur, v[l]) {
                 Some(o) => Some(o),
                 None if f.state.k >= f.k_end => Some(f.sim.finish(&mut f.state)),
                 None => None,

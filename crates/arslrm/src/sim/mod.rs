@@ -131,10 +131,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
 
     #[inline]
     fn speed_bound(&self, x: &State) -> f64 {
-        let p = &self.model.params;
-        (x.u[0] * x.u[0] + x.u[1] * x.u[1]).sqrt()
-            + x.u[2].abs() * self.body_radius
-            + (x.u[2] + x.u[3]).abs() * p.l_b
+        crate::dynamics::speed_bound(&x.u, self.body_radius, self.model.params.l_b)
     }
 
     /// Exact footprint check of the current state: renews the clearance
@@ -182,7 +179,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                     Err(o) => return o,
                 };
             s.x = self.model.rk4_step_trig(&s.x, &s.inp, self.cfg.dt, t5);
-            if let Some(o) = self.after_plant(s, &mut cur) {
+            if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x)) {
                 return o;
             }
         }
@@ -255,14 +252,20 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         Ok(t5)
     }
 
-    /// The part of a step after the plant has moved `s.x` to step `k + 1`:
-    /// the step counter, divergence checks and the clearance budget.
+    /// The part of a step after the plant has moved `s.x` to step `k + 1`
+    /// (whose speed bound is `v1`): the step counter, divergence checks and
+    /// the clearance budget.
     #[inline(always)]
-    pub(crate) fn after_plant(&self, s: &mut SimState, cur: &mut Cursor) -> Option<Outcome> {
+    pub(crate) fn after_plant(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        v1: f64,
+    ) -> Option<Outcome> {
+        debug_assert_eq!(v1.to_bits(), self.speed_bound(&s.x).to_bits());
         s.k += 1;
         cur.to_tick -= 1;
         let v0 = cur.v_now;
-        let v1 = self.speed_bound(&s.x);
         cur.v_now = v1;
         if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
             return Some(Outcome::Divergence {
