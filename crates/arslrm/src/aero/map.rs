@@ -148,18 +148,13 @@ impl TauMap {
         );
         let fx = (p[0] - self.origin[0]) * self.inv_h;
         let fz = (p[1] - self.origin[1]) * self.inv_h;
-        let exact = || {
-            let below = m.ground.then(|| self.exact.nearest(true, p)).flatten();
-            let above = m.ceiling.then(|| self.exact.nearest(false, p)).flatten();
-            (below, above)
-        };
         // Outside the grid (or NaN): exact evaluation.
         if !(fx >= 0.0 && fz >= 0.0) {
-            return exact();
+            return self.exact.surfaces_with(m, p);
         }
         let (i, j) = (fx as usize, fz as usize);
         if i + 1 >= self.nx || j + 1 >= self.nz {
-            return exact();
+            return self.exact.surfaces_with(m, p);
         }
         let cell = j * (self.nx - 1) + i;
         let below = if m.ground {
@@ -270,7 +265,7 @@ mod tests {
                 let m = map.sample([x, z]);
                 assert_eq!(map.tau([x, z]).to_bits(), m.tau.to_bits());
                 if !e.non_flyable {
-                    assert!((e.tau - map.sample([x, z]).tau).abs() < 1e-3);
+                    assert!((e.tau - m.tau).abs() < 1e-3);
                 }
             }
         }

@@ -88,32 +88,33 @@ impl AeroModel {
         }
     }
 
+    /// `(τ_side, non_flyable)` of the surfaces below and above (1, false
+    /// for a side without one or switched off).
+    #[inline]
+    fn sides(&self, below: Option<Surface>, above: Option<Surface>) -> [(f64, bool); 2] {
+        let b = match below {
+            Some(s) if self.ground => self.side(true, s.d, s.f),
+            _ => (1.0, false),
+        };
+        let a = match above {
+            Some(s) if self.ceiling => self.side(false, s.d, s.f),
+            _ => (1.0, false),
+        };
+        [b, a]
+    }
+
     /// [`AeroModel::combine`]'s `tau` alone (the same operations), for the
     /// simulator, which needs nothing else of the sample.
     #[inline]
-    pub fn tau_of(&self, below: Option<Surface>, above: Option<Surface>) -> f64 {
-        let tb = match below {
-            Some(s) if self.ground => self.side(true, s.d, s.f).0,
-            _ => 1.0,
-        };
-        let ta = match above {
-            Some(s) if self.ceiling => self.side(false, s.d, s.f).0,
-            _ => 1.0,
-        };
+    pub(crate) fn tau_of(&self, below: Option<Surface>, above: Option<Surface>) -> f64 {
+        let [(tb, _), (ta, _)] = self.sides(below, above);
         tb * ta
     }
 
     /// Combines the two sides into a sample.
     #[inline]
     pub fn combine(&self, below: Option<Surface>, above: Option<Surface>) -> TauSample {
-        let (tb, nb) = match below {
-            Some(s) if self.ground => self.side(true, s.d, s.f),
-            _ => (1.0, false),
-        };
-        let (ta, na) = match above {
-            Some(s) if self.ceiling => self.side(false, s.d, s.f),
-            _ => (1.0, false),
-        };
+        let [(tb, nb), (ta, na)] = self.sides(below, above);
         TauSample {
             tau: tb * ta,
             tau_below: tb,
@@ -296,6 +297,14 @@ impl SceneTau {
 
     /// Exact sample of the same surfaces under another per-rotor model.
     pub fn sample_with(&self, m: &AeroModel, p: P2) -> TauSample {
+        let (below, above) = self.surfaces_with(m, p);
+        m.combine(below, above)
+    }
+
+    /// The nearest surfaces below and above a rotor at `p` that `m` looks at
+    /// (none on a side whose effect is switched off).
+    #[inline]
+    pub(crate) fn surfaces_with(&self, m: &AeroModel, p: P2) -> (Option<Surface>, Option<Surface>) {
         let below = if m.ground {
             self.nearest(true, p)
         } else {
@@ -306,7 +315,7 @@ impl SceneTau {
         } else {
             None
         };
-        m.combine(below, above)
+        (below, above)
     }
 }
 
