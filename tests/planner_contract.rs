@@ -83,6 +83,47 @@ fn executed_flight_is_the_validated_flight_bit_for_bit() {
 }
 
 #[test]
+fn planners_that_read_no_tau_plan_while_the_map_is_built() {
+    use arslrm::aero::TauField;
+    let scn = small();
+    for kind in PlannerKind::ALL {
+        let mut req = PlanRequest::new(scn.clone(), kind);
+        req.threads = Some(2);
+        // `run` builds the τ-map beside the search for MP-ARM and
+        // MP-ARM-DA; `run_in` is given a world whose map is built first.
+        let beside = req.run(&Hooks::default()).unwrap();
+        let first = req
+            .run_in(World::new(&scn).unwrap(), &Hooks::default())
+            .unwrap();
+        assert_eq!(
+            kind.reads_tau(),
+            matches!(kind, PlannerKind::Ada | PlannerKind::Rada)
+        );
+        assert_eq!(beside.plan.waypoints, first.plan.waypoints, "{kind:?}");
+        assert_eq!(beside.plan.reference, first.plan.reference, "{kind:?}");
+        assert_eq!(beside.plan.cost.to_bits(), first.plan.cost.to_bits());
+        // The executions (in the world with aerodynamics) agree in every
+        // field, bit for bit, so the map they read is the built one.
+        let exec = |r: &arslrm::PlanRun| format!("{:?}", r.execution.as_ref().expect("executed"));
+        assert_eq!(exec(&beside), exec(&first), "{kind:?}");
+        // And the world handed back holds the built map.
+        let (a, b) = (&beside.world.tau, &first.world.tau);
+        assert_eq!(a.nodes(), b.nodes());
+        assert_eq!(a.resolution(), b.resolution());
+        let l = scn.scene.limits;
+        for i in 0..=200 {
+            for j in 0..=50 {
+                let p = [
+                    l.x[0] + (l.x[1] - l.x[0]) * i as f64 / 200.0,
+                    l.z[0] + (l.z[1] - l.z[0]) * j as f64 / 50.0,
+                ];
+                assert_eq!(a.tau(p).to_bits(), b.tau(p).to_bits(), "{kind:?} {p:?}");
+            }
+        }
+    }
+}
+
+#[test]
 fn a_campaign_is_the_same_at_one_and_two_threads() {
     use arslrm::{CampaignHooks, CampaignRequest};
     let run = |threads| {

@@ -48,6 +48,31 @@ pub struct Flight {
 impl World {
     /// Builds the world of a (validated) scenario.
     pub fn new(scn: &Scenario) -> Result<Self, SimError> {
+        Self::of_scenario(scn, true)
+    }
+
+    /// Builds the world of `scn` and runs `f` on it while its τ-map is built
+    /// beside it (`rayon::join`): for work that reads no τ (MP-ARM's and
+    /// MP-ARM-DA's search), which then need not wait for the map. Until the
+    /// map is in, `f` sees one that evaluates every lookup exactly (slower,
+    /// and equal to the map's τ but for features smaller than a cell); the
+    /// world returned has the built map.
+    pub fn new_beside<R: Send>(
+        scn: &Scenario,
+        f: impl FnOnce(&World) -> R + Send,
+    ) -> Result<(Self, R), SimError> {
+        let mut w = Self::of_scenario(scn, false)?;
+        let l = w.scene.limits;
+        let exact = w.tau.exact().clone();
+        let (map, r) = rayon::join(
+            || TauMap::new(exact, l.x, l.z, scn.aero.map_resolution),
+            || f(&w),
+        );
+        w.tau = map;
+        Ok((w, r))
+    }
+
+    fn of_scenario(scn: &Scenario, build_map: bool) -> Result<Self, SimError> {
         let mut w = Self::from_parts(
             Model::new(scn.vehicle),
             Controller::new(&Model::new(scn.vehicle), scn.controller),
@@ -56,13 +81,16 @@ impl World {
             scn.sim,
             scn.start,
             &scn.planner,
+            build_map,
         )?;
         w.uncertainty = scn.uncertainty;
         Ok(w)
     }
 
-    /// Builds a world from its parts (the τ-map covers the operational limits).
-    pub fn from_parts(
+    /// Builds a world from its parts (the τ-map covers the operational
+    /// limits); without `build_map`, its map evaluates every lookup exactly.
+    #[allow(clippy::too_many_arguments)] // the parts and one switch
+    pub(crate) fn from_parts(
         model: Model,
         controller: Controller,
         scene: Scene,
@@ -70,12 +98,17 @@ impl World {
         sim: SimConfig,
         start: Start,
         planner: &PlannerConfig,
+        build_map: bool,
     ) -> Result<Self, SimError> {
         let ctrl_every = controller_steps(&controller.cfg, &sim)?;
         let energy = CostModel::new(&model, planner, sim.dt, ctrl_every);
         let exact = SceneTau::new(&scene, aero, model.params.r);
         let l = scene.limits;
-        let tau = TauMap::new(exact, l.x, l.z, aero.map_resolution);
+        let tau = if build_map {
+            TauMap::new(exact, l.x, l.z, aero.map_resolution)
+        } else {
+            TauMap::exact_only(exact)
+        };
         let w = Self {
             model,
             controller,

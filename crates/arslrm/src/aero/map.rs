@@ -36,8 +36,9 @@ pub struct TauMap {
 impl TauMap {
     /// Builds the map of `exact` over `[x0, x1] × [z0, z1]` with cell size `h`
     /// \[m\]. Rows are built in parallel (each node is a pure function of its
-    /// position: the map does not depend on the thread count); every plan
-    /// builds one, so this is part of a short plan's sequential time.
+    /// position: the map does not depend on the thread count). A plan whose
+    /// planner reads τ waits for it; MP-ARM and MP-ARM-DA build it beside
+    /// their search (`World::new_beside`).
     pub fn new(exact: SceneTau, x: [f64; 2], z: [f64; 2], h: f64) -> Self {
         use rayon::prelude::*;
         let nx = (((x[1] - x[0]) / h).ceil() as usize).max(1) + 1;
@@ -78,6 +79,22 @@ impl TauMap {
             nx,
             nz,
             cells,
+        }
+    }
+
+    /// A map without cells over `exact`: every lookup is the exact
+    /// evaluation (which a built map equals but for features smaller than a
+    /// cell), only slower. What a world holds while its map is built beside
+    /// work that reads no τ.
+    pub(crate) fn exact_only(exact: SceneTau) -> Self {
+        Self {
+            exact,
+            origin: [0.0; 2],
+            h: f64::INFINITY,
+            inv_h: 0.0,
+            nx: 1,
+            nz: 1,
+            cells: Vec::new(),
         }
     }
 
@@ -252,6 +269,13 @@ mod tests {
         }
         assert!(checked > 150_000);
         assert!(worst < 1e-3, "worst map error {worst}");
+        // A map without cells evaluates exactly everywhere.
+        let none = TauMap::exact_only(exact.clone());
+        for _ in 0..20_000 {
+            let p = [-8.0 + 16.0 * next(), 10.0 * next()];
+            assert_eq!(none.sample(p), exact.sample(p), "{p:?}");
+            assert_eq!(none.tau(p).to_bits(), exact.sample(p).tau.to_bits());
+        }
         // Outside the grid (and NaN) the map evaluates exactly.
         for p in [[-9.0, 5.0], [0.5, 10.5], [9.0, -0.5], [f64::NAN, 3.0]] {
             let (e, m) = (exact.sample(p).tau, map.tau(p));

@@ -186,9 +186,19 @@ impl PlanRequest {
 
     /// Plans (on `threads` workers), then executes the plan when solved and
     /// asked to. A cancelled run is an error: nothing half-done comes back.
+    /// MP-ARM and MP-ARM-DA, which read no τ, plan while the world's τ-map
+    /// is built (`World::new_beside`).
     pub fn run(&self, hooks: &Hooks<'_>) -> Result<PlanRun, Error> {
-        let world = World::new(&self.resolved()?)?;
-        self.run_in(world, hooks)
+        let scenario = self.resolved()?;
+        if self.planner.reads_tau() {
+            let world = World::new(&scenario)?;
+            return self.run_in(world, hooks);
+        }
+        let (built, threads) = with_threads(self.threads, || {
+            World::new_beside(&scenario, |w| self.plan_in(w, &scenario, hooks))
+        })?;
+        let (world, planned) = built?;
+        self.execute_in(scenario, world, planned?, threads, hooks)
     }
 
     /// [`PlanRequest::run`] in a world already built from this request's
@@ -197,16 +207,37 @@ impl PlanRequest {
     /// for all its runs.
     pub fn run_in(&self, world: World, hooks: &Hooks<'_>) -> Result<PlanRun, Error> {
         let scenario = self.resolved()?;
-        let (planned, threads) = with_threads(self.threads, || {
-            plan(
-                &world,
-                scenario.goal,
-                &scenario.planner,
-                self.planner,
-                hooks,
-            )
-        })?;
-        let result = planned?;
+        let (planned, threads) =
+            with_threads(self.threads, || self.plan_in(&world, &scenario, hooks))?;
+        self.execute_in(scenario, world, planned?, threads, hooks)
+    }
+
+    /// The search of `scenario` (this request resolved) in `world`.
+    fn plan_in(
+        &self,
+        world: &World,
+        scenario: &Scenario,
+        hooks: &Hooks<'_>,
+    ) -> Result<PlanResult, Error> {
+        Ok(plan(
+            world,
+            scenario.goal,
+            &scenario.planner,
+            self.planner,
+            hooks,
+        )?)
+    }
+
+    /// After the search (on `threads` workers): the execution of a solved
+    /// plan when asked for, unless cancelled.
+    fn execute_in(
+        &self,
+        scenario: Scenario,
+        world: World,
+        result: PlanResult,
+        threads: usize,
+        hooks: &Hooks<'_>,
+    ) -> Result<PlanRun, Error> {
         let cancelled = || hooks.cancel.is_some_and(|c| c.load(Ordering::SeqCst));
         if cancelled() {
             return Err(Error::Cancelled(format!(

@@ -125,6 +125,15 @@ impl PlannerKind {
         }
     }
 
+    /// Whether its search reads τ (the world's τ-map): MP-ARM-ADA and
+    /// MP-ARM-RADA. The others plan while the map is built.
+    pub fn reads_tau(self) -> bool {
+        match self {
+            PlannerKind::MpArm | PlannerKind::Da => false,
+            PlannerKind::Ada | PlannerKind::Rada => true,
+        }
+    }
+
     /// What validates its edges, in a few words.
     pub fn description(self) -> &'static str {
         match self {

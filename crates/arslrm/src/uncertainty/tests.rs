@@ -37,6 +37,7 @@ fn world_with_deck(deck: bool) -> World {
         SimConfig::default(),
         Start::from_config([0.0, 5.0, std::f64::consts::FRAC_PI_2]),
         &Default::default(),
+        true,
     )
     .unwrap()
 }
