@@ -72,6 +72,7 @@ impl World {
         Ok((w, r))
     }
 
+    /// The world of `scn`, its τ-map built or left to evaluate exactly.
     fn of_scenario(scn: &Scenario, build_map: bool) -> Result<Self, SimError> {
         let mut w = Self::from_parts(
             Model::new(scn.vehicle),
