@@ -156,6 +156,15 @@ impl TauMap {
         m.tau_of(below, above)
     }
 
+    /// [`TauMap::tau_with`] at both rotor centres: both lookups first, then
+    /// both formulas.
+    #[inline]
+    pub fn tau_pair_with(&self, m: &AeroModel, l: P2, r: P2) -> (f64, f64) {
+        let (bl, al) = self.surfaces(m, l);
+        let (br, ar) = self.surfaces(m, r);
+        (m.tau_of(bl, al), m.tau_of(br, ar))
+    }
+
     /// The surfaces below and above a rotor at `p` that `m` looks at.
     #[inline]
     fn surfaces(&self, m: &AeroModel, p: P2) -> (Option<Surface>, Option<Surface>) {
@@ -192,6 +201,10 @@ impl TauField for TauMap {
     #[inline]
     fn tau(&self, p: P2) -> f64 {
         self.tau_with(&self.exact.model, p)
+    }
+    #[inline]
+    fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
+        self.tau_pair_with(&self.exact.model, l, r)
     }
 }
 
@@ -269,6 +282,29 @@ mod tests {
         }
         assert!(checked > 150_000);
         assert!(worst < 1e-3, "worst map error {worst}");
+        // Both rotors at once: each τ as alone, bit for bit, also under
+        // other coefficients.
+        let other = AeroModel {
+            k1: exact.model.k1 * 0.8,
+            ..exact.model
+        };
+        for _ in 0..20_000 {
+            let (l, r) = (
+                [-8.0 + 16.0 * next(), 10.0 * next()],
+                [-8.0 + 16.0 * next(), 10.0 * next()],
+            );
+            let (tl, tr) = map.tau_pair(l, r);
+            assert_eq!(
+                (tl.to_bits(), tr.to_bits()),
+                (map.tau(l).to_bits(), map.tau(r).to_bits())
+            );
+            let (tl, tr) = map.tau_pair_with(&other, l, r);
+            let alone = (map.tau_with(&other, l), map.tau_with(&other, r));
+            assert_eq!(
+                (tl.to_bits(), tr.to_bits()),
+                (alone.0.to_bits(), alone.1.to_bits())
+            );
+        }
         // A map without cells evaluates exactly everywhere.
         let none = TauMap::exact_only(exact.clone());
         for _ in 0..20_000 {

@@ -158,6 +158,14 @@ pub struct TauSample {
 pub trait TauField: Sync {
     /// τ at a rotor centre `(x, z)`.
     fn tau(&self, p: P2) -> f64;
+
+    /// τ at both rotor centres, `(tau(l), tau(r))` bit for bit (a field may
+    /// look both surfaces up before either formula, so that the two
+    /// formulas' divisions overlap).
+    #[inline]
+    fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
+        (self.tau(l), self.tau(r))
+    }
 }
 
 /// No aerodynamic effects (τ ≡ 1): the world of MP-ARM-DA.

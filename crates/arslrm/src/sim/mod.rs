@@ -316,8 +316,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         t5: (f64, f64),
     ) -> (Inputs, (f64, f64)) {
         let (l, r) = rotor_positions_trig(&self.model.params, &x.q, t5);
-        let tl = self.tau.tau(l);
-        let tr = self.tau.tau(r);
+        let (tl, tr) = self.tau.tau_pair(l, r);
         let (f3, t2) = block::apply(cmd.f3, cmd.t2, tl, tr, d1);
         (
             Inputs {

@@ -304,6 +304,10 @@ impl TauField for PerturbedTau<'_> {
     fn tau(&self, p: P2) -> f64 {
         self.map.tau_with(&self.model, p)
     }
+    #[inline]
+    fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
+        self.map.tau_pair_with(&self.model, l, r)
+    }
 }
 
 /// A world of the study: the nominal [`World`] with one [`Perturbation`].
