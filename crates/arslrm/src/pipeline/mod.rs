@@ -184,18 +184,20 @@ impl PlanRequest {
         Ok(scn)
     }
 
-    /// Plans (on `threads` workers), then executes the plan when solved and
-    /// asked to. A cancelled run is an error: nothing half-done comes back.
-    /// MP-ARM and MP-ARM-DA, which read no τ, plan while the world's τ-map
-    /// is built (`World::new_beside`).
+    /// Builds the world and plans (on `threads` workers), then executes the
+    /// plan when solved and asked to. A cancelled run is an error: nothing
+    /// half-done comes back. MP-ARM and MP-ARM-DA, which read no τ, plan
+    /// while the world's τ-map is built (`World::new_beside`).
     pub fn run(&self, hooks: &Hooks<'_>) -> Result<PlanRun, Error> {
         let scenario = self.resolved()?;
-        if self.planner.reads_tau() {
-            let world = World::new(&scenario)?;
-            return self.run_in(world, hooks);
-        }
         let (built, threads) = with_threads(self.threads, || {
-            World::new_beside(&scenario, |w| self.plan_in(w, &scenario, hooks))
+            if self.planner.reads_tau() {
+                let world = World::new(&scenario)?;
+                let planned = self.plan_in(&world, &scenario, hooks);
+                Ok((world, planned))
+            } else {
+                World::new_beside(&scenario, |w| self.plan_in(w, &scenario, hooks))
+            }
         })?;
         let (world, planned) = built?;
         self.execute_in(scenario, world, planned?, threads, hooks)
