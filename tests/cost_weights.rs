@@ -4,10 +4,10 @@
 //!
 //! With the rotor-power energy model the UAV's energy is mostly hover power
 //! (≈ 650 W electrical, so ≈ 2 kJ for this few-second motion) while the arm's
-//! is a few joules (≈ 2-5 J to raise it, ≈ 3.5 W to hold it horizontal): the
-//! two energies differ by ~10^2.5, so "p2 ≫ p1" needs p2 / p1 ≫ 10^3 before the
-//! arm's energy weighs at all. The weights are 10^4 : 1 each way (were 100 : 1
-//! with the mechanical-work model, where both energies were a few joules).
+//! motor energy is a few joules; the arm's travel is priced at the hover
+//! energy of its time at `w_max` (`planner.arm_travel_weight`, 816 J/rad), so
+//! the two subsystems weigh comparable amounts and weights of 10 : 1 each way
+//! show Fig. 10's trade-off (10^4 : 1 was needed before the travel price).
 
 use arslrm::{Hooks, PlanRequest, PlannerKind, Scenario};
 
@@ -53,14 +53,15 @@ fn run(p1: f64, p2: f64) -> (f64, f64) {
 
 #[test]
 fn uav_weight_moves_the_arm_and_arm_weight_moves_the_uav() {
-    let (uav_a, arm_a) = run(1e4, 1.0);
-    let (uav_b, arm_b) = run(1.0, 1e4);
+    let (uav_a, arm_a) = run(10.0, 1.0);
+    let (uav_b, arm_b) = run(1.0, 10.0);
+    // Visibly: a fifth more UAV path one way, twice the arm turn the other.
     assert!(
-        uav_a < uav_b,
+        uav_a * 1.2 < uav_b,
         "p1 >> p2 should move the UAV less: {uav_a} vs {uav_b}"
     );
     assert!(
-        arm_a > arm_b,
+        arm_a > 2.0 * arm_b,
         "p1 >> p2 should move the arm more: {arm_a} vs {arm_b}"
     );
 }

@@ -3,6 +3,7 @@
 //! from the writer, and every run's values are the campaign's own.
 
 use arslrm::pipeline::Host;
+use arslrm::trajectory::TrajectoryKind;
 use arslrm::{CampaignHooks, CampaignRequest, PlannerKind, RunSummary, Scenario};
 
 /// One planner's data in the log.
@@ -276,14 +277,22 @@ fn a_campaign_log_reads_back_by_the_format_s_grammar() {
     assert_eq!(log.enums[0][5], "Timeout");
     assert_eq!(log.enums[0][7], "Exact solution");
 
-    assert_eq!(log.planners.len(), 2);
+    // One planner entry per planner and trajectory: the rest-to-rest edges
+    // and the smooth trajectory of the same plans.
+    assert_eq!(log.planners.len(), 4);
+    assert_eq!(campaign.aggregates.len(), 4);
     let mut unsolved = 0;
-    for (p, kind) in log
-        .planners
-        .iter()
-        .zip([PlannerKind::MpArm, PlannerKind::Da])
-    {
-        assert_eq!(p.name, kind.name().to_uppercase());
+    for (p, a) in log.planners.iter().zip(&campaign.aggregates) {
+        let (kind, traj) = (a.planner, a.trajectory);
+        let want = match traj {
+            TrajectoryKind::RestToRest => kind.name().to_uppercase(),
+            TrajectoryKind::Smooth => format!("{}-SMOOTH", kind.name().to_uppercase()),
+        };
+        assert_eq!(p.name, want);
+        assert!(p
+            .common
+            .iter()
+            .any(|(k, v)| k == "trajectory" && v == traj.name()));
         assert!(p
             .common
             .iter()
@@ -298,7 +307,11 @@ fn a_campaign_log_reads_back_by_the_format_s_grammar() {
                 "{t}"
             );
         }
-        let mine: Vec<&RunSummary> = campaign.runs.iter().filter(|r| r.planner == kind).collect();
+        let mine: Vec<&RunSummary> = campaign
+            .runs
+            .iter()
+            .filter(|r| r.planner == kind && r.trajectory == traj)
+            .collect();
         assert_eq!(p.runs.len(), mine.len());
         let opt = |x: Option<f64>| x.filter(|v| v.is_finite());
         let b = |x: Option<bool>| x.map(|v| f64::from(u8::from(v)));
@@ -333,7 +346,7 @@ fn a_campaign_log_reads_back_by_the_format_s_grammar() {
         }
     }
     assert!(
-        unsolved > 0 && unsolved < 12,
-        "the budget solves some seeds, not all: {unsolved} unsolved"
+        unsolved > 0 && unsolved < 24 && unsolved % 2 == 0,
+        "the budget solves some seeds, not all (each unsolved seed in both rows): {unsolved} unsolved"
     );
 }

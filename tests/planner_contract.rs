@@ -4,6 +4,7 @@
 //! at every node, the flight of a full re-simulation from the root is tested
 //! inside the crate, where the tree is: `plan::tests`.)
 
+use arslrm::trajectory::TrajectoryKind;
 use arslrm::{Hooks, PlanRequest, PlanResult, PlanStatus, PlannerKind, Scenario, World};
 
 /// Plans without executing, on `threads` workers (None: the current pool).
@@ -34,13 +35,14 @@ fn every_planner_solves_and_is_reproducible() {
         assert_eq!(a.waypoints, b.waypoints, "{kind:?}: same seed, same plan");
         assert_eq!(a.cost, b.cost);
         assert_eq!(a.reference, b.reference);
-        // The reference is contiguous and starts at the start.
-        let segs = &a.reference.segments;
+        // The edges are contiguous and start at the start; the flight ends
+        // with the inspection hover after the reference's motion.
+        let segs = &a.edges.segments;
         assert_eq!(segs[0].k0, 0);
         for w in segs.windows(2) {
             assert_eq!(w[1].k0, w[0].k_end());
         }
-        assert_eq!(a.k_end, segs.last().unwrap().k_end() + 1000);
+        assert_eq!(a.k_end, a.reference.k_end() + 1000);
     }
 }
 
@@ -143,10 +145,17 @@ fn a_campaign_is_the_same_at_one_and_two_threads() {
         c.runs
     };
     let one = run(1);
-    let order: Vec<_> = one.iter().map(|r| (r.planner, r.seed)).collect();
+    let order: Vec<_> = one
+        .iter()
+        .map(|r| (r.planner, r.trajectory, r.seed))
+        .collect();
     let expected: Vec<_> = PlannerKind::ALL
         .iter()
-        .flat_map(|&k| (5..8).map(move |s| (k, s)))
+        .flat_map(|&k| {
+            [TrajectoryKind::RestToRest, TrajectoryKind::Smooth]
+                .into_iter()
+                .flat_map(move |t| (5..8).map(move |s| (k, t, s)))
+        })
         .collect();
     assert_eq!(order, expected, "runs are reported in table order");
     assert!(one.iter().all(|r| r.risk_flights == Some(6)));

@@ -324,6 +324,9 @@ class Planning(TypedDict):
     shortcuts: int
     e_uav: float
     e_arm: float
+    arm_travel: float
+    smoothing: Optional[Dict[str, Any]]
+    rest_to_rest: Optional[Dict[str, float]]
     validations: int
     rewires: int
     rewires_refused: int
@@ -358,7 +361,9 @@ class Plan(Record):
     def planning(self) -> Planning: ...
     @property
     def reference(self) -> Dict[str, Any]:
-        """t, q1, q3, q5, q7 (float64 arrays of k_end + 1 samples), segments, dt, k_end."""
+        """kind ("rest_to_rest" or "smooth"); t, q1, q3, q5, q7, v1, v3, v7, a1, a3, a7
+        (float64 arrays of k_end + 1 samples); segments (the path's rest-to-rest
+        edges), knots (a smooth reference's, empty otherwise), dt, k_end."""
     @property
     def execution(self) -> Optional[Dict[str, Any]]:
         """None when not executed; else every TRACE_COLUMNS array, the measurements,

@@ -50,9 +50,10 @@ PLANNER_NAMES: Dict[str, str] = {
 }
 #: The paper's figure numbers of the snapshot diagram and the joint plot.
 PAPER_FIGURES = {"mp-arm": (16, 17), "mp-arm-da": (18, 19), "mp-arm-ada": (20, 21)}
-#: (p1, p2) of the weights figure (Fig. 10): UAV energy only, both (the arm energy, about
-#: 400 times smaller on the bridge, weighted up), arm energy only.
-WEIGHTS: Tuple[Tuple[float, float], ...] = ((1.0, 0.0), (1.0, 400.0), (0.0, 1.0))
+#: (p1, p2) of the weights figure (Fig. 10): the UAV's energy weighed ten times the arm's
+#: cost, both alike, the arm's ten times (the arm's travel is priced at the hover energy
+#: of its time at w_max, so the two weigh comparable amounts at p1 = p2).
+WEIGHTS: Tuple[Tuple[float, float], ...] = ((10.0, 1.0), (1.0, 1.0), (1.0, 10.0))
 
 EXECUTION_METRICS = ("uav_path_length", "arm_angular_displacement", "energy_uav", "energy_arm")
 

@@ -8,7 +8,8 @@ aerodynamics (and in perturbed worlds with --perturb K).
 Every cell is one `arslrm_rs.campaign` on the same client: its runs are
 mapped in batches over the workers, and the numbers do not depend on how many
 workers there are. Prints one table (collision-free executions and median
-cost per planner and cell) and writes it as CSV with --csv FILE.
+cost per planner, trajectory — the rest-to-rest edges and the smooth
+trajectory of the same plans — and cell) and writes it as CSV with --csv FILE.
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                 for a in c.aggregates:
                     rows.append({
                         "safety_margin": margin, "k1_scale": scale, "planner": a["planner"],
+                        "trajectory": a["trajectory"],
                         "solved": a["solved"], "runs": a["runs"],
                         "collision_free": a["collision_free"],
                         "median_cost": a["cost"]["median"] if a["cost"] else None,
@@ -74,12 +76,13 @@ def main(argv: list[str] | None = None) -> int:
         if not args.scheduler and client.cluster is not None:
             client.cluster.close()
 
-    head = f"{'margin m':>8} {'k1 x':>5} {'planner':<11} {'solved':>7} {'coll-free':>9} {'median cost':>12} {'risk':>6}"
+    head = (f"{'margin m':>8} {'k1 x':>5} {'planner':<11} {'trajectory':<12} {'solved':>7} "
+            f"{'coll-free':>9} {'median cost':>12} {'risk':>6}")
     print(head)
     for r in rows:
         cost = "-" if r["median_cost"] is None else f"{r['median_cost']:.1f}"
         risk = "-" if r["mean_risk"] is None else f"{100 * r['mean_risk']:.1f}%"
-        print(f"{r['safety_margin']:>8} {r['k1_scale']:>5} {r['planner']:<11} "
+        print(f"{r['safety_margin']:>8} {r['k1_scale']:>5} {r['planner']:<11} {r['trajectory']:<12} "
               f"{r['solved']:>3}/{r['runs']:<3} {r['collision_free']:>4}/{r['solved']:<4} "
               f"{cost:>12} {risk:>6}")
     if args.csv:

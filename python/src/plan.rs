@@ -20,14 +20,8 @@ use crate::scenario::PyScenario;
 use pyo3::pyclass_init::PyClassInitializer;
 
 /// The sampled columns of the reference block, by name.
-fn reference_columns_mut(r: &mut ReferenceDoc) -> [(&'static str, &mut Vec<f64>); 5] {
-    [
-        ("t", &mut r.t),
-        ("q1", &mut r.q1),
-        ("q3", &mut r.q3),
-        ("q5", &mut r.q5),
-        ("q7", &mut r.q7),
-    ]
+fn reference_columns_mut(r: &mut ReferenceDoc) -> [(&'static str, &mut Vec<f64>); 11] {
+    r.columns_mut()
 }
 
 /// The document as nested dicts, the columns as numpy arrays copied from
@@ -140,7 +134,8 @@ impl PyPlan {
     fn planning<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.as_super().get().require(slf.py(), "planning")
     }
-    /// The reference: t, q1, q3, q5, q7 (arrays), segments, dt, k_end.
+    /// The reference: kind (`rest_to_rest` or `smooth`), t, q1, q3, q5, q7,
+    /// v1, v3, v7, a1, a3, a7 (arrays), segments, knots, dt, k_end.
     #[getter]
     fn reference<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.as_super().get().require(slf.py(), "reference")

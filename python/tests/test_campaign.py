@@ -39,15 +39,21 @@ def cluster():
         yield c
 
 
+TRAJECTORIES = ("rest_to_rest", "smooth")
+
+
 def test_the_local_campaign_is_the_cli_s(local):
-    assert [a["planner"] for a in local.aggregates] == ["mp-arm", "mp-arm-da"]
-    assert [(r["planner"], r["seed"]) for r in local.runs] == [
-        (p, s) for p in ("mp-arm", "mp-arm-da") for s in (2, 3, 4)]
-    assert "mp-arm-da" in local.table and "risk" in local.table
-    assert local.to_csv().splitlines()[0].startswith("planner,seed,solved,")
-    assert len(local.to_csv().splitlines()) == 7
+    # Each plan flown along its rest-to-rest edges and its smooth trajectory.
+    assert [(a["planner"], a["trajectory"]) for a in local.aggregates] == [
+        (p, t) for p in ("mp-arm", "mp-arm-da") for t in TRAJECTORIES]
+    assert [(r["planner"], r["trajectory"], r["seed"]) for r in local.runs] == [
+        (p, t, s) for p in ("mp-arm", "mp-arm-da") for t in TRAJECTORIES for s in (2, 3, 4)]
+    assert "mp-arm-da +smooth" in local.table and "risk" in local.table
+    assert local.to_csv().splitlines()[0].startswith("planner,seed,trajectory,smooth_applied,solved,")
+    assert len(local.to_csv().splitlines()) == 13
     for r in local.runs:
         assert r["risk_flights"] == (3 if r["solved"] else None)
+        assert (r["smooth_applied"] is None) == (r["trajectory"] == "rest_to_rest")
     assert local.document["perturb"] == 3
 
 
@@ -69,7 +75,7 @@ def test_a_dask_campaign_equals_the_local_one(small, local, cluster, workers, ba
     assert _without_clock(got.aggregates) == _without_clock(local.aggregates)
     assert got.document["total_time_s"] > 0
     # The OMPL log has the same runs (the time column aside).
-    assert got.to_ompl_log().count("\n3 runs\n") == 2
+    assert got.to_ompl_log().count("\n3 runs\n") == 4
 
 
 def test_client_none_starts_and_stops_its_own_cluster(small, local):
@@ -166,7 +172,9 @@ def test_the_sweep_example_runs(tmp_path, capsys):
     assert mod.main(["--scenario", str(SMALL), "--margins", "0.2", "0.25", "--k1-scales", "1.0",
                      "--planners", "mp-arm", "--runs", "2", "--csv", str(out)]) == 0
     table = capsys.readouterr().out
-    assert "margin m" in table and table.count("mp-arm") == 2
+    # Two margins, each plan flown rest-to-rest and smooth.
+    assert "margin m" in table and table.count("mp-arm") == 4
+    assert table.count("rest_to_rest") == 2 and table.count("smooth") == 2
     lines = out.read_text().splitlines()
-    assert lines[0].startswith("safety_margin,k1_scale,planner,solved")
-    assert len(lines) == 3
+    assert lines[0].startswith("safety_margin,k1_scale,planner,trajectory,solved")
+    assert len(lines) == 5

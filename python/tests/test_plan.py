@@ -15,12 +15,12 @@ from conftest import BRIDGE
 
 REPO = Path(__file__).parents[2]
 EXEC_COLUMNS = list(ar.TRACE_COLUMNS)
-REFERENCE_COLUMNS = ("t", "q1", "q3", "q5", "q7")
+REFERENCE_COLUMNS = ("t", "q1", "q3", "q5", "q7", "v1", "v3", "v7", "a1", "a3", "a7")
 
 
 def check_document(r, executed):
     assert isinstance(r, ar.Plan)
-    assert r["schema_version"] == 1
+    assert r["schema_version"] == 2
     assert r["scenario"] == "bridge" == r.scenario
     planning = r["planning"]
     assert planning is r.planning
@@ -188,6 +188,8 @@ def comparable(text):
     doc = json.loads(text)
     doc["planning"].pop("time_s")
     doc["planning"].pop("validations")
+    if doc["planning"].get("smoothing"):
+        doc["planning"]["smoothing"].pop("time_s")
     for sample in doc["planning"]["cost_history"]:
         sample.pop("time_s")
     return doc

@@ -18,8 +18,10 @@ import arslrm_rs.plot as plot  # noqa: E402
 
 @pytest.fixture(scope="module")
 def mp_plan(bridge):
-    """MP-ARM on the bridge at a small budget: solved, and it crashes into the deck."""
-    return ar.plan(bridge, planner="mp-arm", iterations=1000, seed=1)
+    """The paper's MP-ARM (rest-to-rest edges) on the bridge at a small budget:
+    solved, and it crashes into the deck."""
+    return ar.plan(bridge.with_values({"planner.smooth": False}), planner="mp-arm",
+                   iterations=1000, seed=1)
 
 
 def ax2d():

@@ -292,14 +292,19 @@ fn campaign_runs_every_planner_and_writes_a_summary() {
     }
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("campaign.json")).unwrap()).unwrap();
-    assert_eq!(doc["runs"].as_array().unwrap().len(), 6);
+    // Every plan flown along its rest-to-rest edges and its smooth trajectory.
+    for p in ["mp-arm +smooth", "mp-arm-da +smooth", "mp-arm-ada +smooth"] {
+        assert!(stdout.contains(p), "{p} missing from {stdout}");
+    }
+    assert_eq!(doc["runs"].as_array().unwrap().len(), 12);
     let csv = std::fs::read_to_string(dir.join("campaign.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 7);
-    // The OMPL log: three planners of two runs (tests/ompl_log.rs reads it whole).
+    assert_eq!(csv.lines().count(), 13);
+    // The OMPL log: six planner entries of two runs (tests/ompl_log.rs reads it whole).
     let log = std::fs::read_to_string(dir.join("logs").join("bench.log")).unwrap();
     assert!(log.starts_with("arslrm version "), "{log}");
-    assert!(log.contains("\n3 planners\nMP-ARM\n"), "{log}");
-    assert_eq!(log.matches("\n2 runs\n").count(), 3, "{log}");
+    assert!(log.contains("\n6 planners\nMP-ARM\n"), "{log}");
+    assert!(log.contains("\nMP-ARM-ADA-SMOOTH\n"), "{log}");
+    assert_eq!(log.matches("\n2 runs\n").count(), 6, "{log}");
     assert!(stdout.contains("bench.log"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }

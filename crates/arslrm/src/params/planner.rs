@@ -49,8 +49,14 @@ pub struct PlannerConfig {
     pub w_max: f64,
     /// Cost weight of the UAV's energy `p1` (Fig. 10); default 1.
     pub p1: f64,
-    /// Cost weight of the arm's energy `p2` (Fig. 10); default 1.
+    /// Cost weight of the arm's energy and travel `p2` (Fig. 10); default 1.
     pub p2: f64,
+    /// Price of the arm joint's travel, in units of the time it takes at
+    /// `w_max` priced at the cost model's price of time (hover power plus
+    /// `p_time`): a radian costs `arm_travel_weight · (P_hover + p_time) / w_max`
+    /// J (816 J/rad by default, see `plan/cost.rs`); 0 prices the arm by its
+    /// motor's energy alone; default 1.
+    pub arm_travel_weight: f64,
     /// Cost weight of time \[J/s\]; default 0 (with `energy_model = "rotor_power"`
     /// hover power already prices time; set 5 with `"mechanical_work"` for the earlier model).
     pub p_time: f64,
@@ -81,6 +87,24 @@ pub struct PlannerConfig {
     pub resolution: f64,
     /// Shortcut attempts on the solution path after the search (0 = none); default 200.
     pub shortcut_attempts: usize,
+    /// Turn the path into a smooth trajectory that passes its waypoints
+    /// without stopping (a minimum-jerk spline timed to `v_max`, `a_max`,
+    /// `j_max`, `w_max`, `alpha_max`, validated by the planner's own validator;
+    /// `plan/smooth.rs`); false flies the paper's rest-to-rest edges; default true.
+    pub smooth: bool,
+    /// UAV acceleration limit of the smooth trajectory \[m/s²\]; default 1.5
+    /// (a feed-forward pitch of 8.7°, a third of the controller's 25° pitch
+    /// limit, leaving two thirds to feedback). At most half of what the
+    /// pitch limit and the thrust limit allow is used.
+    pub a_max: f64,
+    /// UAV jerk limit of the smooth trajectory \[m/s³\]; default 3 (the pitch
+    /// reference then turns at most about `j / g` ≈ 0.3 rad/s, which the
+    /// 8-12 rad/s pitch loop follows within ~0.03 rad).
+    pub j_max: f64,
+    /// Arm angular acceleration limit of the smooth trajectory \[rad/s²\];
+    /// default 1.5 (0.23 N m of the joint's 4 N m; at most half the torque
+    /// left beside the arm's weight is used).
+    pub alpha_max: f64,
     /// Samples drawn, validated in parallel and inserted per round; default 32.
     /// The tree depends on it, not on the thread count.
     pub batch: usize,
@@ -124,6 +148,7 @@ impl Default for PlannerConfig {
             w_max: 0.8,
             p1: 1.0,
             p2: 1.0,
+            arm_travel_weight: 1.0,
             p_time: 0.0,
             energy_model: EnergyModel::RotorPower,
             rho: 1.225,
@@ -135,6 +160,10 @@ impl Default for PlannerConfig {
             rewire_subtree_max: 64,
             resolution: 0.02,
             shortcut_attempts: 200,
+            smooth: true,
+            a_max: 1.5,
+            j_max: 3.0,
+            alpha_max: 1.5,
             batch: 32,
             ensemble: 8,
             ensemble_buffer: 0.05,
@@ -187,7 +216,7 @@ impl PlannerConfig {
                 format!("must be in [1, 64], got {}", self.rotor_disks),
             ));
         }
-        let checks: [(&'static str, f64, f64, f64); 17] = [
+        let checks: [(&'static str, f64, f64, f64); 21] = [
             ("time_limit_s", self.time_limit_s, 0.0, 1e6),
             ("goal_bias", self.goal_bias, 0.0, 1.0),
             ("step_xz", self.step_xz, 1e-3, 100.0),
@@ -198,6 +227,10 @@ impl PlannerConfig {
             ("w_max", self.w_max, 0.05, 20.0),
             ("p1", self.p1, 0.0, 1e6),
             ("p2", self.p2, 0.0, 1e6),
+            ("arm_travel_weight", self.arm_travel_weight, 0.0, 1e6),
+            ("a_max", self.a_max, 0.01, 50.0),
+            ("j_max", self.j_max, 0.01, 1000.0),
+            ("alpha_max", self.alpha_max, 0.01, 1000.0),
             ("p_time", self.p_time, 0.0, 1e6),
             ("resolution", self.resolution, 1e-4, 1.0),
             ("rho", self.rho, 0.01, 10.0),

@@ -3,12 +3,20 @@
 //! many executions were collision-free; Fig. 22's statistics). The unit of
 //! work is [`CampaignRequest::run_one`], a plain function of (planner, seed):
 //! what a process pool or a cluster maps.
+//!
+//! With `planner.smooth` (the default) each plan is flown twice, side by
+//! side: along its rest-to-rest edges (the paper's reference, a stop at
+//! every waypoint) and along its smooth trajectory, so the paper's
+//! comparison stays visible beside the smoothed one. Both come from the
+//! same search; a run is a row per trajectory.
 
-use super::{with_threads, Error, OutputSet, PlanRequest};
+use super::{with_threads, Error, OutputSet, PlanRequest, PlanRun};
+use crate::angles::wrap_angle;
 use crate::error::FieldError;
-use crate::plan::{CrashKind, Hooks, PlannerKind};
+use crate::plan::{CrashKind, Execution, Hooks, PlanResult, PlannerKind};
 use crate::scenario::Scenario;
 use crate::scene::VehiclePart;
+use crate::trajectory::TrajectoryKind;
 use crate::world::World;
 use std::fmt::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,13 +24,25 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Most runs per planner a campaign may ask for.
 pub const MAX_RUNS: u64 = 100_000;
 
-/// One planned and executed run.
+fn rest_to_rest() -> TrajectoryKind {
+    TrajectoryKind::RestToRest
+}
+
+/// One planned and executed run (of one of its trajectories).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunSummary {
     /// Planner.
     pub planner: PlannerKind,
     /// Seed.
     pub seed: u64,
+    /// Which trajectory was flown: the plan's rest-to-rest edges (the
+    /// paper's) or its smooth trajectory (`planner.smooth`).
+    #[serde(default = "rest_to_rest")]
+    pub trajectory: TrajectoryKind,
+    /// For a smooth row: whether smoothing validated (false: the plan fell
+    /// back to, and flew, its rest-to-rest edges).
+    #[serde(default)]
+    pub smooth_applied: Option<bool>,
     /// A path was found.
     pub solved: bool,
     /// Its cost `CF` (None without a solution).
@@ -67,11 +87,30 @@ pub struct RunSummary {
     /// Iterations of Algorithm 1 the planner ran.
     #[serde(default)]
     pub iterations: usize,
+    /// Flight time of the execution, motion and inspection hover \[s\].
+    #[serde(default)]
+    pub duration_s: Option<f64>,
+    /// Energy of the execution, UAV and arm (the planner's energy model on
+    /// what was flown) \[J\].
+    #[serde(default)]
+    pub energy_j: Option<f64>,
+    /// Arm joint travel of the reference `∫|ω| dt` \[rad\].
+    #[serde(default)]
+    pub reference_arm_rotation: Option<f64>,
+    /// The least arm rotation from the start to the plan's goal pose, the
+    /// way round the plan turns: the short way (`|wrap(Δq7)|`) when its net
+    /// rotation is at most π, else the long way (`2π - |wrap(Δq7)|`, where
+    /// the structure made the planner go round) \[rad\].
+    #[serde(default)]
+    pub least_arm_rotation: Option<f64>,
+    /// True when the plan turns the arm the long way round.
+    #[serde(default)]
+    pub arm_long_way: Option<bool>,
 }
 
 impl RunSummary {
     /// The CSV header of [`RunSummary::csv_row`].
-    pub const CSV_HEADER: &'static str = "planner,seed,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance,iterations";
+    pub const CSV_HEADER: &'static str = "planner,seed,trajectory,smooth_applied,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance,iterations,duration_s,energy_j,reference_arm_rotation,least_arm_rotation,arm_long_way";
 
     /// One CSV row (empty cells for missing values).
     pub fn csv_row(&self) -> String {
@@ -81,10 +120,13 @@ impl RunSummary {
             Some(CrashKind::Dynamic) => "dynamic",
             None => "",
         };
+        let b = |x: Option<bool>| x.map_or(String::new(), |v| v.to_string());
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.planner.name(),
             self.seed,
+            self.trajectory.name(),
+            b(self.smooth_applied),
             self.solved,
             o(self.cost),
             self.planning_time_s,
@@ -107,7 +149,66 @@ impl RunSummary {
             o(self.risk),
             o(self.risk_median_clearance),
             self.iterations,
+            o(self.duration_s),
+            o(self.energy_j),
+            o(self.reference_arm_rotation),
+            o(self.least_arm_rotation),
+            b(self.arm_long_way),
         )
+    }
+
+    /// The row of `plan` flown as `exec` (risk and planning time left to the caller).
+    fn of(plan: &PlanResult, exec: Option<&Execution>, smooth_row: bool) -> Self {
+        let solved = plan.status == crate::plan::PlanStatus::Solved;
+        let crash = exec.and_then(|e| e.crash.as_ref());
+        let net: f64 = plan.edges.segments.iter().map(|s| s.delta[2]).sum();
+        let short = wrap_angle(net).abs();
+        let long_way = net.abs() > std::f64::consts::PI;
+        RunSummary {
+            planner: plan.planner,
+            seed: plan.seed,
+            trajectory: if smooth_row {
+                TrajectoryKind::Smooth
+            } else {
+                TrajectoryKind::RestToRest
+            },
+            smooth_applied: smooth_row.then(|| plan.reference.kind() == TrajectoryKind::Smooth),
+            solved,
+            cost: solved.then_some(plan.cost),
+            planning_time_s: plan.time_s,
+            nodes: plan.nodes,
+            collided: exec.map(|e| e.collided),
+            violation_t: exec.and_then(|e| {
+                e.violation
+                    .as_ref()
+                    .map(|v| v.t)
+                    .or(e.divergence.map(|d| d.t))
+            }),
+            min_clearance: exec.map(|e| e.min_clearance).filter(|c| c.is_finite()),
+            end_effector_error: exec.map(|e| e.end_effector_error),
+            uav_path_length: exec.map(|e| e.uav_path_length),
+            arm_angular_displacement: exec.map(|e| e.arm_angular_displacement),
+            e_uav: solved.then_some(plan.e_uav),
+            e_arm: solved.then_some(plan.e_arm),
+            crash: crash.map(|c| c.kind),
+            crash_part: crash.map(|c| c.part),
+            crash_obstacle: crash.and_then(|c| c.obstacle.clone()),
+            no_aero_violation_t: crash.and_then(|c| c.no_aero_violation_t),
+            risk_flights: None,
+            risk_collisions: None,
+            risk: None,
+            risk_median_clearance: None,
+            iterations: plan.iterations,
+            duration_s: exec.map(|e| e.duration),
+            energy_j: exec.map(|e| e.energy_uav + e.energy_arm),
+            reference_arm_rotation: solved.then_some(plan.arm_travel),
+            least_arm_rotation: solved.then_some(if long_way {
+                std::f64::consts::TAU - short
+            } else {
+                short
+            }),
+            arm_long_way: solved.then_some(long_way),
+        }
     }
 }
 
@@ -158,11 +259,18 @@ impl Stats {
     }
 }
 
-/// Per-planner aggregate of a campaign.
+/// Per-planner (and trajectory) aggregate of a campaign.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Aggregate {
     /// Planner.
     pub planner: PlannerKind,
+    /// Trajectory flown.
+    #[serde(default = "rest_to_rest")]
+    pub trajectory: TrajectoryKind,
+    /// Smooth rows whose smoothing validated (the others flew their
+    /// rest-to-rest edges); None for rest-to-rest rows.
+    #[serde(default)]
+    pub smooth_applied: Option<usize>,
     /// Runs.
     pub runs: usize,
     /// Runs that found a path.
@@ -191,12 +299,27 @@ pub struct Aggregate {
     /// Its 95 % Wilson interval, over all the perturbed flights taken as
     /// independent trials (every solved plan has the same K).
     pub risk_interval: Option<[f64; 2]>,
+    /// Flight time of the executions \[s\].
+    #[serde(default)]
+    pub duration_s: Option<Stats>,
+    /// Energy of the executions \[J\].
+    #[serde(default)]
+    pub energy_j: Option<Stats>,
+    /// Arm joint travel of the references \[rad\].
+    #[serde(default)]
+    pub reference_arm_rotation: Option<Stats>,
+    /// Each reference's arm travel over the least rotation to its goal pose.
+    #[serde(default)]
+    pub arm_rotation_ratio: Option<Stats>,
 }
 
 impl Aggregate {
-    /// Aggregates the runs of `planner` among `runs`.
-    pub fn of(planner: PlannerKind, runs: &[RunSummary]) -> Aggregate {
-        let mine: Vec<&RunSummary> = runs.iter().filter(|r| r.planner == planner).collect();
+    /// Aggregates the runs of `planner` flying `trajectory` among `runs`.
+    pub fn of(planner: PlannerKind, trajectory: TrajectoryKind, runs: &[RunSummary]) -> Aggregate {
+        let mine: Vec<&RunSummary> = runs
+            .iter()
+            .filter(|r| r.planner == planner && r.trajectory == trajectory)
+            .collect();
         let solved: Vec<&&RunSummary> = mine.iter().filter(|r| r.solved).collect();
         let of = |f: fn(&RunSummary) -> Option<f64>| Stats::of(solved.iter().filter_map(|r| f(r)));
         // (probability, collisions, flights) of each plan flown in perturbed worlds.
@@ -206,6 +329,12 @@ impl Aggregate {
             .collect();
         Aggregate {
             planner,
+            trajectory,
+            smooth_applied: (trajectory == TrajectoryKind::Smooth).then(|| {
+                mine.iter()
+                    .filter(|r| r.smooth_applied == Some(true))
+                    .count()
+            }),
             runs: mine.len(),
             solved: solved.len(),
             collision_free: solved.iter().filter(|r| r.collided == Some(false)).count(),
@@ -230,6 +359,21 @@ impl Aggregate {
                 let n = risks.iter().map(|r| r.2).sum();
                 super::wilson_interval(k, n)
             }),
+            duration_s: of(|r| r.duration_s),
+            energy_j: of(|r| r.energy_j),
+            reference_arm_rotation: of(|r| r.reference_arm_rotation),
+            arm_rotation_ratio: of(|r| {
+                let (a, l) = (r.reference_arm_rotation?, r.least_arm_rotation?);
+                (l > 1e-9).then(|| a / l)
+            }),
+        }
+    }
+
+    /// The row's name: the planner's, with ` +smooth` for a smooth trajectory.
+    pub fn label(&self) -> String {
+        match self.trajectory {
+            TrajectoryKind::RestToRest => self.planner.name().to_string(),
+            TrajectoryKind::Smooth => format!("{} +smooth", self.planner.name()),
         }
     }
 }
@@ -308,14 +452,26 @@ impl CampaignRequest {
     }
 
     /// Plans with `planner` and `seed`, executes the plan with aerodynamics
-    /// and summarises both (on the calling thread's pool).
+    /// and summarises both (on the calling thread's pool): one row for its
+    /// rest-to-rest edges and, with `planner.smooth`, one for its smooth
+    /// trajectory ([`CampaignRequest::trajectories`]).
     pub fn run_one(
         &self,
         planner: PlannerKind,
         seed: u64,
         cancel: Option<&AtomicBool>,
-    ) -> Result<RunSummary, Error> {
+    ) -> Result<Vec<RunSummary>, Error> {
         self.run_one_in(&World::new(&self.scenario)?, planner, seed, cancel)
+    }
+
+    /// The trajectories each plan is flown along: rest-to-rest, and smooth
+    /// with `planner.smooth`.
+    pub fn trajectories(&self) -> Vec<TrajectoryKind> {
+        if self.scenario.planner.smooth {
+            vec![TrajectoryKind::RestToRest, TrajectoryKind::Smooth]
+        } else {
+            vec![TrajectoryKind::RestToRest]
+        }
     }
 
     /// [`CampaignRequest::run_one`] in the campaign's world, built once
@@ -326,7 +482,7 @@ impl CampaignRequest {
         planner: PlannerKind,
         seed: u64,
         cancel: Option<&AtomicBool>,
-    ) -> Result<RunSummary, Error> {
+    ) -> Result<Vec<RunSummary>, Error> {
         let mut req = PlanRequest::new(self.scenario.clone(), planner);
         req.seed = Some(seed);
         let hooks = Hooks {
@@ -334,43 +490,40 @@ impl CampaignRequest {
             progress: None,
         };
         let run = req.run_in(world.clone(), &hooks)?;
-        let r = &run.plan;
-        let e = run.execution.as_ref();
-        let crash = e.and_then(|e| e.crash.as_ref());
-        let risk = match self.perturb {
-            0 => None,
-            k => run.risk(k, seed, cancel)?,
+        let mut rows = Vec::with_capacity(2);
+        // The rest-to-rest edges: the same plan when smoothing is off or fell
+        // back, else flown again along its edges.
+        let stops = if run.plan.rest_to_rest.is_some() {
+            let plan = run.plan.rest_to_rest();
+            let execution = run.execute(&plan, cancel)?;
+            PlanRun {
+                plan,
+                execution,
+                ..run.clone()
+            }
+        } else {
+            let mut r = run.clone();
+            if let Some(s) = &run.plan.smoothing {
+                r.plan.time_s -= s.time_s;
+            }
+            r
         };
-        Ok(RunSummary {
-            planner,
-            seed,
-            solved: run.solved(),
-            cost: run.solved().then_some(r.cost),
-            planning_time_s: r.time_s,
-            nodes: r.nodes,
-            collided: e.map(|e| e.collided),
-            violation_t: e.and_then(|e| {
-                e.violation
-                    .as_ref()
-                    .map(|v| v.t)
-                    .or(e.divergence.map(|d| d.t))
-            }),
-            min_clearance: e.map(|e| e.min_clearance).filter(|c| c.is_finite()),
-            end_effector_error: e.map(|e| e.end_effector_error),
-            uav_path_length: e.map(|e| e.uav_path_length),
-            arm_angular_displacement: e.map(|e| e.arm_angular_displacement),
-            e_uav: run.solved().then_some(r.e_uav),
-            e_arm: run.solved().then_some(r.e_arm),
-            crash: crash.map(|c| c.kind),
-            crash_part: crash.map(|c| c.part),
-            crash_obstacle: crash.and_then(|c| c.obstacle.clone()),
-            no_aero_violation_t: crash.and_then(|c| c.no_aero_violation_t),
-            risk_flights: risk.as_ref().map(|r| r.runs),
-            risk_collisions: risk.as_ref().map(|r| r.collisions),
-            risk: risk.as_ref().map(|r| r.probability),
-            risk_median_clearance: risk.and_then(|r| r.min_clearance.map(|m| m.median)),
-            iterations: r.iterations,
-        })
+        for (row, smooth_row) in [(&stops, false), (&run, true)] {
+            if smooth_row && !self.scenario.planner.smooth {
+                continue;
+            }
+            let mut sum = RunSummary::of(&row.plan, row.execution.as_ref(), smooth_row);
+            if self.perturb > 0 {
+                if let Some(risk) = row.risk(self.perturb, seed, cancel)? {
+                    sum.risk_flights = Some(risk.runs);
+                    sum.risk_collisions = Some(risk.collisions);
+                    sum.risk = Some(risk.probability);
+                    sum.risk_median_clearance = risk.min_clearance.map(|m| m.median);
+                }
+            }
+            rows.push(sum);
+        }
+        Ok(rows)
     }
 
     /// Runs the whole campaign: the (planner, seed) runs are spread over the
@@ -394,7 +547,7 @@ impl CampaignRequest {
             ))),
             _ => Ok(()),
         };
-        let (runs, _) = with_threads(self.threads, || -> Result<Vec<RunSummary>, Error> {
+        let (runs, _) = with_threads(self.threads, || -> Result<Vec<Vec<RunSummary>>, Error> {
             jobs.par_iter()
                 .with_max_len(1)
                 .map(|&(kind, seed)| {
@@ -402,14 +555,15 @@ impl CampaignRequest {
                     let r = self.run_one_in(&world, kind, seed, hooks.cancel)?;
                     stop_if_cancelled()?;
                     let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                    if let Some(f) = hooks.on_run {
-                        f(n, total, &r);
+                    if let (Some(f), Some(last)) = (hooks.on_run, r.last()) {
+                        f(n, total, last);
                     }
                     Ok(r)
                 })
                 .collect()
         })?;
-        Ok(self.collect(runs?, started, clock.elapsed().as_secs_f64()))
+        let runs = runs?.into_iter().flatten().collect();
+        Ok(self.collect(runs, started, clock.elapsed().as_secs_f64()))
     }
 
     /// Runs some of the campaign's jobs one after the other on the request's
@@ -439,7 +593,7 @@ impl CampaignRequest {
                 })
                 .collect::<Result<Vec<_>, Error>>()
         })?;
-        runs
+        Ok(runs?.into_iter().flatten().collect())
     }
 
     /// The (planner, seed) runs of the campaign, in table order: what
@@ -462,6 +616,19 @@ impl CampaignRequest {
         Some(p * self.runs as usize + s as usize)
     }
 
+    /// Where a row stands in the campaign's table order: planner, then
+    /// trajectory, then seed (None: not a row of this campaign).
+    fn row_index(&self, r: &RunSummary) -> Option<usize> {
+        let ts = self.trajectories();
+        let t = ts.iter().position(|&t| t == r.trajectory)?;
+        let p = self.planners.iter().position(|&k| k == r.planner)?;
+        let s = r
+            .seed
+            .checked_sub(self.first_seed)
+            .filter(|&s| s < self.runs)?;
+        Some((p * ts.len() + t) * self.runs as usize + s as usize)
+    }
+
     /// The campaign of runs made elsewhere (e.g. on a cluster), in any order:
     /// sorted into table order and aggregated as [`CampaignRequest::run`]
     /// does. `started` and `total_time_s` are the wall clock of the whole job.
@@ -473,37 +640,49 @@ impl CampaignRequest {
         total_time_s: f64,
     ) -> Result<Campaign, Error> {
         self.validate()?;
-        let jobs = self.jobs();
-        let place = |r: &RunSummary| self.job_index(r.planner, r.seed);
-        let mut seen = vec![false; jobs.len()];
+        let ts = self.trajectories();
+        let rows = self.planners.len() * ts.len() * self.runs as usize;
+        let name = |r: &RunSummary| {
+            format!(
+                "{} seed {} ({})",
+                r.planner.name(),
+                r.seed,
+                r.trajectory.name()
+            )
+        };
+        let mut seen = vec![false; rows];
         for r in &runs {
-            match place(r) {
+            match self.row_index(r) {
                 Some(i) if !seen[i] => seen[i] = true,
                 Some(_) => {
                     return Err(Error::Request(FieldError::new(
                         "runs",
-                        format!("{} seed {} is there twice", r.planner.name(), r.seed),
+                        format!("{} is there twice", name(r)),
                     )))
                 }
                 None => {
                     return Err(Error::Request(FieldError::new(
                         "runs",
-                        format!(
-                            "{} seed {} is not a run of this campaign",
-                            r.planner.name(),
-                            r.seed
-                        ),
+                        format!("{} is not a run of this campaign", name(r)),
                     )))
                 }
             }
         }
         if let Some(i) = seen.iter().position(|s| !s) {
+            let per_planner = ts.len() * self.runs as usize;
+            let (p, rest) = (i / per_planner, i % per_planner);
+            let (t, s) = (rest / self.runs as usize, rest % self.runs as usize);
             return Err(Error::Request(FieldError::new(
                 "runs",
-                format!("{} seed {} is missing", jobs[i].0.name(), jobs[i].1),
+                format!(
+                    "{} seed {} ({}) is missing",
+                    self.planners[p].name(),
+                    self.first_seed + s as u64,
+                    ts[t].name()
+                ),
             )));
         }
-        runs.sort_by_key(|r| place(r));
+        runs.sort_by_key(|r| self.row_index(r));
         Ok(self.collect(runs, started, total_time_s))
     }
 
@@ -513,10 +692,17 @@ impl CampaignRequest {
         started: std::time::SystemTime,
         total_time_s: f64,
     ) -> Campaign {
+        let runs = {
+            let mut runs = runs;
+            runs.sort_by_key(|r| self.row_index(r));
+            runs
+        };
+        let ts = self.trajectories();
         let aggregates = self
             .planners
             .iter()
-            .map(|&k| Aggregate::of(k, &runs))
+            .flat_map(|&k| ts.iter().map(move |&t| (k, t)))
+            .map(|(k, t)| Aggregate::of(k, t, &runs))
             .collect();
         Campaign {
             scenario: self.scenario.clone(),
@@ -544,9 +730,9 @@ pub struct Campaign {
     pub runs_per_planner: u64,
     /// Perturbed flights per plan (0: none).
     pub perturb: u64,
-    /// Every run, planner by planner.
+    /// Every run, planner by planner (each trajectory's runs together).
     pub runs: Vec<RunSummary>,
-    /// One aggregate per planner.
+    /// One aggregate per planner and trajectory.
     pub aggregates: Vec<Aggregate>,
     /// When the campaign started \[s since 1970-01-01 UTC\].
     pub started_unix_s: f64,
@@ -566,35 +752,43 @@ impl Campaign {
         );
         let _ = writeln!(
             s,
-            "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}{}",
+            "{:<19} {:>6} {:>14} {:>9} {:>11} {:>7} {:>8} {:>9} {:>6} {:>7} {:>8}{}",
             "planner",
             "solved",
             "collision-free",
             "aero/dyn",
             "median cost",
-            "median plan s",
-            "median UAV m",
-            "median arm rad",
+            "plan s",
+            "flight s",
+            "energy kJ",
+            "UAV m",
+            "arm rad",
+            "arm/least",
             if self.aggregates.iter().any(|a| a.mean_risk.is_some()) {
                 "  risk"
             } else {
                 ""
             }
         );
-        let med = |x: &Option<Stats>| x.map_or("-".to_string(), |v| format!("{:.2}", v.median));
+        let med = |x: &Option<Stats>, k: f64| {
+            x.map_or("-".to_string(), |v| format!("{:.2}", v.median * k))
+        };
         let perturbed = self.aggregates.iter().any(|a| a.mean_risk.is_some());
         for a in &self.aggregates {
             let _ = write!(
                 s,
-                "{:<11} {:>7} {:>15} {:>10} {:>12} {:>13} {:>14} {:>14}",
-                a.planner.name(),
+                "{:<19} {:>6} {:>14} {:>9} {:>11} {:>7} {:>8} {:>9} {:>6} {:>7} {:>8}",
+                a.label(),
                 format!("{}/{}", a.solved, a.runs),
                 format!("{}/{}", a.collision_free, a.solved),
                 format!("{}/{}", a.aerodynamic_crashes, a.dynamic_crashes),
-                med(&a.cost),
-                med(&a.planning_time_s),
-                med(&a.uav_path_length),
-                med(&a.arm_angular_displacement)
+                med(&a.cost, 1.0),
+                med(&a.planning_time_s, 1.0),
+                med(&a.duration_s, 1.0),
+                med(&a.energy_j, 1e-3),
+                med(&a.uav_path_length, 1.0),
+                med(&a.arm_angular_displacement, 1.0),
+                med(&a.arm_rotation_ratio, 1.0),
             );
             if let (Some(m), Some([lo, hi])) = (a.mean_risk, a.risk_interval) {
                 let _ = write!(
@@ -606,6 +800,22 @@ impl Campaign {
                 );
             }
             s.push('\n');
+        }
+        let _ = writeln!(
+            s,
+            "medians; flight s and energy kJ of the executions (hover included), arm rad executed, arm/least: the reference's arm travel over the least rotation to its goal pose"
+        );
+        if let Some(n) = self
+            .aggregates
+            .iter()
+            .filter_map(|a| a.smooth_applied.map(|k| a.solved - k.min(a.solved)))
+            .max()
+            .filter(|&n| n > 0)
+        {
+            let _ = writeln!(
+                s,
+                "+smooth: the plan's smooth trajectory (up to {n} per planner fell back to the rest-to-rest edges)"
+            );
         }
         if perturbed {
             let runs = self.runs.iter().find_map(|r| r.risk_flights).unwrap_or(0);

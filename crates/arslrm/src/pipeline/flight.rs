@@ -61,7 +61,7 @@ impl ReplayRequest {
     pub fn run(&self, cancel: Option<&AtomicBool>) -> Result<Execution, Error> {
         let world = World::new(&self.scenario)?;
         let r = &self.document.reference;
-        let path = r.path();
+        let path = r.reference();
         let mut e = execute(
             &world,
             &path,

@@ -247,27 +247,8 @@ impl PlanRequest {
                 result.iterations
             )));
         }
-        let execution = if self.execute && result.status == PlanStatus::Solved {
-            let mut e = execute(
-                &world,
-                &result.reference,
-                result.k_end,
-                scenario.goal.point,
-                true,
-                hooks.cancel,
-            )?;
-            attribute(
-                &world,
-                &world.start,
-                &result.reference,
-                result.k_end,
-                &mut e,
-                hooks.cancel,
-            )?;
-            if cancelled() {
-                return Err(Error::Cancelled("during execution".into()));
-            }
-            Some(e)
+        let execution = if self.execute {
+            execute_plan(&world, &scenario, &result, hooks.cancel)?
         } else {
             None
         };
@@ -279,6 +260,39 @@ impl PlanRequest {
             threads,
         })
     }
+}
+
+/// Flies a solved `plan` in `world` with aerodynamics and measures it, a
+/// crash attributed (None for an unsolved plan); an error when cancelled.
+fn execute_plan(
+    world: &World,
+    scenario: &Scenario,
+    plan: &PlanResult,
+    cancel: Option<&std::sync::atomic::AtomicBool>,
+) -> Result<Option<Execution>, Error> {
+    if plan.status != PlanStatus::Solved {
+        return Ok(None);
+    }
+    let mut e = execute(
+        world,
+        &plan.reference,
+        plan.k_end,
+        scenario.goal.point,
+        true,
+        cancel,
+    )?;
+    attribute(
+        world,
+        &world.start,
+        &plan.reference,
+        plan.k_end,
+        &mut e,
+        cancel,
+    )?;
+    if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
+        return Err(Error::Cancelled("during execution".into()));
+    }
+    Ok(Some(e))
 }
 
 /// A finished planning job.
@@ -297,6 +311,16 @@ pub struct PlanRun {
 }
 
 impl PlanRun {
+    /// Flies `plan` (e.g. [`PlanResult::rest_to_rest`] of this run's plan)
+    /// in this run's world with aerodynamics, as the run flew its own.
+    pub fn execute(
+        &self,
+        plan: &PlanResult,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Result<Option<Execution>, Error> {
+        execute_plan(&self.world, &self.scenario, plan, cancel)
+    }
+
     /// The plan's risk: its reference flown in `runs` worlds of the study
     /// `seed` drawn from the scenario's `[uncertainty]` (None without a solution).
     pub fn risk(
@@ -376,11 +400,45 @@ impl PlanRun {
             r.rewires.0,
             r.rewires.1
         ));
+        if let Some(line) = self.trajectory_line() {
+            s.push('\n');
+            s.push_str(&line);
+        }
         if let Some(e) = &self.execution {
             s.push('\n');
             s.push_str(&execution_summary(e));
         }
         s
+    }
+
+    /// What the plan flies, in a line: the smooth trajectory against its
+    /// rest-to-rest edges, or why it keeps the edges.
+    fn trajectory_line(&self) -> Option<String> {
+        let r = &self.plan;
+        let dt = r.reference.dt();
+        let s = r.smoothing.as_ref()?;
+        Some(match &r.rest_to_rest {
+            Some(rr) => format!(
+                "trajectory: smooth · {} pieces{}{} · {} validation{} · motion {:.1} s (rest-to-rest {:.1} s) · cost {:.2} (rest-to-rest {:.2}) · peaks {:.2} m/s, {:.2} m/s², {:.2} m/s³, arm {:.2} rad/s",
+                s.pieces,
+                if s.stops > 0 { format!(", {} stops", s.stops) } else { String::new() },
+                if s.slowed > 0 { format!(", {} slowed", s.slowed) } else { String::new() },
+                s.attempts,
+                if s.attempts == 1 { "" } else { "s" },
+                r.reference.k_end() as f64 * dt,
+                r.edges.k_end() as f64 * dt,
+                r.cost,
+                rr.cost,
+                s.peaks.v,
+                s.peaks.a,
+                s.peaks.j,
+                s.peaks.w,
+            ),
+            None => format!(
+                "trajectory: rest-to-rest ({})",
+                s.reason.as_deref().unwrap_or("smoothing did not apply")
+            ),
+        })
     }
 }
 

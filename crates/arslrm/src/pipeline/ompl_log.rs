@@ -240,7 +240,7 @@ impl Campaign {
         let _ = writeln!(s, "{} planners", self.aggregates.len());
         let settings = serde_json::to_value(cfg).unwrap_or_default();
         for a in &self.aggregates {
-            let _ = writeln!(s, "{}", a.planner.name().to_uppercase());
+            let _ = writeln!(s, "{}", a.label().replace(" +", "-").to_uppercase());
             let common: Vec<String> = settings
                 .as_object()
                 .into_iter()
@@ -250,6 +250,10 @@ impl Campaign {
                 .chain(std::iter::once(format!(
                     "edges = {}",
                     a.planner.description()
+                )))
+                .chain(std::iter::once(format!(
+                    "trajectory = {}",
+                    a.trajectory.name()
                 )))
                 .collect();
             let _ = writeln!(s, "{} common properties", common.len());
@@ -263,7 +267,7 @@ impl Campaign {
             let mine: Vec<&RunSummary> = self
                 .runs
                 .iter()
-                .filter(|r| r.planner == a.planner)
+                .filter(|r| r.planner == a.planner && r.trajectory == a.trajectory)
                 .collect();
             let _ = writeln!(s, "{} runs", mine.len());
             for r in mine {

@@ -11,7 +11,7 @@ use crate::report::PlanDocument;
 use crate::scenario::Scenario;
 use crate::scene::VehiclePart;
 use crate::sim::Outcome;
-use crate::trajectory::PathReference;
+use crate::trajectory::PlanReference;
 use crate::uncertainty::{Perturbation, PerturbedPart, PerturbedWorld};
 use crate::world::World;
 use rayon::prelude::*;
@@ -148,7 +148,7 @@ pub type OnFlight<'a> = &'a (dyn Fn(usize, usize) + Sync);
 #[allow(clippy::too_many_arguments)]
 pub fn assess(
     world: &World,
-    reference: &PathReference,
+    reference: &PlanReference,
     k_end: u64,
     u: &UncertaintyConfig,
     runs: u64,
@@ -233,7 +233,7 @@ fn check_runs(runs: u64) -> Result<(), Error> {
 /// One perturbed flight, measured (no trace: the clearance is resolved to 5 mm).
 fn fly_one(
     world: &World,
-    reference: &PathReference,
+    reference: &PlanReference,
     k_end: u64,
     p: Perturbation,
     cancel: Option<&AtomicBool>,
@@ -395,7 +395,7 @@ impl RiskRequest {
     pub fn validate(&self) -> Result<(), Error> {
         check_runs(self.runs)?;
         super::check_threads(self.threads)?;
-        if self.document.reference.segments.is_empty() {
+        if self.document.reference.is_empty() {
             return Err(Error::Request(FieldError::new(
                 "plan",
                 "has no reference to fly (the planner found no solution)",
@@ -417,7 +417,7 @@ impl RiskRequest {
         let (risk, _) = with_threads(self.threads, || {
             assess(
                 &world,
-                &r.path(),
+                &r.reference(),
                 r.k_end,
                 &self.scenario.uncertainty,
                 self.runs,

@@ -43,6 +43,28 @@
 //!   geared servo of the 8 N m class; Table 1 gives no motor). Holding the
 //!   arm horizontal (`T7 ≈ 1.96 N m`) costs ≈ 3.5 W.
 //! * **Time** is priced by the hover power itself, so `p_time` defaults to 0.
+//! * **Arm travel.** The arm's energy is small beside the rotors' (a few tens
+//!   of joules against ~20 kJ for a bridge inspection), so on energy alone
+//!   the arm's motion costs nothing and the planner turns it as far as a
+//!   random tree happens to (4.7 rad where 2.8 reach the goal). What turning
+//!   costs a real long-reach manipulator is not its motor's joules but what
+//!   the turn takes: each swing of the 1 m, 0.35 kg arm couples into the
+//!   platform (the paper's Fig. 11, the reason for Dynamics Awareness), it
+//!   wears the joint's gears and cables in proportion to its travel, and
+//!   operators of long-reach aerial manipulators therefore turn the arm as
+//!   little as the task needs, as a phase of its own, at the joint's cruise
+//!   rate, while the platform holds (the "transportation" and "inspection"
+//!   phases of Caballero et al., IROS 2018, the paper's [11]; Suarez et al.,
+//!   IEEE RA-L 3(2), 2018, for the same practice on compliant long-reach
+//!   arms). So each radian of joint travel is priced as the time it takes
+//!   at `w_max` at the cost model's price of time: `c_θ = planner.arm_travel_weight ·
+//!   (P_hover + p_time) / w_max` per radian (`P_hover`: the model's power in
+//!   hover, 653 W here, 0 in the mechanical-work model), i.e. 816 J/rad by
+//!   default: a radian of the arm weighs as much as the 1.25 s the vehicle
+//!   hovers while it turns, and at `p1 = p2` the arm's travel and the UAV's
+//!   flight are traded at the same rate (a metre of the end effector against
+//!   a metre of the UAV, each at its cruise speed). It is counted with the
+//!   arm's energy under `p2`: `E_arm' = E_arm + c_θ ∫|ω| dt`.
 //!
 //! ## `"mechanical_work"`: the earlier model
 //!
@@ -52,7 +74,7 @@
 //!   (the earlier default was 5 J/s).
 //!
 //! With `p1 ≫ p2` the cheapest way to a goal moves the arm and keeps the UAV
-//! still; with `p2 ≫ p1` the reverse.
+//! still; with `p2 ≫ p1` the reverse (Fig. 10).
 //!
 //! Edges are rest-to-rest minimum-jerk motions (peak speed `1.875 L / T`);
 //! their duration is the least that keeps the UAV under `v_max` and the arm
@@ -60,6 +82,7 @@
 
 use crate::dynamics::Model;
 use crate::params::{EnergyModel, PlannerConfig};
+use crate::trajectory::spline::Quintic;
 use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
 use crate::trig::sin_cos_lanes;
 
@@ -70,10 +93,25 @@ pub(crate) struct EdgeCost {
     pub(crate) e_uav: f64,
     /// Arm energy \[J\] (of the selected `planner.energy_model`).
     pub(crate) e_arm: f64,
+    /// Arm joint travel `∫|ω| dt` \[rad\].
+    pub(crate) travel: f64,
     /// Duration \[s\].
     pub(crate) time: f64,
-    /// `p1 e_uav + p2 e_arm + p_time time`.
+    /// `p1 e_uav + p2 (e_arm + c_θ travel) + p_time time`.
     pub(crate) total: f64,
+}
+
+impl EdgeCost {
+    /// The sum of two prices.
+    pub(crate) fn plus(&self, o: &EdgeCost) -> EdgeCost {
+        EdgeCost {
+            e_uav: self.e_uav + o.e_uav,
+            e_arm: self.e_arm + o.e_arm,
+            travel: self.travel + o.travel,
+            time: self.time + o.time,
+            total: self.total + o.total,
+        }
+    }
 }
 
 /// Edge timing and pricing.
@@ -82,6 +120,8 @@ pub(crate) struct CostModel {
     p1: f64,
     p2: f64,
     p_time: f64,
+    /// Price of a radian of arm travel `c_θ` \[J/rad\].
+    travel_cost: f64,
     v_max: f64,
     w_max: f64,
     m: f64,
@@ -142,10 +182,11 @@ const MIN_EDGE_S: f64 = 0.5;
 impl CostModel {
     /// Cost model for a vehicle, planner weights and simulator timing.
     pub(crate) fn new(model: &Model, cfg: &PlannerConfig, dt: f64, ctrl_every: u64) -> Self {
-        Self {
+        let mut c = Self {
             p1: cfg.p1,
             p2: cfg.p2,
             p_time: cfg.p_time,
+            travel_cost: 0.0,
             v_max: cfg.v_max,
             w_max: cfg.w_max,
             m: model.total_mass(),
@@ -169,7 +210,20 @@ impl CostModel {
                     copper: cfg.arm_copper_loss,
                 }),
             },
-        }
+        };
+        c.travel_cost = cfg.arm_travel_weight * (c.hover_power() + cfg.p_time) / cfg.w_max;
+        c
+    }
+
+    /// The power the model charges for hovering \[W\]: the rotors' electrical
+    /// power at `m g` (0 in the mechanical-work model).
+    pub(crate) fn hover_power(&self) -> f64 {
+        self.uav_power(self.m * self.g, 0.0)
+    }
+
+    /// The cost `p1 e_uav + p2 (e_arm + c_θ travel) + p_time time`.
+    fn total(&self, e_uav: f64, e_arm: f64, travel: f64, time: f64) -> f64 {
+        self.p1 * e_uav + self.p2 * (e_arm + self.travel_cost * travel) + self.p_time * time
     }
 
     /// Electrical power \[W\] of the rotors giving lift `f` (N, ≥ 0) with axial
@@ -208,6 +262,11 @@ impl CostModel {
         self.ctrl_every
     }
 
+    /// Integration step \[s\].
+    pub(crate) fn dt(&self) -> f64 {
+        self.dt
+    }
+
     /// Duration of an edge with displacement `delta`, in steps.
     pub(crate) fn steps(&self, delta: &[f64; 3]) -> u64 {
         let t = (MIN_JERK_PEAK * delta[0].hypot(delta[1]) / self.v_max)
@@ -225,9 +284,10 @@ impl CostModel {
     /// lift, `c f^{3/2}` (`c = 1 / (sqrt(2 ρ A) FoM η)`), so by Jensen's
     /// inequality (`f^{3/2}` is convex) and the triangle inequality the
     /// midpoint sum is at least `T c (m |ā + g n3|)^{3/2}`, with `ā` the
-    /// nodes' mean acceleration; the arm's energy is at least 0. The
-    /// mechanical-work model's energies are at least 0. A relative `1e-6` is
-    /// taken off for rounding (the sums round at ~1e-14).
+    /// nodes' mean acceleration; the arm's energy is at least 0, its travel
+    /// is `|Δq7|` (the edge turns one way). The mechanical-work model's
+    /// energies are at least 0. A relative `1e-6` is taken off for rounding
+    /// (the sums round at ~1e-14).
     pub(crate) fn lower_bound(&self, delta: &[f64; 3], n: u64) -> f64 {
         let tt = n as f64 * self.dt;
         let uav = match &self.rotor {
@@ -239,7 +299,7 @@ impl CostModel {
                 tt * f * (f / rp.two_rho_a).sqrt() * rp.inv_eff
             }
         };
-        (self.p1 * uav + self.p_time * tt) * (1.0 - 1e-6)
+        self.total(uav, 0.0, delta[2].abs(), tt) * (1.0 - 1e-6)
     }
 
     /// Prices an edge starting at arm angle `q7` with displacement `delta`
@@ -274,22 +334,13 @@ impl CostModel {
         match &self.rotor {
             None => {
                 for i in 0..QUAD {
-                    p_uav[i] = (self.m * (ax[i] * vx[i] + (az[i] + self.g) * vz[i])).max(0.0);
+                    p_uav[i] = self.lift_work([vx[i], vz[i]], [ax[i], az[i]]);
                     p_arm[i] = (t7[i] * w[i]).max(0.0);
                 }
             }
             Some(rp) => {
                 for i in 0..QUAD {
-                    // Thrust axis n = (a + g n3) / |a + g n3|, lift F = m |a + g n3|.
-                    let (nx, nz) = (ax[i], az[i] + self.g);
-                    let an = (nx * nx + nz * nz).sqrt();
-                    let f = self.m * an;
-                    let vc = if an > 0.0 {
-                        (vx[i] * nx + vz[i] * nz) / an
-                    } else {
-                        0.0
-                    };
-                    p_uav[i] = Self::rotor_power(rp, f, vc);
+                    p_uav[i] = self.lift_power(rp, [vx[i], vz[i]], [ax[i], az[i]]);
                     p_arm[i] = (t7[i] * w[i]).abs() * rp.inv_eta_arm + rp.copper * t7[i] * t7[i];
                 }
             }
@@ -300,14 +351,66 @@ impl CostModel {
             e_arm += p_arm[i];
         }
         let h = tt / QUAD as f64;
-        e_uav *= h;
-        e_arm *= h;
+        self.edge_cost(e_uav * h, e_arm * h, delta[2].abs(), tt)
+    }
+
+    /// The priced pieces and their total.
+    fn edge_cost(&self, e_uav: f64, e_arm: f64, travel: f64, time: f64) -> EdgeCost {
         EdgeCost {
             e_uav,
             e_arm,
-            time: tt,
-            total: self.p1 * e_uav + self.p2 * e_arm + self.p_time * tt,
+            travel,
+            time,
+            total: self.total(e_uav, e_arm, travel, time),
         }
+    }
+
+    /// Rotor power for the reference's velocity `v` and acceleration `a`
+    /// (x, z): the lift `F = m |a + g n3|` along the thrust axis
+    /// `n = (a + g n3) / |a + g n3|`, climbing at `V_c = v · n`.
+    #[inline(always)]
+    fn lift_power(&self, rp: &RotorPower, v: [f64; 2], a: [f64; 2]) -> f64 {
+        let (nx, nz) = (a[0], a[1] + self.g);
+        let an = (nx * nx + nz * nz).sqrt();
+        let vc = if an > 0.0 {
+            (v[0] * nx + v[1] * nz) / an
+        } else {
+            0.0
+        };
+        Self::rotor_power(rp, self.m * an, vc)
+    }
+
+    /// The mechanical-work model's UAV power: the positive power of the lift.
+    #[inline(always)]
+    fn lift_work(&self, v: [f64; 2], a: [f64; 2]) -> f64 {
+        (self.m * (a[0] * v[0] + (a[1] + self.g) * v[1])).max(0.0)
+    }
+
+    /// Prices a piece of a smooth reference (pitch 0, as [`CostModel::price`]):
+    /// the midpoint rule on [`QUAD`] nodes for the energies and the arm's
+    /// travel `∫|ω| dt`.
+    pub(crate) fn price_quintic(&self, p: &Quintic) -> EdgeCost {
+        let tt = p.t;
+        let (mut e_uav, mut e_arm, mut travel) = (0.0, 0.0, 0.0);
+        let mut th = [0.0; QUAD];
+        let mut smp = [Default::default(); QUAD];
+        for i in 0..QUAD {
+            smp[i] = p.sample((i as f64 + 0.5) / QUAD as f64);
+            th[i] = smp[i].0[2];
+        }
+        let (_, cos_th) = sin_cos_lanes(&th);
+        for i in 0..QUAD {
+            let (_, v, a, _) = smp[i];
+            let t7 = self.j77 * a[2] - self.k1 * self.g * cos_th[i];
+            e_uav += match &self.rotor {
+                None => self.lift_work([v[0], v[1]], [a[0], a[1]]),
+                Some(rp) => self.lift_power(rp, [v[0], v[1]], [a[0], a[1]]),
+            };
+            e_arm += self.arm_power(t7, v[2]);
+            travel += v[2].abs();
+        }
+        let h = tt / QUAD as f64;
+        self.edge_cost(e_uav * h, e_arm * h, travel * h, tt)
     }
 }
 
@@ -438,6 +541,80 @@ mod tests {
             assert!(t >= 0.5);
             assert!(1.875 * d[0].hypot(d[1]) / t <= 0.8 + 1e-9);
             assert!(1.875 * d[2].abs() / t <= 0.8 + 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_radian_of_arm_travel_costs_the_hover_energy_of_its_time_at_w_max() {
+        let c = rp();
+        // 653 W for 1 / 0.8 s per radian.
+        assert!(
+            (c.travel_cost - hover_power() / 0.8).abs() < 1e-9,
+            "{}",
+            c.travel_cost
+        );
+        assert!((c.travel_cost - 815.9).abs() < 0.5);
+        // An arm turn pays it under p2 beside its motor energy: a pure turn
+        // of the hanging arm costs hover + motor + c_θ |Δq7|.
+        let d = [0.0, 0.0, 1.2];
+        let n = c.steps(&d);
+        let e = c.price(0.3, &d, n);
+        assert_eq!(e.travel, 1.2);
+        assert!((e.total - (e.e_uav + e.e_arm + c.travel_cost * 1.2)).abs() < 1e-9);
+        // Twice the weight, twice the price; none, none (the energy-only cost).
+        let m = Model::new(VehicleParams::default());
+        for w in [0.0, 2.0] {
+            let cfg = PlannerConfig {
+                arm_travel_weight: w,
+                ..Default::default()
+            };
+            let cw = CostModel::new(&m, &cfg, 1e-3, 5);
+            assert!((cw.travel_cost - w * c.travel_cost).abs() < 1e-9);
+        }
+        // The mechanical-work model prices time only through p_time.
+        let cm = CostModel::new(
+            &m,
+            &PlannerConfig {
+                energy_model: EnergyModel::MechanicalWork,
+                p_time: 5.0,
+                ..Default::default()
+            },
+            1e-3,
+            5,
+        );
+        assert!((cm.travel_cost - 5.0 / 0.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_quintic_at_rest_at_both_ends_prices_as_its_minimum_jerk_edge() {
+        use crate::trajectory::spline::KnotState;
+        for c in [rp(), cm()] {
+            for (q7, d) in [(0.4, [1.2, -0.5, 0.9]), (-2.0, [0.0, 0.7, -1.5])] {
+                let n = c.steps(&d);
+                let k0 = KnotState {
+                    q: [0.0, 0.0, q7],
+                    ..Default::default()
+                };
+                let k1 = KnotState {
+                    q: [d[0], d[1], q7 + d[2]],
+                    ..Default::default()
+                };
+                let a = c.price(q7, &d, n);
+                let b = c.price_quintic(&Quintic::new(&k0, &k1, n as f64 * 1e-3));
+                // The same nodes: the same energies.
+                for (x, y) in [(a.e_uav, b.e_uav), (a.e_arm, b.e_arm), (a.time, b.time)] {
+                    assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{a:?} vs {b:?}");
+                }
+                // The exact |Δq7| against the midpoint rule's ∫|ω| dt.
+                assert!(
+                    (a.travel - b.travel).abs() <= 1e-5 * a.travel,
+                    "{a:?} vs {b:?}"
+                );
+                assert!(
+                    (a.total - b.total).abs() <= 1e-5 * a.total,
+                    "{a:?} vs {b:?}"
+                );
+            }
         }
     }
 

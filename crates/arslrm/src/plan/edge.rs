@@ -35,7 +35,7 @@ use crate::geometry::Footprint;
 use crate::params::VehicleParams;
 use crate::scene::Scene;
 use crate::sim::{SimState, Simulator};
-use crate::trajectory::{Segment, SegmentRef};
+use crate::trajectory::{ReferenceSource, Segment, SegmentRef, SmoothReference};
 use crate::uncertainty::{Ensemble, MemberSim};
 use std::sync::atomic::AtomicU64;
 use std::time::Instant;
@@ -57,6 +57,16 @@ pub(crate) trait EdgeValidator: Sync {
     /// Validates holding the end of `seg` for `steps` more steps from `at`
     /// (the inspection hover at a goal); returns the data at the end.
     fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data>;
+    /// Validates the smooth reference `r` over steps `k0 ..= k1` from the
+    /// data `from` at step `k0` (a piece of a smoothed path, or its goal
+    /// hover); returns the data at `k1`.
+    fn check_span(
+        &self,
+        from: &Self::Data,
+        r: &SmoothReference,
+        k0: u64,
+        k1: u64,
+    ) -> Option<Self::Data>;
     /// ADD's checks of a batch (used when [`EdgeValidator::PRICE_ALL`]):
     /// per sample, the first valid candidate in order and, in the goal
     /// region, its hover (see [`BatchResult`]). Closed-loop validators fly
@@ -147,6 +157,47 @@ impl EdgeValidator for Geometric<'_> {
         // A static pose already checked as the edge's end.
         Some(())
     }
+
+    /// The level footprint along the reference's poses at the integration
+    /// steps `k0 ..= k1`, with the edge check's rule: a pose is checked when
+    /// the footprint's travel since the last checked pose (`|Δ(x, z)| +
+    /// l_b |Δq7|`, summed step by step) exceeds both that pose's clearance
+    /// budget and `resolution`, and the last pose when the budget does not
+    /// cover it. No checked pose is farther than `resolution` from the last
+    /// unless the budget covers the way between (steps of a smooth reference
+    /// are ~1 mm apart).
+    fn check_span(&self, _: &(), r: &SmoothReference, k0: u64, k1: u64) -> Option<()> {
+        let margin = self.scene.safety_margin;
+        let l_b = self.params.l_b;
+        let check = |q: &[f64; 3]| -> Option<f64> {
+            let chk = self
+                .scene
+                .check(&Footprint::new(self.params, &[q[0], q[1], 0.0, q[2]]));
+            (!chk.is_collision(margin))
+                .then(|| (chk.clearance.distance - margin).min(chk.limit_slack) - SKIP_SLACK)
+        };
+        // Positions as the reference gives them (its piece, evaluated here
+        // without the search for it at every step).
+        let piece = r.piece_of(k0, k1);
+        let at = |k: u64| match &piece {
+            Some((p, a, n)) => p.position((k - a) as f64 / *n as f64),
+            None => r.at(k).q,
+        };
+        let mut prev = at(k0);
+        let mut budget = check(&prev)?;
+        let mut travel = 0.0;
+        for k in k0 + 1..=k1 {
+            let q = at(k);
+            let (dx, dz) = (q[0] - prev[0], q[1] - prev[1]);
+            travel += (dx * dx + dz * dz).sqrt() + l_b * (q[2] - prev[2]).abs();
+            prev = q;
+            if travel > budget && (travel > self.resolution || k == k1) {
+                budget = check(&q)?;
+                travel = 0.0;
+            }
+        }
+        Some(())
+    }
 }
 
 /// MP-ARM-DA / MP-ARM-ADA: closed-loop simulation of the edge from the
@@ -183,6 +234,21 @@ impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
         };
         self.sim
             .run(&mut s, &r, at.k + steps, None, None)
+            .is_completed()
+            .then_some(s)
+    }
+
+    fn check_span(
+        &self,
+        from: &SimState,
+        r: &SmoothReference,
+        k0: u64,
+        k1: u64,
+    ) -> Option<SimState> {
+        debug_assert_eq!(from.k, k0, "a span starts where the flight is");
+        let mut s = *from;
+        self.sim
+            .run(&mut s, r, k1, None, None)
             .is_completed()
             .then_some(s)
     }
@@ -248,6 +314,18 @@ impl EdgeValidator for Ensemble<'_> {
         };
         let mut out: Box<[SimState]> = at.clone();
         self.check(&mut out, &r, at[0].k + steps).then_some(out)
+    }
+
+    fn check_span(
+        &self,
+        from: &Self::Data,
+        r: &SmoothReference,
+        k0: u64,
+        k1: u64,
+    ) -> Option<Self::Data> {
+        debug_assert_eq!(from[0].k, k0, "a span starts where the flights are");
+        let mut out: Box<[SimState]> = from.clone();
+        self.check(&mut out, r, k1).then_some(out)
     }
 
     fn add_batch(

@@ -7,7 +7,7 @@ use crate::geometry::rotor_positions;
 use crate::scenario::Start;
 use crate::scene::{Scene, VehiclePart};
 use crate::sim::{DivergenceReason, Outcome, SimError, Violation};
-use crate::trajectory::{PathReference, ReferenceSource};
+use crate::trajectory::ReferenceSource;
 use crate::world::{Flight, World};
 use std::sync::atomic::AtomicBool;
 
@@ -205,9 +205,9 @@ pub fn verdict(violation: Option<&ViolationReport>, divergence: Option<&Divergen
 
 /// Flies `reference` from the world's start until `k_end` (`aero`: with
 /// aerodynamic effects) and measures the flight against the goal point.
-pub(crate) fn execute(
+pub(crate) fn execute<R: ReferenceSource>(
     world: &World,
-    reference: &PathReference,
+    reference: &R,
     k_end: u64,
     goal_point: [f64; 2],
     aero: bool,

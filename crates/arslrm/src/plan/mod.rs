@@ -1,7 +1,8 @@
 //! The motion planner (section 4): one RRT* (`rrt_star.rs`, Algorithm 1)
 //! with a pluggable edge validator (`edge.rs`, after OMPL's motion
 //! validator) in four strengths ([`PlannerKind`]: the paper's three and MP-ARM-RADA), the cost model
-//! (`cost.rs`, Fig. 10), path simplification (`simplify.rs`) and the
+//! (`cost.rs`, Fig. 10), path simplification (`simplify.rs`), the smooth
+//! trajectory through the path (`smooth.rs`, `planner.smooth`) and the
 //! execution of a plan in the world with aerodynamics ([`Execution`]).
 //! A new strength is a new `EdgeValidator` and a [`PlannerKind`] variant.
 //!
@@ -17,11 +18,13 @@ pub(crate) mod edge;
 pub(crate) mod execute;
 pub(crate) mod rrt_star;
 mod simplify;
+pub(crate) mod smooth;
 #[cfg(test)]
 mod tests;
 
 pub use execute::{verdict, Crash, CrashKind, Divergence, Execution, ViolationReport};
 pub use rrt_star::{CostSample, Hooks, Progress, StopReason};
+pub use smooth::{PeaksDoc, SmoothingReport};
 
 use crate::aero::NoAero;
 use crate::error::FieldError;
@@ -29,7 +32,7 @@ use crate::geometry::Footprint;
 use crate::params::PlannerConfig;
 use crate::scenario::Goal;
 use crate::sim::{SimError, SimState};
-use crate::trajectory::PathReference;
+use crate::trajectory::{PathReference, PlanReference};
 use crate::uncertainty::{ensemble_worlds, Ensemble};
 use crate::world::World;
 use edge::{ClosedLoop, EdgeValidator, Geometric};
@@ -223,22 +226,29 @@ pub struct PlanResult {
     pub nodes: usize,
     /// Wall-clock planning time \[s\].
     pub time_s: f64,
-    /// Cost of the chosen path (`CF`), infinite without a solution.
+    /// Cost (`CF`) of what the plan flies, infinite without a solution.
     pub cost: f64,
     /// Cost of the tree's best path before shortcutting.
     pub cost_tree: f64,
     /// Shortcuts applied to the tree's best path.
     pub shortcuts: usize,
-    /// UAV energy of the chosen path \[J\].
+    /// UAV energy of what the plan flies \[J\].
     pub e_uav: f64,
-    /// Arm energy of the chosen path \[J\].
+    /// Arm energy of what the plan flies \[J\].
     pub e_arm: f64,
+    /// Arm joint travel `∫|ω| dt` of what the plan flies \[rad\].
+    pub arm_travel: f64,
     /// Best cost over time.
     pub history: Vec<CostSample>,
     /// Configurations `(x, z, q7)` of the path's nodes, root first.
     pub waypoints: Vec<[f64; 3]>,
-    /// The time-parameterized reference of the path (exactly the validated segments).
-    pub reference: PathReference,
+    /// What the plan flies, exactly as validated: the smooth trajectory when
+    /// `planner.smooth` gave one, else the path's rest-to-rest edges.
+    pub reference: PlanReference,
+    /// The path's rest-to-rest minimum-jerk edges, as the search validated
+    /// them (the paper's reference; the same as `reference` when that is
+    /// rest-to-rest).
+    pub edges: PathReference,
     /// Last step to fly: end of the motion plus the inspection hover.
     pub k_end: u64,
     /// Edge validations run, speculative ones by idle threads included (varies with the thread schedule; the plan does not).
@@ -251,6 +261,52 @@ pub struct PlanResult {
     pub validated_end: Option<SimState>,
     /// Tree edges `(parent q, child q)` for plotting.
     pub tree_edges: Vec<([f64; 3], [f64; 3])>,
+    /// What smoothing did (None when `planner.smooth` is off or unsolved).
+    pub smoothing: Option<SmoothingReport>,
+    /// When the plan flies a smooth trajectory: the figures of its
+    /// rest-to-rest edges, the paper's reference ([`PlanResult::rest_to_rest`]).
+    pub rest_to_rest: Option<RestToRest>,
+}
+
+/// The figures of a path's rest-to-rest edges, kept beside a smooth
+/// trajectory that replaced them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RestToRest {
+    /// Cost `CF`.
+    pub cost: f64,
+    /// UAV energy \[J\].
+    pub e_uav: f64,
+    /// Arm energy \[J\].
+    pub e_arm: f64,
+    /// Arm joint travel \[rad\].
+    pub arm_travel: f64,
+    /// Last step to fly (motion and inspection hover).
+    pub k_end: u64,
+    /// The validated end of the goal hover (closed-loop planners).
+    pub validated_end: Option<SimState>,
+    /// Planning time without smoothing \[s\].
+    pub time_s: f64,
+}
+
+impl PlanResult {
+    /// The same plan flying its rest-to-rest edges (the paper's reference):
+    /// itself when it already does.
+    pub fn rest_to_rest(&self) -> PlanResult {
+        let mut p = self.clone();
+        if let Some(r) = self.rest_to_rest.clone() {
+            p.reference = PlanReference::RestToRest(self.edges.clone());
+            p.cost = r.cost;
+            p.e_uav = r.e_uav;
+            p.e_arm = r.e_arm;
+            p.arm_travel = r.arm_travel;
+            p.k_end = r.k_end;
+            p.validated_end = r.validated_end;
+            p.time_s = r.time_s;
+            p.rest_to_rest = None;
+            p.smoothing = None;
+        }
+        p
+    }
 }
 
 /// Plans in `world` towards `goal` with `cfg` and planner `kind`.
@@ -279,6 +335,9 @@ pub fn plan(
         goal,
         hold_steps: (world.sim.hold_s / dt).round() as u64,
     };
+    let lim = cfg
+        .smooth
+        .then(|| smooth::limits(&world.model, &world.controller, cfg));
     let t0 = std::time::Instant::now();
     let result = match kind {
         PlannerKind::MpArm => {
@@ -288,19 +347,19 @@ pub fn plan(
                 resolution: cfg.resolution,
             };
             let tree = search(&space, cfg, &v, start, (), hooks);
-            finish(&space, &v, kind, cfg, tree, dt, |_| None)
+            finish(&space, &v, kind, cfg, lim, tree, dt, |_| None)
         }
         PlannerKind::Da => {
             let v = ClosedLoop { sim: probe };
             let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
-            finish(&space, &v, kind, cfg, tree, dt, |d| Some(*d))
+            finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(*d))
         }
         PlannerKind::Ada => {
             let v = ClosedLoop {
                 sim: world.simulator(&world.tau)?,
             };
             let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
-            finish(&space, &v, kind, cfg, tree, dt, |d| Some(*d))
+            finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(*d))
         }
         PlannerKind::Rada => {
             let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
@@ -311,20 +370,25 @@ pub fn plan(
             let root = v.root(world);
             let tree = search(&space, cfg, &v, start, root, hooks);
             // The nominal member is what the execution flies.
-            finish(&space, &v, kind, cfg, tree, dt, |d| Some(d[0]))
+            finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(d[0]))
         }
     };
-    Ok(PlanResult {
-        time_s: t0.elapsed().as_secs_f64(),
-        ..result
-    })
+    let time_s = t0.elapsed().as_secs_f64();
+    let smoothing_s = result.smoothing.as_ref().map_or(0.0, |s| s.time_s);
+    let mut result = PlanResult { time_s, ..result };
+    if let Some(r) = &mut result.rest_to_rest {
+        r.time_s = time_s - smoothing_s;
+    }
+    Ok(result)
 }
 
+#[allow(clippy::too_many_arguments)] // the search's parts and its outcome
 fn finish<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     v: &V,
     kind: PlannerKind,
     cfg: &PlannerConfig,
+    lim: Option<smooth::Limits>,
     tree: Tree<V::Data>,
     dt: f64,
     end_state: impl Fn(&V::Data) -> Option<SimState>,
@@ -348,9 +412,14 @@ fn finish<V: EdgeValidator>(
         shortcuts: 0,
         e_uav: 0.0,
         e_arm: 0.0,
+        arm_travel: 0.0,
         history: tree.history.clone(),
         waypoints: Vec::new(),
-        reference: PathReference {
+        reference: PlanReference::RestToRest(PathReference {
+            dt,
+            segments: Vec::new(),
+        }),
+        edges: PathReference {
             dt,
             segments: Vec::new(),
         },
@@ -359,6 +428,8 @@ fn finish<V: EdgeValidator>(
         rewires: (tree.rewires, tree.rewires_refused),
         validated_end: None,
         tree_edges,
+        smoothing: None,
+        rest_to_rest: None,
     };
     let Some(b) = tree.best else {
         return out;
@@ -380,9 +451,47 @@ fn finish<V: EdgeValidator>(
     out.shortcuts = applied;
     out.e_uav = path.iter().map(|n| n.edge.e_uav).sum();
     out.e_arm = path.iter().map(|n| n.edge.e_arm).sum();
+    out.arm_travel = path.iter().map(|n| n.edge.travel).sum();
     out.waypoints = path.iter().map(|n| n.q).collect();
-    out.reference.segments = path.iter().skip(1).map(|n| n.seg).collect();
+    out.edges.segments = path.iter().skip(1).map(|n| n.seg).collect();
+    out.reference = PlanReference::RestToRest(out.edges.clone());
     out.k_end = last.arrival() + space.hold_steps;
     out.validated_end = end_state(&hold);
+    let Some(lim) = lim else {
+        return out;
+    };
+    // The smooth trajectory through the path, validated from the root.
+    let deltas: Vec<[f64; 3]> = path.iter().skip(1).map(|n| n.seg.delta).collect();
+    let (smoothed, mut report) =
+        smooth::smooth(space, v, &path[0].data, &out.waypoints, &deltas, &lim);
+    match smoothed {
+        Some(s) if s.cost.total < out.cost => {
+            out.rest_to_rest = Some(RestToRest {
+                cost: out.cost,
+                e_uav: out.e_uav,
+                e_arm: out.e_arm,
+                arm_travel: out.arm_travel,
+                k_end: out.k_end,
+                validated_end: out.validated_end,
+                time_s: 0.0,
+            });
+            out.cost = s.cost.total;
+            out.e_uav = s.cost.e_uav;
+            out.e_arm = s.cost.e_arm;
+            out.arm_travel = s.cost.travel;
+            out.k_end = s.reference.k_end() + space.hold_steps;
+            out.validated_end = end_state(&s.end);
+            out.reference = PlanReference::Smooth(s.reference);
+            report.applied = true;
+        }
+        Some(s) => {
+            report.reason = Some(format!(
+                "the smooth trajectory (cost {:.2}) is not cheaper than the rest-to-rest edges ({:.2})",
+                s.cost.total, out.cost
+            ));
+        }
+        None => {}
+    }
+    out.smoothing = Some(report);
     out
 }

@@ -2,14 +2,18 @@
 //! CLI writes, what Python's `Plan.to_json` gives and what `simulate` reads.
 
 use crate::plan::{CostSample, Crash, Divergence, Execution, PlanResult, PlanStatus, PlannerKind};
-use crate::plan::{StopReason, ViolationReport};
+use crate::plan::{SmoothingReport, StopReason, ViolationReport};
 use crate::scenario::Scenario;
 use crate::sim::{OutcomeKind, Trace};
-use crate::trajectory::{PathReference, ReferenceSource, Segment};
+use crate::trajectory::{
+    Knot, PathReference, PlanReference, Segment, SmoothReference, TrajectoryKind,
+};
 use serde::{Deserialize, Serialize};
 
-/// Version of the `plan.json` layout.
-pub const SCHEMA_VERSION: u32 = 1;
+/// Version of the `plan.json` layout (2: the reference's kind, knots and
+/// velocity and acceleration columns; version 1 files, rest-to-rest
+/// without them, are still read).
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Longest reference a saved plan may ask to fly (steps; 28 h at 1 ms).
 pub const MAX_PLAN_STEPS: u64 = 100_000_000;
@@ -74,10 +78,20 @@ pub struct PlanningDoc {
     pub cost_tree: Option<f64>,
     /// Simplifications applied.
     pub shortcuts: usize,
-    /// UAV energy of the chosen path \[J\].
+    /// UAV energy of what the plan flies \[J\].
     pub e_uav: f64,
-    /// Arm energy of the chosen path \[J\].
+    /// Arm energy of what the plan flies \[J\].
     pub e_arm: f64,
+    /// Arm joint travel `∫|ω| dt` of what the plan flies \[rad\].
+    #[serde(default)]
+    pub arm_travel: f64,
+    /// What smoothing did (absent when `planner.smooth` is off or unsolved).
+    #[serde(default)]
+    pub smoothing: Option<SmoothingReport>,
+    /// When the plan flies a smooth trajectory: the figures of its
+    /// rest-to-rest edges (`reference.segments`), the paper's reference.
+    #[serde(default)]
+    pub rest_to_rest: Option<RestToRestDoc>,
     /// Edge validations run, speculative ones by idle threads included (varies with the thread schedule; the plan does not).
     pub validations: u64,
     /// Rewires applied.
@@ -90,11 +104,31 @@ pub struct PlanningDoc {
     pub waypoints: Vec<[f64; 3]>,
 }
 
-/// The `reference` block: columns `t q1 q3 q5 q7` at every step of
-/// `0..=k_end` (`q5 = 0`: the planner leaves pitch to the controller), and
-/// the segments that define them exactly.
+/// The figures of the rest-to-rest edges beside a smooth trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RestToRestDoc {
+    /// Cost `CF`.
+    pub cost: f64,
+    /// UAV energy \[J\].
+    pub e_uav: f64,
+    /// Arm energy \[J\].
+    pub e_arm: f64,
+    /// Arm joint travel \[rad\].
+    pub arm_travel: f64,
+    /// Last step it would fly (motion and inspection hover).
+    pub k_end: u64,
+}
+
+/// The `reference` block: what the plan flies, sampled at every step of
+/// `0..=k_end` (positions, velocities, accelerations; `q5 = 0`: the planner
+/// leaves pitch to the controller), and its exact definition: the path's
+/// rest-to-rest `segments` and, for a smooth trajectory, its `knots`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceDoc {
+    /// What the columns follow: `rest_to_rest` (the segments) or `smooth`
+    /// (the knots).
+    #[serde(default = "rest_to_rest")]
+    pub kind: TrajectoryKind,
     /// Time \[s\].
     pub t: Vec<f64>,
     /// UAV x \[m\].
@@ -105,55 +139,141 @@ pub struct ReferenceDoc {
     pub q5: Vec<f64>,
     /// Arm joint \[rad\].
     pub q7: Vec<f64>,
-    /// The validated minimum-jerk segments.
+    /// UAV x velocity \[m/s\].
+    #[serde(default)]
+    pub v1: Vec<f64>,
+    /// UAV z velocity \[m/s\].
+    #[serde(default)]
+    pub v3: Vec<f64>,
+    /// Arm joint rate \[rad/s\].
+    #[serde(default)]
+    pub v7: Vec<f64>,
+    /// UAV x acceleration \[m/s²\].
+    #[serde(default)]
+    pub a1: Vec<f64>,
+    /// UAV z acceleration \[m/s²\].
+    #[serde(default)]
+    pub a3: Vec<f64>,
+    /// Arm joint angular acceleration \[rad/s²\].
+    #[serde(default)]
+    pub a7: Vec<f64>,
+    /// The path's validated rest-to-rest minimum-jerk segments.
     pub segments: Vec<Segment>,
+    /// The smooth trajectory's knots (empty for a rest-to-rest reference).
+    #[serde(default)]
+    pub knots: Vec<Knot>,
     /// Integration step \[s\].
     pub dt: f64,
     /// Last step flown (end of the motion plus the inspection hover).
     pub k_end: u64,
 }
 
+fn rest_to_rest() -> TrajectoryKind {
+    TrajectoryKind::RestToRest
+}
+
 impl ReferenceDoc {
-    /// Samples `reference` at every step of `0..=k_end`.
-    pub fn new(reference: &PathReference, k_end: u64) -> Self {
+    /// Samples `reference` at every step of `0..=k_end`; `edges` are the
+    /// path's rest-to-rest segments.
+    pub fn new(reference: &PlanReference, edges: &PathReference, k_end: u64) -> Self {
         let n = k_end as usize + 1;
+        let col = || Vec::with_capacity(n);
         let mut d = ReferenceDoc {
-            t: Vec::with_capacity(n),
-            q1: Vec::with_capacity(n),
-            q3: Vec::with_capacity(n),
-            q5: Vec::with_capacity(n),
-            q7: Vec::with_capacity(n),
-            segments: reference.segments.clone(),
-            dt: reference.dt,
+            kind: reference.kind(),
+            t: col(),
+            q1: col(),
+            q3: col(),
+            q5: col(),
+            q7: col(),
+            v1: col(),
+            v3: col(),
+            v7: col(),
+            a1: col(),
+            a3: col(),
+            a7: col(),
+            segments: edges.segments.clone(),
+            knots: match reference {
+                PlanReference::Smooth(s) => s.knots.clone(),
+                PlanReference::RestToRest(_) => Vec::new(),
+            },
+            dt: reference.dt(),
             k_end,
         };
         for k in 0..=k_end {
-            let s = reference.at(k);
-            d.t.push(k as f64 * reference.dt);
-            d.q1.push(s.q[0]);
-            d.q3.push(s.q[1]);
+            let (q, v, a, _) = reference.sample(k);
+            d.t.push(k as f64 * d.dt);
+            d.q1.push(q[0]);
+            d.q3.push(q[1]);
             d.q5.push(0.0);
-            d.q7.push(s.q[2]);
+            d.q7.push(q[2]);
+            d.v1.push(v[0]);
+            d.v3.push(v[1]);
+            d.v7.push(v[2]);
+            d.a1.push(a[0]);
+            d.a3.push(a[1]);
+            d.a7.push(a[2]);
         }
         d
     }
 
-    /// The sampled columns `t q1 q3 q5 q7`, by name.
-    pub fn columns(&self) -> [(&'static str, &[f64]); 5] {
+    /// The sampled columns, by name.
+    pub fn columns(&self) -> [(&'static str, &[f64]); 11] {
         [
             ("t", &self.t),
             ("q1", &self.q1),
             ("q3", &self.q3),
             ("q5", &self.q5),
             ("q7", &self.q7),
+            ("v1", &self.v1),
+            ("v3", &self.v3),
+            ("v7", &self.v7),
+            ("a1", &self.a1),
+            ("a3", &self.a3),
+            ("a7", &self.a7),
         ]
     }
 
-    /// The reference the segments define.
+    /// The sampled columns, by name, to take out and put back.
+    pub fn columns_mut(&mut self) -> [(&'static str, &mut Vec<f64>); 11] {
+        [
+            ("t", &mut self.t),
+            ("q1", &mut self.q1),
+            ("q3", &mut self.q3),
+            ("q5", &mut self.q5),
+            ("q7", &mut self.q7),
+            ("v1", &mut self.v1),
+            ("v3", &mut self.v3),
+            ("v7", &mut self.v7),
+            ("a1", &mut self.a1),
+            ("a3", &mut self.a3),
+            ("a7", &mut self.a7),
+        ]
+    }
+
+    /// The path's rest-to-rest edges the segments define.
     pub fn path(&self) -> PathReference {
         PathReference {
             dt: self.dt,
             segments: self.segments.clone(),
+        }
+    }
+
+    /// What the plan flies: the segments, or the knots of a smooth trajectory.
+    pub fn reference(&self) -> PlanReference {
+        match self.kind {
+            TrajectoryKind::RestToRest => PlanReference::RestToRest(self.path()),
+            TrajectoryKind::Smooth => PlanReference::Smooth(SmoothReference {
+                dt: self.dt,
+                knots: self.knots.clone(),
+            }),
+        }
+    }
+
+    /// True when there is no motion to fly (an unsolved plan).
+    pub fn is_empty(&self) -> bool {
+        match self.kind {
+            TrajectoryKind::RestToRest => self.segments.is_empty(),
+            TrajectoryKind::Smooth => self.knots.is_empty(),
         }
     }
 }
@@ -250,13 +370,22 @@ impl PlanDocument {
                 shortcuts: plan.shortcuts,
                 e_uav: plan.e_uav,
                 e_arm: plan.e_arm,
+                arm_travel: plan.arm_travel,
+                smoothing: plan.smoothing.clone(),
+                rest_to_rest: plan.rest_to_rest.as_ref().map(|r| RestToRestDoc {
+                    cost: r.cost,
+                    e_uav: r.e_uav,
+                    e_arm: r.e_arm,
+                    arm_travel: r.arm_travel,
+                    k_end: r.k_end,
+                }),
                 validations: plan.validations,
                 rewires: plan.rewires.0,
                 rewires_refused: plan.rewires.1,
                 cost_history: plan.history.clone(),
                 waypoints: plan.waypoints.clone(),
             },
-            reference: ReferenceDoc::new(&plan.reference, plan.k_end),
+            reference: ReferenceDoc::new(&plan.reference, &plan.edges, plan.k_end),
             execution: exec.map(ExecutionDoc::new),
             scenario_toml: scn.to_toml_string(),
         }
@@ -275,9 +404,9 @@ impl PlanDocument {
         };
         let doc: PlanDocument =
             serde_json::from_str(text).map_err(|e| format(format!("not a plan document: {e}")))?;
-        if doc.schema_version != SCHEMA_VERSION {
+        if !(1..=SCHEMA_VERSION).contains(&doc.schema_version) {
             return Err(format(format!(
-                "schema_version = {} is not supported (this is version {SCHEMA_VERSION})",
+                "schema_version = {} is not supported (this is version {SCHEMA_VERSION}, which also reads 1)",
                 doc.schema_version
             )));
         }
@@ -292,8 +421,11 @@ impl PlanDocument {
                 )));
             }
         }
-        let path = r.path();
-        if r.k_end > MAX_PLAN_STEPS || r.k_end < path.k_end() {
+        if r.kind == TrajectoryKind::Smooth {
+            check_knots(&r.knots).map_err(format)?;
+        }
+        let motion_end = r.reference().k_end();
+        if r.k_end > MAX_PLAN_STEPS || r.k_end < motion_end {
             return Err(format(format!(
                 "reference.k_end = {} is out of range",
                 r.k_end
@@ -303,6 +435,8 @@ impl PlanDocument {
     }
 
     /// The scenario embedded in the document, validated like a file.
+    ///
+    /// (Its `reference.dt` must be the scenario's `sim.dt`.)
     pub fn scenario(&self, origin: &str) -> Result<Scenario, DocumentError> {
         let scn =
             Scenario::from_toml_str(&self.scenario_toml, &format!("{origin} (scenario_toml)"))?;
@@ -317,4 +451,48 @@ impl PlanDocument {
         }
         Ok(scn)
     }
+}
+
+/// A smooth reference's knots are at least two, at strictly increasing steps
+/// from 0, finite, and at rest at both ends.
+fn check_knots(knots: &[Knot]) -> Result<(), String> {
+    if knots.len() < 2 {
+        return Err(format!(
+            "reference.knots: a smooth reference needs at least two knots, got {}",
+            knots.len()
+        ));
+    }
+    if knots[0].k != 0 {
+        return Err(format!(
+            "reference.knots[0].k = {} must be 0 (the flight starts there)",
+            knots[0].k
+        ));
+    }
+    for (i, kn) in knots.iter().enumerate() {
+        if i > 0 && kn.k <= knots[i - 1].k {
+            return Err(format!(
+                "reference.knots[{i}].k = {} is not after the knot before ({})",
+                kn.k,
+                knots[i - 1].k
+            ));
+        }
+        if let Some(x) =
+            kn.q.iter()
+                .chain(&kn.v)
+                .chain(&kn.a)
+                .find(|x| !x.is_finite())
+        {
+            return Err(format!(
+                "reference.knots[{i}]: every value must be finite, got {x}"
+            ));
+        }
+    }
+    for (i, kn) in [(0, &knots[0]), (knots.len() - 1, &knots[knots.len() - 1])] {
+        if kn.v != [0.0; 3] || kn.a != [0.0; 3] {
+            return Err(format!(
+                "reference.knots[{i}]: the first and last knots must be at rest (v = a = 0)"
+            ));
+        }
+    }
+    Ok(())
 }
