@@ -106,11 +106,15 @@ pub struct RunSummary {
     /// True when the plan turns the arm the long way round.
     #[serde(default)]
     pub arm_long_way: Option<bool>,
+    /// Smallest vertical gap from a rotor centre to the surface above along
+    /// the execution (up to a crash) \[m\]: how close it flew to a soffit.
+    #[serde(default)]
+    pub min_rotor_gap_above: Option<f64>,
 }
 
 impl RunSummary {
     /// The CSV header of [`RunSummary::csv_row`].
-    pub const CSV_HEADER: &'static str = "planner,seed,trajectory,smooth_applied,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance,iterations,duration_s,energy_j,reference_arm_rotation,least_arm_rotation,arm_long_way";
+    pub const CSV_HEADER: &'static str = "planner,seed,trajectory,smooth_applied,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance,iterations,duration_s,energy_j,reference_arm_rotation,least_arm_rotation,arm_long_way,min_rotor_gap_above";
 
     /// One CSV row (empty cells for missing values).
     pub fn csv_row(&self) -> String {
@@ -122,7 +126,7 @@ impl RunSummary {
         };
         let b = |x: Option<bool>| x.map_or(String::new(), |v| v.to_string());
         format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             self.planner.name(),
             self.seed,
             self.trajectory.name(),
@@ -154,6 +158,7 @@ impl RunSummary {
             o(self.reference_arm_rotation),
             o(self.least_arm_rotation),
             b(self.arm_long_way),
+            o(self.min_rotor_gap_above),
         )
     }
 
@@ -208,6 +213,7 @@ impl RunSummary {
                 short
             }),
             arm_long_way: solved.then_some(long_way),
+            min_rotor_gap_above: exec.and_then(|e| e.min_rotor_gap_above),
         }
     }
 }
@@ -311,6 +317,9 @@ pub struct Aggregate {
     /// Each reference's arm travel over the least rotation to its goal pose.
     #[serde(default)]
     pub arm_rotation_ratio: Option<Stats>,
+    /// Smallest rotor gap to a surface above along the executions \[m\].
+    #[serde(default)]
+    pub min_rotor_gap_above: Option<Stats>,
 }
 
 impl Aggregate {
@@ -366,6 +375,7 @@ impl Aggregate {
                 let (a, l) = (r.reference_arm_rotation?, r.least_arm_rotation?);
                 (l > 1e-9).then(|| a / l)
             }),
+            min_rotor_gap_above: of(|r| r.min_rotor_gap_above),
         }
     }
 

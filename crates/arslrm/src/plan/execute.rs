@@ -147,6 +147,10 @@ pub struct Execution {
     pub arm_angular_displacement: f64,
     /// Flight duration \[s\].
     pub duration: f64,
+    /// Smallest vertical gap from a rotor centre to the surface above it
+    /// along the flight (a deck's soffit, where the ceiling effect acts)
+    /// \[m\]; None when no rotor ever flew under a surface.
+    pub min_rotor_gap_above: Option<f64>,
 }
 
 impl Execution {
@@ -231,7 +235,16 @@ pub(crate) fn measure<R: ReferenceSource>(
     let (mut sq, mut worst, mut e_uav, mut e_arm, mut len, mut arm) =
         (0.0, 0.0f64, 0.0, 0.0, 0.0, 0.0);
     let mut min_c = f64::INFINITY;
+    let mut gap_above = f64::INFINITY;
+    let exact = world.tau.exact();
     for i in 0..n {
+        let q = [tr.q[0][i], tr.q[1][i], tr.q[2][i], tr.q[3][i]];
+        let (l, r) = rotor_positions(&world.model.params, &q);
+        for p in [l, r] {
+            if let Some(s) = exact.nearest(false, p) {
+                gap_above = gap_above.min(s.d);
+            }
+        }
         let r = reference.at(i as u64);
         let e = (tr.q[0][i] - r.q[0]).hypot(tr.q[1][i] - r.q[1]);
         sq += e * e;
@@ -271,6 +284,7 @@ pub(crate) fn measure<R: ReferenceSource>(
         uav_path_length: len,
         arm_angular_displacement: arm,
         duration: flight.state.k as f64 * dt,
+        min_rotor_gap_above: gap_above.is_finite().then_some(gap_above),
         flight,
     }
 }

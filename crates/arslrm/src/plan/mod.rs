@@ -462,8 +462,20 @@ fn finish<V: EdgeValidator>(
     };
     // The smooth trajectory through the path, validated from the root.
     let deltas: Vec<[f64; 3]> = path.iter().skip(1).map(|n| n.seg.delta).collect();
-    let (smoothed, mut report) =
-        smooth::smooth(space, v, &path[0].data, &out.waypoints, &deltas, &lim);
+    // MP-ARM-RADA's worlds keep a buffer beyond the margin: its knots keep it too.
+    let buffer = match kind {
+        PlannerKind::Rada => cfg.ensemble_buffer.max(cfg.ensemble_nominal_buffer),
+        _ => 0.0,
+    };
+    let (smoothed, mut report) = smooth::smooth(
+        space,
+        v,
+        &path[0].data,
+        &out.waypoints,
+        &deltas,
+        &lim,
+        buffer,
+    );
     match smoothed {
         Some(s) if s.cost.total < out.cost => {
             out.rest_to_rest = Some(RestToRest {

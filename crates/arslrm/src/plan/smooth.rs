@@ -212,8 +212,10 @@ struct PiecePlan {
 }
 
 /// Smooths the path through `waypoints` (edges `deltas`) and validates it
-/// with `v` from `root` (the validator's data at the start, step 0); `None`
-/// when no attempt validates (the plan keeps its rest-to-rest edges).
+/// with `v` from `root` (the validator's data at the start, step 0); the
+/// knots' room is [`PAD`] beyond `buffer`, what the validator keeps beyond
+/// the margin (MP-ARM-RADA's ensemble buffer). `None` when no attempt
+/// validates (the plan keeps its rest-to-rest edges).
 pub(crate) fn smooth<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     v: &V,
@@ -221,6 +223,7 @@ pub(crate) fn smooth<V: EdgeValidator>(
     waypoints: &[[f64; 3]],
     deltas: &[[f64; 3]],
     lim: &Limits,
+    buffer: f64,
 ) -> (Option<Smoothed<V::Data>>, SmoothingReport) {
     let t0 = std::time::Instant::now();
     let dt = space.cost.dt();
@@ -230,7 +233,7 @@ pub(crate) fn smooth<V: EdgeValidator>(
         .into_iter()
         .map(|line| KnotPlan {
             line,
-            pad: PAD,
+            pad: buffer + PAD,
             stop: false,
         })
         .collect();
@@ -300,7 +303,7 @@ pub(crate) fn smooth<V: EdgeValidator>(
                         more_room(&mut knots);
                         split_at_tightest(params, scene, &mut knots, &mut pieces, i);
                     }
-                    2 => slower(&mut pieces),
+                    2 => more_room(&mut knots),
                     3 => {
                         more_room(&mut knots);
                         slower(&mut pieces);

@@ -307,6 +307,10 @@ pub struct ExecutionDoc {
     pub arm_angular_displacement: f64,
     /// Flight duration \[s\].
     pub duration: f64,
+    /// Smallest vertical gap from a rotor centre to the surface above along
+    /// the flight \[m\] (null: never under a surface).
+    #[serde(default)]
+    pub min_rotor_gap_above: Option<f64>,
     /// First violation.
     pub first_violation: Option<ViolationReport>,
     /// Divergence.
@@ -338,6 +342,7 @@ impl ExecutionDoc {
             uav_path_length: e.uav_path_length,
             arm_angular_displacement: e.arm_angular_displacement,
             duration: e.duration,
+            min_rotor_gap_above: e.min_rotor_gap_above,
             first_violation: e.violation.clone(),
             divergence: e.divergence,
             crash: e.crash.clone(),
