@@ -160,10 +160,14 @@ def main(argv: list[str] | None = None) -> int:
            f"`python3 scripts/section6.py --runs {args.runs}` ({time.time() - started:.0f} s on "
            f"{os.cpu_count()} cores): the bridge, seeds 1-{args.runs}, each plan flown with "
            "aerodynamics along its rest-to-rest edges (`r2r`, the paper's reference) and its "
-           "smooth trajectory (`smooth`). Medians over the solved runs.",
+           "smooth trajectory (`smooth`). Medians over the solved runs; arm rad is the executed "
+           "flight's rotation, arm / least the reference's over the least rotation to its goal "
+           "pose (the short way round); the rotor gap is the closest a rotor came to the surface "
+           "above it.",
            "", CRITERION, ""]
     out += ["| variant | planner | collision-free r2r / smooth | aero/dyn r2r / smooth | median cost r2r | "
-            "median arm rad r2r / smooth | arm / least r2r | flight s r2r / smooth | rotor gap to soffit m r2r |",
+            "median arm rad r2r / smooth | arm / least r2r / smooth | flight s r2r / smooth | "
+            "rotor gap to soffit m r2r |",
             "|---|---|---|---|---|---|---|---|---|"]
     for name, what, _ in VARIANTS:
         d = docs[name]
@@ -177,7 +181,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{r['aerodynamic_crashes']}/{r['dynamic_crashes']} / "
                 f"{(str(s['aerodynamic_crashes']) + '/' + str(s['dynamic_crashes'])) if s else '-'} | "
                 f"{fmt(m(r, 'cost'))} | {fmt(m(r, 'arm_angular_displacement'))} / "
-                f"{fmt(m(s, 'arm_angular_displacement'))} | {fmt(m(r, 'arm_rotation_ratio'))} | "
+                f"{fmt(m(s, 'arm_angular_displacement'))} | {fmt(m(r, 'arm_rotation_ratio'))} / "
+                f"{fmt(m(s, 'arm_rotation_ratio'))} | "
                 f"{fmt(m(r, 'duration_s'), 1)} / {fmt(m(s, 'duration_s'), 1)} | "
                 f"{fmt(m(r, 'min_rotor_gap_above'), 3)} |")
     out += ["", "Variants: " + "; ".join(f"**{n}**: {w}" for n, w, _ in VARIANTS) + ".", ""]
@@ -200,15 +205,19 @@ def main(argv: list[str] | None = None) -> int:
                          f"{len(aero)} aerodynamic, {len(deck)} into the deck")
         ada_r = [r for r in rows_of(d, "mp-arm-ada", "rest_to_rest") if r["solved"]]
         ada_s = [r for r in rows_of(d, "mp-arm-ada", "smooth") if r["solved"]]
-        ratio = lambda rs: [r["reference_arm_rotation"] / r["least_arm_rotation"]  # noqa: E731
-                            for r in rs if r["least_arm_rotation"]]
+        def own_way(r: dict) -> float:
+            least = r["least_arm_rotation"]
+            return 2 * math.pi - least if r["arm_long_way"] else least
+
         for label, rs in (("rest-to-rest", ada_r), ("smooth", ada_s)):
-            q = ratio(rs)
-            within = sum(1 for x in q if x <= 1.05)
+            q = [r["reference_arm_rotation"] / r["least_arm_rotation"] for r in rs if r["least_arm_rotation"]]
+            own = [r["reference_arm_rotation"] / own_way(r) for r in rs if own_way(r) > 0]
+            within = sum(1 for x in own if x <= 1.05)
             long_way = sum(1 for r in rs if r["arm_long_way"])
-            lines.append(f"MP-ARM-ADA {label}: arm travel / least rotation median {fmt(med(q), 3)}, "
-                         f"largest {fmt(max(q) if q else math.nan, 3)}, within 5 % in {within}/{len(q)} "
-                         f"runs ({long_way} the long way round)")
+            lines.append(f"MP-ARM-ADA {label}: arm travel over the least rotation (the short way) "
+                         f"median {fmt(med(q), 3)}, largest {fmt(max(q) if q else math.nan, 3)}; "
+                         f"{long_way} turn the long way round; over the least rotation the way each "
+                         f"turns, median {fmt(med(own), 3)}, within 5 % in {within}/{len(own)} runs")
         out.append(f"- **{name}**: " + "; ".join(lines) + ".")
     out.append("")
 

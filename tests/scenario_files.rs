@@ -253,6 +253,18 @@ fn limits_margin_and_obstacles() {
         10,
         "must not be empty",
     );
+    // Names reach CSV cells, SVG text and the terminal: printable text only.
+    for (file, contains) in [
+        (data!("bad_obstacle_name_newline.toml"), "U+000A"),
+        (data!("bad_obstacle_name_escape.toml"), "U+001B"),
+        (data!("bad_obstacle_name_bidi.toml"), "U+202E"),
+        (
+            data!("bad_obstacle_name_long.toml"),
+            "at most 64 characters, got 65",
+        ),
+    ] {
+        expect_invalid(file, "obstacles[1].name", 14, contains);
+    }
 }
 
 #[test]

@@ -64,7 +64,8 @@ def min_jerk(s: float):
 
 
 class CostModel:
-    """`CF = p1 E_uav + p2 E_arm + p_time T` of plan/cost.rs, both energy models."""
+    """`CF = p1 E_uav + p2 (E_arm + c_θ |Δq7|) + p_time T` of plan/cost.rs, both energy
+    models (`c_θ` the arm's travel price: `arm_travel_weight (P_hover + p_time) / w_max`)."""
 
     def __init__(self, scn):
         v = scn.vehicle
@@ -83,6 +84,8 @@ class CostModel:
         self.inv_eta_arm = 1.0 / c["arm_efficiency"]
         self.copper = c["arm_copper_loss"]
         self.table = [min_jerk((i + 0.5) / QUAD) for i in range(QUAD)]
+        hover = self.rotor_power(self.m * self.g, 0.0) if self.rotor else 0.0
+        self.travel_cost = c["arm_travel_weight"] * (hover + self.p_time) / self.w_max
 
     def steps(self, d) -> int:
         t = max(
@@ -127,7 +130,8 @@ class CostModel:
                 e_uav += max(m * (ax * vx + (az + g) * vz), 0.0)
                 e_arm += max(t7 * w, 0.0)
         h = tt / QUAD
-        return self.p1 * e_uav * h + self.p2 * e_arm * h + self.p_time * tt
+        return (self.p1 * e_uav * h + self.p2 * (e_arm * h + self.travel_cost * abs(d[2]))
+                + self.p_time * tt)
 
     def path(self, qs) -> float:
         return sum(self.edge(qs[i], qs[i + 1]) for i in range(len(qs) - 1))
@@ -743,7 +747,7 @@ def table(plan_rows, sim):
     out = []
     if plan_rows:
         out.append("PLANNING  bridge, start -> end effector in the goal circle; medians over solved runs (first/len/cost) or all runs (it/s)")
-        out.append(f"{'planner':<16}{'budget':>9}{'solved':>8}{'t_first s':>10}{'it_first':>9}{'it/s':>9}{'w-length':>10}{'energy J':>11}{'py share':>9}{'it/s w/o py':>12}")
+        out.append(f"{'planner':<16}{'budget':>9}{'solved':>8}{'t_first s':>10}{'it_first':>9}{'it/s':>9}{'w-length':>10}{'cost J':>11}{'py share':>9}{'it/s w/o py':>12}")
         for r in plan_rows:
             out.append(
                 f"{r['planner']:<16}{budget_label(*r['budget']):>9}{str(r['solved']) + '/' + str(r['runs']):>8}"
@@ -815,7 +819,9 @@ def main():
         args.energy_budgets = "0.2s"
     import arslrm_rs as a
 
-    scn = a.Scenario.load(args.scenario)
+    # Like OMPL's planners, MP-ARM plans a path here: its rest-to-rest edges,
+    # no smooth trajectory after the search (planner.smooth off).
+    scn = a.Scenario.load(args.scenario).with_values({"planner.smooth": False})
     seeds = parse_seeds(args.seeds)
     budgets = [parse_budget(b) for b in args.budgets.split(",") if b.strip()]
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]

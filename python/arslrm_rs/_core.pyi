@@ -262,6 +262,7 @@ class Flight(Record):
     uav_path_length: float
     arm_angular_displacement: float
     duration: float
+    min_rotor_gap_above: Optional[float]
     first_violation: Optional[Violation]
     crash: Optional[Dict[str, Any]]
     """Why a flight with aerodynamics crashed: kind ("aerodynamic" or

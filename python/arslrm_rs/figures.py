@@ -1,11 +1,12 @@
 """The paper's figures in one command.
 
     python -m arslrm_rs.figures --out DIR [--runs N] [--seed S] [--perturb K]
-                                [--iterations N] [--planners LIST] [--scenario PATH]
+                                [--iterations N] [--planners LIST] [--scenario PATH] [--smooth]
 
 plans the scenario (by default the bridge, ``scenarios/bridge.toml``) with
 every planner for the seeds S..S+N-1, flies each plan with aerodynamics and
-writes into DIR, as PNG and SVG (animations as GIF, and MP4 when ffmpeg is on
+writes into DIR (the plans fly the paper's rest-to-rest edges, a stop at every
+waypoint; ``--smooth`` flies the smooth trajectories, ``planner.smooth``), as PNG and SVG (animations as GIF, and MP4 when ffmpeg is on
 the PATH):
 
 - ``fig08-tau-curves``: τ against z/R, ground and ceiling effect, model curves;
@@ -209,6 +210,9 @@ def parser() -> argparse.ArgumentParser:
                    help="frames per animation (default 100; the flight is subsampled)")
     p.add_argument("--fps", type=_positive("--fps"), default=10, help="animation frames per second")
     p.add_argument("--no-animation", action="store_true", help="skip the GIF/MP4 animations")
+    p.add_argument("--smooth", action="store_true",
+                   help="fly the plans' smooth trajectories (planner.smooth) instead of the "
+                   "paper's rest-to-rest edges")
     p.add_argument("--formats", default="png,svg", metavar="LIST",
                    help="still formats, comma-separated (default png,svg)")
     return p
@@ -373,11 +377,12 @@ def run(argv: Sequence[str]) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    scn = core.Scenario.load(path)
+    scn = core.Scenario.load(path).with_values({"planner.smooth": bool(args.smooth)})
     args.out.mkdir(parents=True, exist_ok=True)
     w = Writer(args.out, formats, _command(argv))
     _log(f"{scn.name} from {path}: planners {', '.join(args.planners)}, seeds "
-         f"{args.seed}..{args.seed + args.runs - 1}, risk over {args.perturb} worlds")
+         f"{args.seed}..{args.seed + args.runs - 1}, risk over {args.perturb} worlds, "
+         + ("smooth trajectories" if args.smooth else "the paper's rest-to-rest edges"))
     _tau_figures(w, scn)
     first, stats, rows = _campaign(scn, args.planners, args)
     for planner in args.planners:
@@ -404,7 +409,11 @@ def run(argv: Sequence[str]) -> int:
         shown = shown.resolve().relative_to(Path.cwd().resolve())
     except ValueError:
         pass
-    w.text("CAPTIONS.md", w.captions_md(f"# Figures of {scn.name} ({shown})"))
+    w.text("CAPTIONS.md", w.captions_md(
+        f"# Figures of {scn.name} ({shown})\n\nThe plans fly "
+        + ("their smooth trajectories (`planner.smooth`)." if args.smooth
+           else "the paper's rest-to-rest edges, a stop at every waypoint "
+                "(`--smooth` for the smooth trajectories).")))
     _log(f"done: {len(w.written)} files in {args.out}")
     return 0
 

@@ -252,32 +252,22 @@ impl SceneTau {
             &self.ceilings[id as usize]
         };
         let r = self.model.r;
-        let lo = e.a[0].max(p[0] - r);
-        let hi = e.b[0].min(p[0] + r);
-        if lo >= hi {
-            return None;
-        }
-        let (h1, h2) = if e.a[1] == e.b[1] {
-            (e.a[1], e.a[1])
-        } else {
-            (e.height_at(lo), e.height_at(hi))
-        };
-        let d = if below {
-            if h1.min(h2) >= p[1] {
-                return None;
-            }
-            p[1] - h1.max(h2)
-        } else {
-            if h1.max(h2) <= p[1] {
-                return None;
-            }
-            h1.min(h2) - p[1]
-        };
         Some(Surface {
-            d,
+            d: edge_gap(e, r, below, p)?,
             f: models::coverage(p[0], r, e.a[0], e.b[0]),
             id,
         })
+    }
+
+    /// Vertical gap from a rotor at `p` to the nearest surface on one side
+    /// of it that overlaps its disk \[m\]: [`SceneTau::nearest`]'s `d`,
+    /// without the disk's covered fraction.
+    pub fn gap(&self, below: bool, p: P2) -> Option<f64> {
+        let edges = if below { &self.floors } else { &self.ceilings };
+        edges
+            .iter()
+            .filter_map(|e| edge_gap(e, self.model.r, below, p))
+            .reduce(f64::min)
     }
 
     /// Nearest surface on one side of a rotor at `p`.
@@ -324,6 +314,34 @@ impl SceneTau {
             None
         };
         (below, above)
+    }
+}
+
+/// The vertical gap from a rotor of radius `r` at `p` to the facing edge
+/// `e` on the requested side, when the edge overlaps the rotor's disk and
+/// lies on that side (the edge's nearest point over the disk's span).
+#[inline]
+fn edge_gap(e: &FacingEdge, r: f64, below: bool, p: P2) -> Option<f64> {
+    let lo = e.a[0].max(p[0] - r);
+    let hi = e.b[0].min(p[0] + r);
+    if lo >= hi {
+        return None;
+    }
+    let (h1, h2) = if e.a[1] == e.b[1] {
+        (e.a[1], e.a[1])
+    } else {
+        (e.height_at(lo), e.height_at(hi))
+    };
+    if below {
+        if h1.min(h2) >= p[1] {
+            return None;
+        }
+        Some(p[1] - h1.max(h2))
+    } else {
+        if h1.max(h2) <= p[1] {
+            return None;
+        }
+        Some(h1.min(h2) - p[1])
     }
 }
 
@@ -376,6 +394,37 @@ mod tests {
         let smp = t.sample([1.0, 7.19]);
         assert!((smp.tau - tau_ground(0.19, 0.19)).abs() < 1e-12);
         assert!(smp.above.is_none());
+    }
+
+    #[test]
+    fn the_gap_is_the_nearest_surface_s_distance() {
+        let s = bridge_like();
+        let t = SceneTau::new(&s, &AeroConfig::default(), 0.19);
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut above, mut below) = (0, 0);
+        for _ in 0..20_000 {
+            let p = [-7.0 + 14.0 * next(), 10.0 * next()];
+            for side in [true, false] {
+                let want = t.nearest(side, p).map(|x| x.d);
+                assert_eq!(
+                    t.gap(side, p).map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{p:?}"
+                );
+                match (side, want) {
+                    (true, Some(_)) => below += 1,
+                    (false, Some(_)) => above += 1,
+                    _ => {}
+                }
+            }
+        }
+        assert!(above > 1000 && below > 1000, "{above} {below}");
     }
 
     #[test]

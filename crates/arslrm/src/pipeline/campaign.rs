@@ -97,13 +97,13 @@ pub struct RunSummary {
     /// Arm joint travel of the reference `∫|ω| dt` \[rad\].
     #[serde(default)]
     pub reference_arm_rotation: Option<f64>,
-    /// The least arm rotation from the start to the plan's goal pose, the
-    /// way round the plan turns: the short way (`|wrap(Δq7)|`) when its net
-    /// rotation is at most π, else the long way (`2π - |wrap(Δq7)|`, where
-    /// the structure made the planner go round) \[rad\].
+    /// The least arm rotation from the start to the plan's goal pose: the
+    /// short way round, `|wrap(Δq7)|` \[rad\] (a lower bound whichever way
+    /// the structure lets the arm turn).
     #[serde(default)]
     pub least_arm_rotation: Option<f64>,
-    /// True when the plan turns the arm the long way round.
+    /// True when the plan turns the arm the long way round (its net rotation
+    /// is above π: the long way's least is `2π - least_arm_rotation`).
     #[serde(default)]
     pub arm_long_way: Option<bool>,
     /// Smallest vertical gap from a rotor centre to the surface above along
@@ -113,11 +113,12 @@ pub struct RunSummary {
 }
 
 impl RunSummary {
-    /// The CSV header of [`RunSummary::csv_row`].
+    /// The CSV header of [`RunSummary::csv_fields`].
     pub const CSV_HEADER: &'static str = "planner,seed,trajectory,smooth_applied,solved,cost,planning_time_s,nodes,collided,violation_t,min_clearance,end_effector_error,uav_path_length,arm_angular_displacement,e_uav,e_arm,crash,crash_part,crash_obstacle,no_aero_violation_t,risk_flights,risk_collisions,risk,risk_median_clearance,iterations,duration_s,energy_j,reference_arm_rotation,least_arm_rotation,arm_long_way,min_rotor_gap_above";
 
-    /// One CSV row (empty cells for missing values).
-    pub fn csv_row(&self) -> String {
+    /// One CSV row's fields, in [`RunSummary::CSV_HEADER`]'s order (empty
+    /// cells for missing values; [`Campaign::to_csv`] quotes them).
+    pub fn csv_fields(&self) -> Vec<String> {
         let o = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
         let kind = match self.crash {
             Some(CrashKind::Aerodynamic) => "aerodynamic",
@@ -125,17 +126,16 @@ impl RunSummary {
             None => "",
         };
         let b = |x: Option<bool>| x.map_or(String::new(), |v| v.to_string());
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.planner.name(),
-            self.seed,
-            self.trajectory.name(),
+        vec![
+            self.planner.name().to_string(),
+            self.seed.to_string(),
+            self.trajectory.name().to_string(),
             b(self.smooth_applied),
-            self.solved,
+            self.solved.to_string(),
             o(self.cost),
-            self.planning_time_s,
-            self.nodes,
-            self.collided.map_or(String::new(), |c| c.to_string()),
+            self.planning_time_s.to_string(),
+            self.nodes.to_string(),
+            b(self.collided),
             o(self.violation_t),
             o(self.min_clearance),
             o(self.end_effector_error),
@@ -143,23 +143,23 @@ impl RunSummary {
             o(self.arm_angular_displacement),
             o(self.e_uav),
             o(self.e_arm),
-            kind,
-            self.crash_part.map_or("", |p| p.name()),
-            self.crash_obstacle.as_deref().unwrap_or(""),
+            kind.to_string(),
+            self.crash_part.map_or("", |p| p.name()).to_string(),
+            self.crash_obstacle.clone().unwrap_or_default(),
             o(self.no_aero_violation_t),
             self.risk_flights.map_or(String::new(), |k| k.to_string()),
             self.risk_collisions
                 .map_or(String::new(), |k| k.to_string()),
             o(self.risk),
             o(self.risk_median_clearance),
-            self.iterations,
+            self.iterations.to_string(),
             o(self.duration_s),
             o(self.energy_j),
             o(self.reference_arm_rotation),
             o(self.least_arm_rotation),
             b(self.arm_long_way),
             o(self.min_rotor_gap_above),
-        )
+        ]
     }
 
     /// The row of `plan` flown as `exec` (risk and planning time left to the caller).
@@ -207,11 +207,7 @@ impl RunSummary {
             duration_s: exec.map(|e| e.duration),
             energy_j: exec.map(|e| e.energy_uav + e.energy_arm),
             reference_arm_rotation: solved.then_some(plan.arm_travel),
-            least_arm_rotation: solved.then_some(if long_way {
-                std::f64::consts::TAU - short
-            } else {
-                short
-            }),
+            least_arm_rotation: solved.then_some(short),
             arm_long_way: solved.then_some(long_way),
             min_rotor_gap_above: exec.and_then(|e| e.min_rotor_gap_above),
         }
@@ -314,7 +310,8 @@ pub struct Aggregate {
     /// Arm joint travel of the references \[rad\].
     #[serde(default)]
     pub reference_arm_rotation: Option<Stats>,
-    /// Each reference's arm travel over the least rotation to its goal pose.
+    /// Each reference's arm travel over the least rotation to its goal pose
+    /// (the short way round).
     #[serde(default)]
     pub arm_rotation_ratio: Option<Stats>,
     /// Smallest rotor gap to a surface above along the executions \[m\].
@@ -853,14 +850,10 @@ impl Campaign {
         serde_json::to_string_pretty(&doc).expect("a campaign serialises to JSON")
     }
 
-    /// `campaign.csv`: one row per run.
+    /// `campaign.csv`: one row per run (fields quoted where they must be).
     pub fn to_csv(&self) -> String {
-        let mut s = format!("{}\n", RunSummary::CSV_HEADER);
-        for r in &self.runs {
-            s.push_str(&r.csv_row());
-            s.push('\n');
-        }
-        s
+        let header: Vec<&str> = RunSummary::CSV_HEADER.split(',').collect();
+        crate::report::csv_table(&header, self.runs.iter().map(RunSummary::csv_fields))
     }
 
     /// The files `arslrm campaign` writes.

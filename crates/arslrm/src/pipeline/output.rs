@@ -32,10 +32,22 @@ impl OutputSet {
         format!("{{{}}}", names.join(", "))
     }
 
-    /// Checks, before any work, that `dir` is a directory or can be created.
+    /// Checks, before any work, that `dir` is a directory or can be created:
+    /// it and every ancestor that exists is a directory (`--out file/sub`
+    /// is refused here, not after the job).
     pub fn check_target(dir: &Path) -> Result<(), Error> {
-        if dir.exists() && !dir.is_dir() {
-            return Err(io(dir, "exists and is not a directory"));
+        for a in dir.ancestors().filter(|a| !a.as_os_str().is_empty()) {
+            match std::fs::metadata(a) {
+                Ok(m) if m.is_dir() => return Ok(()),
+                Ok(_) if a == dir => return Err(io(dir, "exists and is not a directory")),
+                Ok(_) => {
+                    return Err(io(
+                        dir,
+                        format!("cannot be created: {} is not a directory", a.display()),
+                    ))
+                }
+                Err(_) => continue,
+            }
         }
         Ok(())
     }

@@ -82,26 +82,26 @@ pub struct RiskRun {
 }
 
 impl RiskRun {
-    /// The CSV header of [`RiskRun::csv_row`].
+    /// The CSV header of [`RiskRun::csv_fields`].
     pub const CSV_HEADER: &'static str = "index,collided,min_clearance,violation_t,part,obstacle,m_a_scale,k1_scale,k2_scale,ground_scale,wind_steady,gust_peak";
 
-    /// One CSV row (empty cells for missing values).
-    pub fn csv_row(&self) -> String {
-        format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
-            self.index,
-            self.collided,
-            self.min_clearance,
+    /// One CSV row's fields, in [`RiskRun::CSV_HEADER`]'s order (empty cells
+    /// for missing values; [`Risk::to_csv`] quotes them).
+    pub fn csv_fields(&self) -> Vec<String> {
+        vec![
+            self.index.to_string(),
+            self.collided.to_string(),
+            self.min_clearance.to_string(),
             self.violation_t.map_or(String::new(), |t| t.to_string()),
-            self.part.map_or("", |p| p.name()),
-            self.obstacle.as_deref().unwrap_or(""),
-            self.m_a_scale,
-            self.k1_scale,
-            self.k2_scale,
-            self.ground_scale,
-            self.wind_steady,
-            self.gust_peak
-        )
+            self.part.map_or("", |p| p.name()).to_string(),
+            self.obstacle.clone().unwrap_or_default(),
+            self.m_a_scale.to_string(),
+            self.k1_scale.to_string(),
+            self.k2_scale.to_string(),
+            self.ground_scale.to_string(),
+            self.wind_steady.to_string(),
+            self.gust_peak.to_string(),
+        ]
     }
 }
 
@@ -339,14 +339,10 @@ impl Risk {
         s
     }
 
-    /// `risk.csv`: one row per perturbed flight.
+    /// `risk.csv`: one row per perturbed flight (fields quoted where they must be).
     pub fn to_csv(&self) -> String {
-        let mut s = format!("{}\n", RiskRun::CSV_HEADER);
-        for r in &self.flights {
-            s.push_str(&r.csv_row());
-            s.push('\n');
-        }
-        s
+        let header: Vec<&str> = RiskRun::CSV_HEADER.split(',').collect();
+        crate::report::csv_table(&header, self.flights.iter().map(RiskRun::csv_fields))
     }
 }
 

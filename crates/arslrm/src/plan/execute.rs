@@ -241,8 +241,8 @@ pub(crate) fn measure<R: ReferenceSource>(
         let q = [tr.q[0][i], tr.q[1][i], tr.q[2][i], tr.q[3][i]];
         let (l, r) = rotor_positions(&world.model.params, &q);
         for p in [l, r] {
-            if let Some(s) = exact.nearest(false, p) {
-                gap_above = gap_above.min(s.d);
+            if let Some(d) = exact.gap(false, p) {
+                gap_above = gap_above.min(d);
             }
         }
         let r = reference.at(i as u64);

@@ -151,10 +151,14 @@ pub fn render_svg(
         }
     }
     let head = format!(
-        "{}: {} seed {} — cost {:.1}",
+        "{}: {} seed {} — {} — cost {:.1}",
         scn.name,
         plan.planner.name(),
         plan.seed,
+        match plan.reference.kind() {
+            crate::trajectory::TrajectoryKind::Smooth => "smooth trajectory",
+            crate::trajectory::TrajectoryKind::RestToRest => "rest-to-rest edges",
+        },
         plan.cost
     );
     let line2 = match exec {
@@ -363,10 +367,24 @@ fn legend(y: f64, light: &str, dark: &str) -> String {
     s
 }
 
+/// Text for XML content and attributes: the five markup characters escaped,
+/// and any character XML 1.0 does not allow (control characters; names are
+/// refused with them at load time, `scene::name_problem`) left out.
 fn xml(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            '\t' | '\n' | '\r' => out.push(c),
+            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => {}
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -403,6 +421,18 @@ mod tests {
                 [x.parse().unwrap(), z.parse().unwrap()]
             })
             .collect()
+    }
+
+    #[test]
+    fn text_is_escaped_for_xml_content_and_attributes() {
+        assert_eq!(
+            xml("a \"b\" <c> & 'd'"),
+            "a &quot;b&quot; &lt;c&gt; &amp; &apos;d&apos;"
+        );
+        // Characters XML 1.0 refuses are left out (names with them are
+        // refused at load time; this keeps any other text well-formed).
+        assert_eq!(xml("x\u{1b}[31my\u{0}z\tw"), "x[31myz\tw");
+        assert_eq!(xml("Überbau 橋"), "Überbau 橋");
     }
 
     #[test]

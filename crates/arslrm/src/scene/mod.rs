@@ -117,6 +117,44 @@ impl StateCheck {
     }
 }
 
+/// Longest obstacle name, in characters.
+pub const MAX_NAME_CHARS: usize = 64;
+
+/// Why an obstacle's name cannot be one (None: it can). Names go into CSV
+/// cells (quoted there), SVG text and the terminal, so they are restricted
+/// where they are read: at most [`MAX_NAME_CHARS`] characters, no control
+/// characters (line breaks, tabs, escape sequences) and no invisible
+/// formatting ones (zero-width, bidirectional overrides), no leading or
+/// trailing blank. Commas, quotes and any other printable text are fine.
+pub fn name_problem(name: &str) -> Option<String> {
+    let n = name.chars().count();
+    if n > MAX_NAME_CHARS {
+        return Some(format!(
+            "must be at most {MAX_NAME_CHARS} characters, got {n}"
+        ));
+    }
+    if let Some(c) = name.chars().find(|&c| c.is_control() || is_format(c)) {
+        return Some(format!(
+            "must be printable text: it holds the control or formatting character U+{:04X}",
+            c as u32
+        ));
+    }
+    if name.trim() != name {
+        return Some("must not start or end with a blank".into());
+    }
+    None
+}
+
+/// Unicode's format characters (category Cf): invisible, and some reorder
+/// the text around them (bidirectional overrides).
+fn is_format(c: char) -> bool {
+    matches!(c as u32,
+        0x00AD | 0x0600..=0x0605 | 0x061C | 0x06DD | 0x070F | 0x0890..=0x0891 | 0x08E2
+        | 0x180E | 0x200B..=0x200F | 0x202A..=0x202E | 0x2060..=0x2064 | 0x2066..=0x206F
+        | 0xFEFF | 0xFFF9..=0xFFFB | 0x110BD | 0x110CD | 0x13430..=0x1343F
+        | 0x1BCA0..=0x1BCA3 | 0x1D173..=0x1D17A | 0xE0001 | 0xE0020..=0xE007F)
+}
+
 /// A convex piece as parry2d holds it (the reference implementation's).
 #[derive(Clone, Debug)]
 struct Part {
@@ -165,6 +203,9 @@ impl Scene {
                     format!("obstacles[{i}].name"),
                     "must not be empty",
                 ));
+            }
+            if let Some(why) = name_problem(&ob.name) {
+                return Err(FieldError::new(format!("obstacles[{i}].name"), why));
             }
             if let Some(j) = obstacles[..i].iter().position(|o| o.name == ob.name) {
                 return Err(FieldError::new(
