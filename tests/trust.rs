@@ -128,3 +128,147 @@ fn an_output_directory_under_a_file_is_refused_before_any_work() {
     OutputSet::check_target(&dir.join("new").join("deeper")).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A plan of the small scenario (smooth or rest-to-rest), as `plan.json`
+/// text and as JSON.
+fn plan_json_of(smooth: bool) -> (String, serde_json::Value) {
+    let mut scn = small();
+    scn.planner.smooth = smooth;
+    let run = arslrm::PlanRequest::new(scn, PlannerKind::MpArm)
+        .run(&Default::default())
+        .unwrap();
+    let text = run.document().to_json();
+    let v = serde_json::from_str(&text).unwrap();
+    (text, v)
+}
+
+/// `v` as a document with its digests recomputed (what a careful editor does).
+fn redigested(mut v: serde_json::Value) -> String {
+    let doc: arslrm::PlanDocument = serde_json::from_value(v.clone()).unwrap();
+    v["digests"]["reference"] = doc.reference.digest().into();
+    v["digests"]["scenario"] = arslrm::report::json::text_digest(&doc.scenario_toml).into();
+    serde_json::to_string(&v).unwrap()
+}
+
+fn refused(text: &str) -> String {
+    match arslrm::ReplayRequest::from_json(text, "plan.json", true) {
+        Ok(_) => panic!("an edited plan.json was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_plan_json_whose_parts_do_not_belong_together_is_refused_naming_the_part() {
+    for smooth in [false, true] {
+        parts_that_do_not_belong_together_are_refused(plan_json_of(smooth));
+    }
+}
+
+fn parts_that_do_not_belong_together_are_refused((text, v): (String, serde_json::Value)) {
+    arslrm::ReplayRequest::from_json(&text, "plan.json", true).unwrap();
+    // Another scene swapped in.
+    let mut w = v.clone();
+    let bridge = Scenario::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/bridge.toml"
+    ))
+    .unwrap();
+    w["scenario_toml"] = bridge.to_toml_string().into();
+    assert!(refused(&serde_json::to_string(&w).unwrap())
+        .contains("scenario_toml does not match digests.scenario"));
+    // ...and with its digest recomputed, the reference does not start at its start.
+    let e = refused(&redigested(w));
+    assert!(e.contains("not at the scenario's start"), "{e}");
+    // An edited segment, column or step count.
+    for edit in [
+        |w: &mut serde_json::Value| w["reference"]["segments"][0]["delta"][0] = 1e308.into(),
+        |w: &mut serde_json::Value| w["reference"]["q1"][5] = 3.5.into(),
+        |w: &mut serde_json::Value| w["reference"]["k_end"] = 1_000_000.into(),
+    ] {
+        let mut w = v.clone();
+        edit(&mut w);
+        let e = refused(&serde_json::to_string(&w).unwrap());
+        assert!(
+            e.contains("digests.reference") || e.contains("reference.k_end"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn an_edited_reference_is_refused_even_with_its_digests_recomputed() {
+    for smooth in [false, true] {
+        edits_are_refused(plan_json_of(smooth).1);
+    }
+}
+
+fn edits_are_refused(v: serde_json::Value) {
+    type Edit = fn(&mut serde_json::Value);
+    // Each edit, and what the refusal may say (the first check it fails).
+    let cases: [(Edit, &[&str]); 6] = [
+        // A column that disagrees with the reference's definition.
+        (
+            |w| w["reference"]["q3"][10] = 9.0.into(),
+            &["is not what the reference's"],
+        ),
+        // The path moved: it no longer starts at the start.
+        (
+            |w| w["reference"]["segments"][0]["from"][0] = 0.25.into(),
+            &["not at the scenario's start", "is not what the reference's"],
+        ),
+        // A segment far out of the scene.
+        (
+            |w| w["reference"]["segments"][0]["delta"][0] = 1e308.into(),
+            &[
+                "outside the scenario's limits",
+                "is not what the reference's",
+            ],
+        ),
+        // No motion, yet solved.
+        (
+            |w| w["reference"]["segments"] = serde_json::json!([]),
+            &["planning.solved is true", "is not what the reference's"],
+        ),
+        // Longer than a flight may be.
+        (
+            |w| w["reference"]["k_end"] = 1_000_000.into(),
+            &["more than the 600000"],
+        ),
+        // A step that is no step.
+        (|w| w["reference"]["dt"] = 0.0.into(), &["reference.dt"]),
+    ];
+    for (edit, want) in cases {
+        let mut w = v.clone();
+        edit(&mut w);
+        let e = refused(&redigested(w));
+        assert!(want.iter().any(|x| e.contains(x)), "{want:?}: {e}");
+    }
+}
+
+#[test]
+fn a_plan_flown_on_purpose_in_another_world_says_so() {
+    let (text, _) = plan_json_of(true);
+    let mut other = small();
+    other.name = "small-windy".into();
+    other.aero.ceiling = false;
+    let req = arslrm::ReplayRequest::from_json(&text, "plan.json", true)
+        .unwrap()
+        .in_world(other, "windy.toml")
+        .unwrap();
+    assert_eq!(req.file_name(), "flight-replay-in-small-windy.csv");
+    assert!(
+        req.world_line().contains("ANOTHER world"),
+        "{}",
+        req.world_line()
+    );
+    req.run(None).unwrap();
+    // Another step, or another start, is not the same plan.
+    let mut other = small();
+    other.start.q1 += 0.5;
+    let e = arslrm::ReplayRequest::from_json(&text, "plan.json", true)
+        .unwrap()
+        .in_world(other, "moved.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not at the scenario's start"), "{e}");
+}

@@ -377,8 +377,10 @@ class Plan(Record):
         ``tree[i, 0]`` to child ``tree[i, 1]``, each ``(q1, q3, q7)``; one edge per
         node but the root (the start). None for a Plan read from JSON (not in plan.json).
         The plan's waypoints are tree nodes, except those a shortcut made."""
-    def replay(self, aero: bool = True) -> Flight:
-        """Flies the plan again in its embedded scenario (``arslrm simulate``)."""
+    def replay(self, aero: bool = True, *, scenario: Optional[Scenario] = None) -> Flight:
+        """Flies the plan again in its embedded scenario (``arslrm simulate``), or on
+        purpose in ``scenario``'s world (``simulate --scenario FILE``: the same step and
+        start pose; DocumentError otherwise)."""
     def risk(
         self, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
     ) -> Dict[str, Any]:

@@ -164,17 +164,32 @@ impl PyPlan {
         &self.doc.scenario_toml
     }
 
-    /// Flies the plan again from its embedded scenario (as `arslrm simulate`).
-    #[pyo3(signature = (aero=true))]
-    fn replay<'py>(&self, py: Python<'py>, aero: bool) -> PyResult<Bound<'py, PyFlight>> {
+    /// Flies the plan again from its embedded scenario (as `arslrm simulate`),
+    /// or on purpose in the world of another `scenario` (as `simulate
+    /// --scenario FILE`: the same step and start pose).
+    #[pyo3(signature = (aero=true, *, scenario=None))]
+    fn replay<'py>(
+        &self,
+        py: Python<'py>,
+        aero: bool,
+        scenario: Option<&Bound<'py, PyScenario>>,
+    ) -> PyResult<Bound<'py, PyFlight>> {
         let doc = self.doc.clone();
+        let other = scenario.map(|s| {
+            let s = s.get();
+            (s.scn.clone(), s.origin.clone())
+        });
         let exec = interruptible(py, move |cancel| {
-            let scenario = doc.scenario("plan")?;
-            let req = ReplayRequest {
+            let own = doc.scenario("plan")?;
+            let mut req = ReplayRequest {
                 document: doc,
-                scenario,
+                scenario: own,
                 aero,
+                other_world: None,
             };
+            if let Some((scn, origin)) = other {
+                req = req.in_world(scn, &origin)?;
+            }
             req.run(Some(cancel))
         })?;
         PyFlight::new(py, exec)

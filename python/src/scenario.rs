@@ -22,7 +22,7 @@ use crate::params::PyParams;
 #[pyclass(module = "arslrm_rs._core", name = "Scenario", frozen)]
 pub(crate) struct PyScenario {
     pub(crate) scn: Scenario,
-    origin: String,
+    pub(crate) origin: String,
     world: OnceLock<World>,
 }
 

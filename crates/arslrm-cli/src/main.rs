@@ -114,6 +114,10 @@ enum Command {
         /// Fly in the world without aerodynamic effects.
         #[arg(long)]
         no_aero: bool,
+        /// Fly the plan's reference in this scenario's world instead of its
+        /// own (same step and start; the flight is labelled as such).
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
         /// Output directory for the flight CSV (default: next to the plan file).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -433,16 +437,30 @@ fn run(cli: Cli) -> Result<ExitCode> {
             say(format_args!("{}{wrote}", campaign.table()))?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Simulate { plan, no_aero, out } => {
-            let req = ReplayRequest::load(&plan, !no_aero)?;
+        Command::Simulate {
+            plan,
+            no_aero,
+            scenario,
+            out,
+        } => {
+            let mut req = ReplayRequest::load(&plan, !no_aero)?;
+            if let Some(f) = scenario {
+                let path = resolve(&f);
+                let scn = Scenario::load(&path)?;
+                req = req.in_world(scn, &path.display().to_string())?;
+            }
             let dir = out.unwrap_or_else(|| plan.parent().unwrap_or(Path::new(".")).to_path_buf());
             OutputSet::check_target(&dir)?;
             let cancel = cancel_flag();
             let exec = req.run(Some(&cancel)).context("nothing written")?;
             let mut set = OutputSet::default();
-            set.add(req.file_name(), exec.flight.trace.to_csv());
+            set.add(&req.file_name(), exec.flight.trace.to_csv());
             let wrote = write(&set, &dir)?;
-            say(format_args!("{}\n{wrote}", execution_summary(&exec)))?;
+            say(format_args!(
+                "flown in {}\n{}\n{wrote}",
+                req.world_line(),
+                execution_summary(&exec)
+            ))?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Risk {

@@ -16,15 +16,20 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// (a recorded step takes ~150 B).
 pub const MAX_FLIGHT_S: f64 = 600.0;
 
-/// Fly a saved plan again, in the world with or without aerodynamics.
+/// Fly a saved plan again, in the world with or without aerodynamics: its
+/// own scenario's, or on purpose another's (`simulate --scenario FILE`).
 #[derive(Clone, Debug)]
 pub struct ReplayRequest {
     /// The saved plan.
     pub document: PlanDocument,
-    /// Its scenario (from `scenario_toml`).
+    /// The world to fly it in: its own scenario (from `scenario_toml`) or
+    /// the one of [`ReplayRequest::other_world`].
     pub scenario: Scenario,
     /// Fly with aerodynamic effects.
     pub aero: bool,
+    /// Where `scenario` came from when it is not the plan's own (None: the
+    /// plan's): the flight is labelled as flown in another world.
+    pub other_world: Option<String>,
 }
 
 impl ReplayRequest {
@@ -45,15 +50,44 @@ impl ReplayRequest {
             document,
             scenario,
             aero,
+            other_world: None,
         })
     }
 
-    /// The name of the flight file `simulate` writes next to the plan.
-    pub fn file_name(&self) -> &'static str {
-        if self.aero {
-            "flight-replay.csv"
+    /// The same plan, flown on purpose in the world of `scenario` (from
+    /// `origin`, a file name): it must take the same step and start at the
+    /// same pose, and the reference must lie inside its limits.
+    pub fn in_world(self, scenario: Scenario, origin: &str) -> Result<Self, Error> {
+        self.document.fits(&scenario, origin)?;
+        Ok(Self {
+            scenario,
+            other_world: Some(origin.to_string()),
+            ..self
+        })
+    }
+
+    /// The name of the flight file `simulate` writes next to the plan
+    /// (`-in-<scenario>` when flown in another world).
+    pub fn file_name(&self) -> String {
+        let base = if self.aero {
+            "flight-replay"
         } else {
-            "flight-no-aero.csv"
+            "flight-no-aero"
+        };
+        match &self.other_world {
+            None => format!("{base}.csv"),
+            Some(_) => format!("{base}-in-{}.csv", self.scenario.name.replace(' ', "_")),
+        }
+    }
+
+    /// Which world the plan is flown in, in words (for the summary).
+    pub fn world_line(&self) -> String {
+        match &self.other_world {
+            None => format!("the plan's own scenario `{}`", self.scenario.name),
+            Some(o) => format!(
+                "ANOTHER world: scenario `{}` from {o}, not the plan's own `{}`",
+                self.scenario.name, self.document.scenario
+            ),
         }
     }
 
@@ -189,6 +223,7 @@ impl FlightRequest {
                 format!("the flight would last {total} s, more than the {MAX_FLIGHT_S} s allowed"),
             )));
         }
+        super::check_flight_rows(k_end, dt, "durations")?;
         Ok((PathReference { dt, segments }, k_end))
     }
 

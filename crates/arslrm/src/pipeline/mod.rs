@@ -273,6 +273,7 @@ fn execute_plan(
     if plan.status != PlanStatus::Solved {
         return Ok(None);
     }
+    check_flight_rows(plan.k_end, world.sim.dt, "sim.dt")?;
     let mut e = execute(
         world,
         &plan.reference,
@@ -293,6 +294,25 @@ fn execute_plan(
         return Err(Error::Cancelled("during execution".into()));
     }
     Ok(Some(e))
+}
+
+/// Refuses a flight of steps `0..=k_end` of `dt` that would record more
+/// than [`MAX_FLIGHT_ROWS`](crate::report::json::MAX_FLIGHT_ROWS) rows; the
+/// error names `field`.
+pub(crate) fn check_flight_rows(k_end: u64, dt: f64, field: &str) -> Result<(), Error> {
+    let max = crate::report::json::MAX_FLIGHT_ROWS;
+    if k_end.saturating_add(1) > max {
+        return Err(Error::Request(FieldError::new(
+            field,
+            format!(
+                "the flight lasts {:.1} s, {} steps of {} s: more than the {max} a flight may record (raise sim.dt, or shorten the flight)",
+                k_end as f64 * dt,
+                k_end.saturating_add(1),
+                crate::error::num(dt)
+            ),
+        )));
+    }
+    Ok(())
 }
 
 /// A finished planning job.

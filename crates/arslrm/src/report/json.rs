@@ -10,13 +10,16 @@ use crate::trajectory::{
 };
 use serde::{Deserialize, Serialize};
 
-/// Version of the `plan.json` layout (2: the reference's kind, knots and
-/// velocity and acceleration columns; version 1 files, rest-to-rest
-/// without them, are still read).
+/// Version of the `plan.json` layout (2: the reference's kind, knots,
+/// velocity and acceleration columns, and the digests that bind the file's
+/// parts; version 1 files, which have none, are refused: plan again).
 pub const SCHEMA_VERSION: u32 = 2;
 
-/// Longest reference a saved plan may ask to fly (steps; 28 h at 1 ms).
-pub const MAX_PLAN_STEPS: u64 = 100_000_000;
+/// Most rows a flight may record (and steps a saved plan may ask to fly):
+/// 10 min at the default 1 ms step, about 350 MB of `plan.json` and 220 MB
+/// of `flight.csv`. A longer flight is refused before it is flown, naming
+/// `sim.dt` (or the plan's `reference.k_end`).
+pub const MAX_FLIGHT_ROWS: u64 = 600_000;
 
 /// Errors reading a saved plan.
 #[derive(Debug, thiserror::Error)]
@@ -55,6 +58,35 @@ pub struct PlanDocument {
     pub execution: Option<ExecutionDoc>,
     /// The resolved scenario (every default written out), so the plan can be flown again.
     pub scenario_toml: String,
+    /// SHA-256 digests of `scenario_toml` and of `reference`, so that a file
+    /// whose parts do not belong together (a swapped scenario, an edited
+    /// reference) is refused, naming the part.
+    pub digests: Digests,
+}
+
+/// The `digests` block: SHA-256, lowercase hex.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Digests {
+    /// Of `scenario_toml`, its UTF-8 bytes.
+    pub scenario: String,
+    /// Of the reference ([`ReferenceDoc::digest`]).
+    pub reference: String,
+}
+
+fn hex(bytes: &[u8]) -> String {
+    use std::fmt::Write;
+    bytes
+        .iter()
+        .fold(String::with_capacity(2 * bytes.len()), |mut s, b| {
+            let _ = write!(s, "{b:02x}");
+            s
+        })
+}
+
+/// The SHA-256 of a text, lowercase hex (`digests.scenario`).
+pub fn text_digest(text: &str) -> String {
+    use sha2::Digest;
+    hex(&sha2::Sha256::digest(text.as_bytes()))
 }
 
 /// The `planning` block.
@@ -269,12 +301,92 @@ impl ReferenceDoc {
         }
     }
 
-    /// True when there is no motion to fly (an unsolved plan).
-    pub fn is_empty(&self) -> bool {
-        match self.kind {
-            TrajectoryKind::RestToRest => self.segments.is_empty(),
-            TrajectoryKind::Smooth => self.knots.is_empty(),
+    /// SHA-256 (lowercase hex) of the reference: its kind, `dt`, `k_end`,
+    /// segments, knots and every column, each number as its IEEE-754 bits,
+    /// little-endian, in the document's order (`digests.reference`).
+    pub fn digest(&self) -> String {
+        use sha2::Digest;
+        let mut h = sha2::Sha256::new();
+        h.update(b"arslrm plan.json reference 2\0");
+        h.update(self.kind.name().as_bytes());
+        h.update(self.dt.to_bits().to_le_bytes());
+        h.update(self.k_end.to_le_bytes());
+        h.update((self.segments.len() as u64).to_le_bytes());
+        for g in &self.segments {
+            h.update(g.k0.to_le_bytes());
+            h.update(g.n.to_le_bytes());
+            for x in g.from.iter().chain(&g.delta) {
+                h.update(x.to_bits().to_le_bytes());
+            }
         }
+        h.update((self.knots.len() as u64).to_le_bytes());
+        for k in &self.knots {
+            h.update(k.k.to_le_bytes());
+            for x in k.q.iter().chain(&k.v).chain(&k.a) {
+                h.update(x.to_bits().to_le_bytes());
+            }
+        }
+        for (name, col) in self.columns() {
+            h.update(name.as_bytes());
+            h.update((col.len() as u64).to_le_bytes());
+            let mut buf = Vec::with_capacity(8 * col.len());
+            for x in col {
+                buf.extend_from_slice(&x.to_bits().to_le_bytes());
+            }
+            h.update(&buf);
+        }
+        hex(&h.finalize())
+    }
+
+    /// The first column sample that is not what the definition gives at its
+    /// step (`Some((column, step))`), or a column of the wrong length.
+    fn disagreement(&self) -> Option<String> {
+        let n = self.k_end as usize + 1;
+        if let Some((name, _)) = self.columns().iter().find(|(_, c)| c.len() != n) {
+            return Some(format!(
+                "reference.{name} has {} samples, not k_end + 1 = {n}",
+                self.columns()
+                    .iter()
+                    .find(|(c, _)| c == name)
+                    .map_or(0, |(_, c)| c.len())
+            ));
+        }
+        let r = self.reference();
+        for k in 0..=self.k_end {
+            let (q, v, a, _) = r.sample(k);
+            let want = [
+                k as f64 * self.dt,
+                q[0],
+                q[1],
+                0.0,
+                q[2],
+                v[0],
+                v[1],
+                v[2],
+                a[0],
+                a[1],
+                a[2],
+            ];
+            for ((name, col), w) in self.columns().iter().zip(want) {
+                if col[k as usize].to_bits() != w.to_bits() {
+                    return Some(format!(
+                        "reference.{name}[{k}] = {} is not what the reference's {} give at that step ({w})",
+                        col[k as usize],
+                        match self.kind {
+                            TrajectoryKind::Smooth => "knots",
+                            TrajectoryKind::RestToRest => "segments",
+                        }
+                    ));
+                }
+            }
+        }
+        None
+    }
+
+    /// True when there is no motion to fly (an unsolved plan): no segments,
+    /// or a smooth reference without knots.
+    pub fn is_empty(&self) -> bool {
+        self.segments.is_empty() || (self.kind == TrajectoryKind::Smooth && self.knots.is_empty())
     }
 }
 
@@ -357,6 +469,12 @@ fn finite(x: f64) -> Option<f64> {
 impl PlanDocument {
     /// The document of a plan of `scn` and (when executed) its execution.
     pub fn new(scn: &Scenario, plan: &PlanResult, exec: Option<&Execution>) -> Self {
+        let reference = ReferenceDoc::new(&plan.reference, &plan.edges, plan.k_end);
+        let scenario_toml = scn.to_toml_string();
+        let digests = Digests {
+            scenario: text_digest(&scenario_toml),
+            reference: reference.digest(),
+        };
         Self {
             schema_version: SCHEMA_VERSION,
             arslrm_version: env!("CARGO_PKG_VERSION").to_string(),
@@ -390,9 +508,10 @@ impl PlanDocument {
                 cost_history: plan.history.clone(),
                 waypoints: plan.waypoints.clone(),
             },
-            reference: ReferenceDoc::new(&plan.reference, &plan.edges, plan.k_end),
+            reference,
             execution: exec.map(ExecutionDoc::new),
-            scenario_toml: scn.to_toml_string(),
+            scenario_toml,
+            digests,
         }
     }
 
@@ -409,17 +528,34 @@ impl PlanDocument {
         };
         let doc: PlanDocument =
             serde_json::from_str(text).map_err(|e| format(format!("not a plan document: {e}")))?;
-        if !(1..=SCHEMA_VERSION).contains(&doc.schema_version) {
+        if doc.schema_version != SCHEMA_VERSION {
             return Err(format(format!(
-                "schema_version = {} is not supported (this is version {SCHEMA_VERSION}, which also reads 1)",
+                "schema_version = {} is not supported (this is version {SCHEMA_VERSION}; plan again for a file of this version)",
                 doc.schema_version
             )));
         }
+        if text_digest(&doc.scenario_toml) != doc.digests.scenario {
+            return Err(format(
+                "scenario_toml does not match digests.scenario: the scenario was edited or swapped for another one (`arslrm simulate plan.json --scenario FILE` flies this reference in another scenario's world, on purpose)".into(),
+            ));
+        }
         let r = &doc.reference;
+        if !(r.dt.is_finite() && r.dt > 0.0) {
+            return Err(format(format!("reference.dt = {} is not a step", r.dt)));
+        }
         for (i, s) in r.segments.iter().enumerate() {
+            // Each segment starts where the last ended (the arm wrapped).
+            let joined = |p: &Segment| {
+                let e = p.to();
+                (e[0] - s.from[0]).abs() <= 1e-9 * (1.0 + e[0].abs())
+                    && (e[1] - s.from[1]).abs() <= 1e-9 * (1.0 + e[1].abs())
+                    && crate::angles::wrap_angle(e[2] - s.from[2]).abs() <= 1e-9
+            };
             let ok = s.n > 0
                 && s.from.iter().chain(s.delta.iter()).all(|x| x.is_finite())
-                && (i == 0 || s.k0 == r.segments[i - 1].k_end());
+                && (i == 0 || s.k0 == r.segments[i - 1].k_end())
+                && (i == 0 || joined(&r.segments[i - 1]))
+                && (i > 0 || s.k0 == 0);
             if !ok {
                 return Err(format(format!(
                     "reference.segments[{i}] is malformed or not contiguous"
@@ -429,12 +565,34 @@ impl PlanDocument {
         if r.kind == TrajectoryKind::Smooth {
             check_knots(&r.knots).map_err(format)?;
         }
+        if doc.planning.solved == r.is_empty() {
+            return Err(format(if doc.planning.solved {
+                "reference: planning.solved is true but the reference has no motion (an edited file)".into()
+            } else {
+                "reference: planning.solved is false but the reference has a motion (an edited file)".into()
+            }));
+        }
         let motion_end = r.reference().k_end();
-        if r.k_end > MAX_PLAN_STEPS || r.k_end < motion_end {
+        if r.k_end < motion_end {
             return Err(format(format!(
-                "reference.k_end = {} is out of range",
+                "reference.k_end = {} ends before the motion's last step {motion_end}",
                 r.k_end
             )));
+        }
+        if r.k_end + 1 > MAX_FLIGHT_ROWS {
+            return Err(format(format!(
+                "reference.k_end = {}: the flight would be {} steps, more than the {MAX_FLIGHT_ROWS} a flight may have",
+                r.k_end,
+                r.k_end + 1
+            )));
+        }
+        if r.digest() != doc.digests.reference {
+            return Err(format(
+                "reference does not match digests.reference: its segments, knots or columns were edited".into(),
+            ));
+        }
+        if let Some(why) = r.disagreement() {
+            return Err(format(why));
         }
         Ok(doc)
     }
@@ -445,16 +603,58 @@ impl PlanDocument {
     pub fn scenario(&self, origin: &str) -> Result<Scenario, DocumentError> {
         let scn =
             Scenario::from_toml_str(&self.scenario_toml, &format!("{origin} (scenario_toml)"))?;
-        if self.reference.dt != scn.sim.dt {
-            return Err(DocumentError::Format {
-                origin: origin.to_string(),
-                message: format!(
-                    "reference.dt = {} differs from the scenario's sim.dt = {}",
-                    self.reference.dt, scn.sim.dt
-                ),
-            });
-        }
+        self.fits(&scn, origin)?;
         Ok(scn)
+    }
+
+    /// Checks that the reference can be flown in `scn`'s world: the same
+    /// step (`reference.dt` = `sim.dt`), starting at its start pose, every
+    /// knot and segment end inside its operational limits.
+    pub fn fits(&self, scn: &Scenario, origin: &str) -> Result<(), DocumentError> {
+        let err = |message: String| DocumentError::Format {
+            origin: origin.to_string(),
+            message,
+        };
+        let r = &self.reference;
+        if r.dt != scn.sim.dt {
+            return Err(err(format!(
+                "reference.dt = {} differs from the scenario's sim.dt = {}",
+                r.dt, scn.sim.dt
+            )));
+        }
+        let start = scn.start.config();
+        let firsts = r
+            .segments
+            .first()
+            .map(|s| s.from)
+            .into_iter()
+            .chain(r.knots.first().map(|k| k.q));
+        for q in firsts {
+            let same = (q[0] - start[0]).abs() < 1e-9
+                && (q[1] - start[1]).abs() < 1e-9
+                && crate::angles::wrap_angle(q[2] - start[2]).abs() < 1e-9;
+            if !same {
+                return Err(err(format!(
+                    "the reference starts at ({}, {}, {}), not at the scenario's start ({}, {}, {})",
+                    q[0], q[1], q[2], start[0], start[1], start[2]
+                )));
+            }
+        }
+        let l = scn.scene.limits;
+        let inside =
+            |q: [f64; 3]| (l.x[0]..=l.x[1]).contains(&q[0]) && (l.z[0]..=l.z[1]).contains(&q[1]);
+        let points = r
+            .segments
+            .iter()
+            .map(|s| s.to())
+            .chain(r.knots.iter().map(|k| k.q));
+        if let Some(q) = points.into_iter().find(|q| !inside(*q)) {
+            return Err(err(format!(
+                "the reference passes ({}, {}), outside the scenario's limits x {:?}, z {:?}",
+                q[0], q[1], l.x, l.z
+            )));
+        }
+        Ok(())
     }
 }
 

@@ -113,6 +113,19 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         src.with_line(e, line)
     })?;
 
+    // The inspection hover alone must fit in a recorded flight.
+    let hold_rows = (raw.sim.hold_s / raw.sim.dt).round() + 1.0;
+    let max_rows = crate::report::json::MAX_FLIGHT_ROWS;
+    if hold_rows > max_rows as f64 {
+        return Err(src.invalid(
+            "sim.hold_s",
+            format!(
+                "{} s at sim.dt = {} s is {hold_rows} steps, more than the {max_rows} a flight may record",
+                raw.sim.hold_s,
+                crate::error::num(raw.sim.dt)
+            ),
+        ));
+    }
     // The name becomes a directory name under out/: keep it one plain component.
     let name_ok = !raw.name.is_empty()
         && raw.name.len() <= 64
