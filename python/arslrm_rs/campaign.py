@@ -66,26 +66,14 @@ class Campaign:
 
     def write(self, out_dir: str | os.PathLike[str]) -> list[str]:
         """Writes ``campaign.json``, ``campaign.csv`` and ``campaign.log``
-        (OMPL's format) into ``out_dir``, each to a temporary name renamed
-        into place; returns the paths."""
-        os.makedirs(out_dir, exist_ok=True)
-        paths = []
-        for name, text in (
+        (OMPL's format) into ``out_dir`` as the CLI does: each to a temporary
+        name renamed into place under the directory's lock, so that two
+        writers leave one whole set; returns the paths."""
+        return _core._write_files(os.fspath(out_dir), [
             ("campaign.json", self.to_json()),
             ("campaign.csv", self.csv),
             ("campaign.log", self.ompl_log),
-        ):
-            path = os.path.join(out_dir, name)
-            tmp = os.path.join(out_dir, f".{name}.{os.getpid()}.{uuid.uuid4().hex}.tmp")
-            try:
-                with open(tmp, "w", encoding="utf-8") as f:
-                    f.write(text)
-                os.replace(tmp, path)
-            finally:
-                if os.path.exists(tmp):
-                    os.remove(tmp)
-            paths.append(path)
-        return paths
+        ])
 
     def __repr__(self) -> str:
         d = self.document

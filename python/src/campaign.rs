@@ -11,7 +11,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use arslrm::pipeline::Host;
+use arslrm::pipeline::{Host, OutputSet};
 use arslrm::{Campaign, CampaignHooks, CampaignRequest, PlannerKind, RunSummary};
 
 use crate::convert::int_arg;
@@ -148,4 +148,31 @@ pub(crate) fn _campaign_local<'py>(
         })
     })?;
     report(py, &c)
+}
+
+/// Writes `(name, text)` files into `dir` as the CLI does: each to a
+/// temporary name renamed into place, the renames under the directory's
+/// lock, so that two writers leave one whole set (`Campaign.write`).
+#[pyfunction]
+#[pyo3(signature = (dir, files))]
+pub(crate) fn _write_files(
+    py: Python<'_>,
+    dir: std::path::PathBuf,
+    files: Vec<(String, String)>,
+) -> PyResult<Vec<String>> {
+    let mut set = OutputSet::default();
+    for (name, text) in &files {
+        if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+            return Err(PyValueError::new_err(format!(
+                "files: {name:?} is not a plain file name"
+            )));
+        }
+        set.add(name, text.as_bytes());
+    }
+    py.allow_threads(|| set.write_to(&dir))
+        .map_err(|e| core_error(py, &e))?;
+    Ok(files
+        .iter()
+        .map(|(n, _)| dir.join(n).to_string_lossy().into_owned())
+        .collect())
 }

@@ -52,6 +52,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(campaign::_campaign_batch, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_report, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_local, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_write_files, m)?)?;
     m.add("TRACE_COLUMNS", PyTuple::new(py, Trace::COLUMNS)?)?;
     let names = PlannerKind::ALL.map(PlannerKind::name);
     m.add("PLANNERS", PyTuple::new(py, names)?)?;

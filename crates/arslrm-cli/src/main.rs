@@ -198,8 +198,12 @@ fn cancel_flag() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(false));
     let f = flag.clone();
     // If a handler is already installed we simply run without one.
+    // Ctrl-C, SIGTERM and SIGHUP alike (ctrlc's `termination`): the first
+    // stops the job, which writes nothing; a second exits at once, after
+    // removing any temporary file being written.
     let _ = ctrlc::set_handler(move || {
         if f.swap(true, Ordering::SeqCst) {
+            OutputSet::abandon_temporaries();
             std::process::exit(EXIT_INTERRUPTED.into());
         }
         eprintln!("\ninterrupted: stopping (press Ctrl-C again to abort)");

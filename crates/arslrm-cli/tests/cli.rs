@@ -615,3 +615,44 @@ fn the_output_files_are_documented_field_by_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[cfg(unix)]
+#[test]
+fn sigterm_stops_a_job_like_ctrl_c_and_leaves_nothing_behind() {
+    use std::process::Stdio;
+    for signal in ["-TERM", "-INT", "-HUP"] {
+        let dir = tmp(&format!("sigterm{signal}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        // A job of tens of seconds, stopped half a second in.
+        let child = bin()
+            .args([
+                "campaign",
+                "bridge.toml",
+                "--runs",
+                "20",
+                "--planners",
+                "rada",
+                "--quiet",
+                "--out",
+            ])
+            .arg(&dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let killed = Command::new("kill")
+            .arg(signal)
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{signal}: {err}");
+        assert!(err.contains("interrupted"), "{signal}: {err}");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert!(left.is_empty(), "{signal}: {left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -378,14 +378,23 @@ impl PlanRun {
     }
 
     /// The files `arslrm plan` writes: `plan.json`, `flight.csv` (when
-    /// executed) and `plan.svg`.
+    /// executed) and `plan.svg`. What described an earlier plan in the same
+    /// directory goes with them: its `risk.json`, `risk.csv`, the replays
+    /// `simulate` wrote (`flight-replay*.csv`, `flight-no-aero*.csv`) and,
+    /// when this plan is not executed, its `flight.csv`.
     pub fn files(&self) -> OutputSet {
         let mut out = OutputSet::default();
         out.add("plan.json", self.document().to_json());
         if let Some(e) = &self.execution {
             out.add("flight.csv", e.flight.trace.to_csv());
+        } else {
+            out.replaces("flight.csv", "");
         }
         out.add("plan.svg", self.svg());
+        out.replaces("risk.json", "");
+        out.replaces("risk.csv", "");
+        out.replaces("flight-replay", ".csv");
+        out.replaces("flight-no-aero", ".csv");
         out
     }
 

@@ -370,6 +370,9 @@ pub struct RiskReport {
     pub planner: crate::plan::PlannerKind,
     /// The plan's seed.
     pub plan_seed: u64,
+    /// The plan's `digests.reference`: which reference was assessed (a
+    /// `risk.json` belongs to the `plan.json` with the same digest).
+    pub plan_reference_digest: String,
     /// The assessment.
     pub risk: Risk,
 }
@@ -426,6 +429,7 @@ impl RiskRequest {
             scenario: self.document.scenario.clone(),
             planner: self.document.planner,
             plan_seed: self.document.seed,
+            plan_reference_digest: self.document.digests.reference.clone(),
             risk: risk?,
         })
     }
@@ -438,6 +442,7 @@ impl RiskReport {
             "scenario": self.scenario,
             "planner": self.planner,
             "plan_seed": self.plan_seed,
+            "plan_reference_digest": self.plan_reference_digest,
             "risk": self.risk,
         });
         serde_json::to_string_pretty(&doc).expect("a risk report serialises to JSON")
