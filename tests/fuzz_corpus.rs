@@ -46,3 +46,31 @@ fn the_plan_json_corpus_reads_or_fails_cleanly() {
         }
     }
 }
+
+#[test]
+fn edited_plans_in_the_corpus_are_refused_by_name() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fuzz/corpus/plan_json/");
+    let read = |f: &str| {
+        let text = std::fs::read_to_string(format!("{dir}{f}")).unwrap();
+        arslrm::PlanDocument::from_json(&text, f).map(|_| ())
+    };
+    for f in [
+        "mp-arm.json",
+        "da.json",
+        "ada.json",
+        "rada.json",
+        "not_executed.json",
+    ] {
+        read(f).unwrap_or_else(|e| panic!("{f}: {e}"));
+    }
+    for (f, names) in [
+        ("bad_schema.json", "schema_version = 3"),
+        ("swapped_scene.json", "digests.scenario"),
+        ("edited_segment.json", "reference"),
+        ("huge_k_end.json", "reference.k_end"),
+        ("edited_column.json", "reference"),
+    ] {
+        let e = read(f).expect_err(f).to_string();
+        assert!(e.contains(names), "{f}: {e}");
+    }
+}

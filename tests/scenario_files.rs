@@ -113,6 +113,27 @@ fn expect_invalid(path: &str, field: &str, line: usize, contains: &str) {
 #[test]
 fn parse_errors() {
     expect_parse(data!("bad_syntax.toml"), 14, 8, "expected newline");
+    // Bounds a file may not ask for: a hover longer than a flight may record,
+    // an edge check that certifies nothing.
+    expect_invalid(
+        data!("bad_hold_rows.toml"),
+        "sim.hold_s",
+        24,
+        "6000001 steps, more than the 600000 a flight may record",
+    );
+    expect_invalid(
+        data!("bad_resolution_zero.toml"),
+        "planner.resolution",
+        23,
+        "must be in [0.0001, 1], got 0",
+    );
+    // A file cut short in an entry: the parser itself gives no message.
+    expect_parse(
+        data!("bad_syntax_at_end.toml"),
+        23,
+        14,
+        "the text ends here, in the middle of an entry",
+    );
     expect_parse(
         data!("bad_unknown_field.toml"),
         3,

@@ -8,8 +8,8 @@ Planning: MP-ARM (``arslrm_rs.plan(..., planner="mp-arm")``) against OMPL's
 RRTstar and InformedRRTstar on the scenario's problem, with OMPL's state
 validity checker calling the project's own footprint check
 (``Scenario.is_collision((x, z, 0, q7))``: pitch 0, what MP-ARM's geometric
-validator and state check use), its motion checks at the project's
-resolution and its goal region made of ``arslrm_rs.end_effector``.
+validator and state check use), its motion checks MP-ARM's own
+(``Scenario.motion_valid``) and its goal region made of ``arslrm_rs.end_effector``.
 
 Simulation: ``arslrm_rs.fly`` (closed loop, with and without aerodynamics)
 per step, against MuJoCo (RK4, the same dt) on an MJCF of the same planar
@@ -248,9 +248,10 @@ def ompl_worker(spec: dict) -> dict:
     motion_valid = scn.motion_valid
 
     class EdgeRsMotionValidator(ob.MotionValidator):
-        """edge.rs `Geometric::check_edge`, in one call (`Scenario.motion_valid`): the
-        configurations at s = i / n, n = ceil((|dxz| + l_b |dq7|) / resolution), i = 0..n (the
-        arm the short way), pitch 0 -- MP-ARM's own edge check, so the problems are identical."""
+        """edge.rs `Geometric::check_edge`, in one call (`Scenario.motion_valid`): every
+        configuration of the edge (the arm the short way, pitch 0) certified clear by the
+        clearance budgets of the poses it checks -- MP-ARM's own edge check, so the problems
+        are identical."""
 
         def checkMotion(self, s1, s2):
             t = pc()
@@ -263,7 +264,8 @@ def ompl_worker(spec: dict) -> dict:
         mv = EdgeRsMotionValidator(si)
         si.setMotionValidator(mv)
     si.setup()
-    # The motion check's state count against edge.rs's `ceil(travel / resolution)` on random pairs.
+    # OMPL's discrete motion check's state count against a grid of `ceil(travel / resolution)`
+    # on random pairs (what `--motion-check ompl` samples; edge.rs certifies the whole edge).
     chk_rng = np.random.default_rng(12345)
     seg_diff = 0
     s1, s2 = space.allocState(), space.allocState()

@@ -15,13 +15,24 @@ pub(crate) fn scenario(data: &[u8]) {
     }
 }
 
-/// A plan.json text: read it; a read document's scenario loads or errs cleanly.
+/// A plan.json text: read it. What reads is bounded (a flight of at most
+/// `MAX_FLIGHT_ROWS` rows) and whole (it writes back to a text that reads
+/// again, to the same text); its scenario loads or errs cleanly, and a
+/// loaded one fits the plan or errs cleanly.
 pub(crate) fn plan_json(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    if let Ok(doc) = arslrm::PlanDocument::from_json(text, "fuzz.json") {
-        let _ = doc.scenario("fuzz.json");
-        let _ = doc.reference.path();
+    let Ok(doc) = arslrm::PlanDocument::from_json(text, "fuzz.json") else {
+        return;
+    };
+    assert!(doc.reference.k_end < arslrm::report::json::MAX_FLIGHT_ROWS);
+    let again = doc.to_json();
+    let back = arslrm::PlanDocument::from_json(&again, "again.json")
+        .unwrap_or_else(|e| panic!("a read plan reads again: {e}"));
+    assert_eq!(back.to_json(), again, "round trip");
+    if let Ok(scn) = doc.scenario("fuzz.json") {
+        let _ = doc.fits(&scn, "fuzz.json");
     }
+    let _ = doc.reference.path();
 }

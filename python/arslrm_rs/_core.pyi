@@ -79,7 +79,6 @@ class Params:
         """xi_2 = m_e + lambda_b**2 m_b [kg]."""
     def to_dict(self) -> Dict[str, float]: ...
     def __eq__(self, other: object) -> bool: ...
-    def __getnewargs_ex__(self) -> Tuple[Tuple[()], Dict[str, float]]: ...
 
 class Model:
     """Equations of motion A(q) u' = B(q, u, F3, T2, T7) (eq. 3-5).
@@ -166,7 +165,7 @@ class Scenario:
     def state_valid(self, q: Sequence[float]) -> bool:
         """MP-ARM's state check at (x, z, q7): the level footprint keeps the margin and limits."""
     def motion_valid(self, a: Sequence[float], b: Sequence[float]) -> bool:
-        """MP-ARM's edge check from a to b, each (x, z, q7), at planner.resolution."""
+        """MP-ARM's edge check from a to b, each (x, z, q7): every pose between certified clear."""
     def with_values(self, changes: Dict[str, Any], origin: Optional[str] = None) -> Scenario:
         """This scenario with fields replaced by dotted path ({"aero.k1": 6.2});
         validated again, ScenarioError names the field."""
@@ -234,6 +233,7 @@ class Flight(Record):
     one length; the measurements are attributes too. ``f["q1"]``,
     ``f.get(key)``, ``f.keys()`` and ``f.to_dict()`` give the same entries
     dict-style (``"violation"`` and ``"first_violation"`` are the same).
+    Pickles and copies (columns bit for bit).
     """
 
     t: FloatArray
@@ -339,7 +339,8 @@ class Plan(Record):
 
     ``r["planning"]`` etc. give the same as the properties; ``to_json()`` is
     the CLI's file byte for byte (apart from wall-clock times) for the same
-    scenario, planner and seed. Pickles through its JSON.
+    scenario, planner and seed. Pickles and copies through its JSON and its
+    ``tree``.
     """
 
     @staticmethod

@@ -11,7 +11,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use arslrm::pipeline::{Host, OutputSet};
+use arslrm::params::MAX_SEED;
+use arslrm::pipeline::{Host, OutputSet, MAX_RISK_RUNS, MAX_RUNS, MAX_THREADS};
 use arslrm::{Campaign, CampaignHooks, CampaignRequest, PlannerKind, RunSummary};
 
 use crate::convert::int_arg;
@@ -43,10 +44,10 @@ fn request(
     let req = CampaignRequest {
         scenario: scenario.get().scn.clone(),
         planners,
-        runs: int_arg(Some(&runs), "runs")?.unwrap_or(0),
-        first_seed: int_arg(Some(&seed), "seed")?.unwrap_or(0),
-        threads: int_arg(threads, "threads")?,
-        perturb: int_arg(Some(&perturb), "perturb")?.unwrap_or(0),
+        runs: int_arg(Some(&runs), "runs", 1..=MAX_RUNS)?.unwrap_or(0),
+        first_seed: int_arg(Some(&seed), "seed", 0..=MAX_SEED)?.unwrap_or(0),
+        threads: int_arg(threads, "threads", 0..=MAX_THREADS as u64)?,
+        perturb: int_arg(Some(&perturb), "perturb", 0..=MAX_RISK_RUNS)?.unwrap_or(0),
     };
     req.validate().map_err(|e| core_error(py, &e))?;
     Ok(req)

@@ -102,11 +102,15 @@ pub(crate) fn array1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyAny> {
 }
 
 /// An optional integer argument as `T`: `None` stays `None`; a float or a
-/// non-number is a `TypeError`; an integer `T` cannot hold is a `ValueError`
-/// (further range checks are the core's).
-pub(crate) fn int_arg<T>(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<T>>
+/// non-number is a `TypeError`; an integer outside `range` (the field's own
+/// range, as the core checks it) is a `ValueError` naming that range.
+pub(crate) fn int_arg<T>(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    range: std::ops::RangeInclusive<u64>,
+) -> PyResult<Option<T>>
 where
-    T: TryFrom<i128> + num_bounds::Bounds,
+    T: TryFrom<u64>,
 {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(None);
@@ -120,8 +124,8 @@ where
     let out_of_range = || {
         PyValueError::new_err(format!(
             "{name}: must be an integer in [{}, {}], got {}",
-            T::MIN,
-            T::MAX,
+            range.start(),
+            range.end(),
             obj.str().map(|s| s.to_string()).unwrap_or_default()
         ))
     };
@@ -137,26 +141,11 @@ where
             )))
         }
     };
+    let v = u64::try_from(v)
+        .ok()
+        .filter(|v| range.contains(v))
+        .ok_or_else(out_of_range)?;
     T::try_from(v).map(Some).map_err(|_| out_of_range())
-}
-
-/// The bounds of the integer types [`int_arg`] converts to, for messages.
-pub(crate) mod num_bounds {
-    /// An integer type's range.
-    pub(crate) trait Bounds {
-        /// Smallest value.
-        const MIN: i128;
-        /// Largest value.
-        const MAX: i128;
-    }
-    impl Bounds for u64 {
-        const MIN: i128 = 0;
-        const MAX: i128 = u64::MAX as i128;
-    }
-    impl Bounds for usize {
-        const MIN: i128 = 0;
-        const MAX: i128 = usize::MAX as i128;
-    }
 }
 
 /// A `serde_json` value as a Python object (numbers stay int or float).

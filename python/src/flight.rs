@@ -8,7 +8,7 @@ use pyo3::pyclass_init::PyClassInitializer;
 use pyo3::types::{PyDict, PyString};
 
 use arslrm::report::json::ExecutionDoc;
-use arslrm::sim::Trace;
+use arslrm::sim::{OutcomeKind, Trace};
 use arslrm::{Execution, FlightRequest};
 
 use crate::convert::{array1, float_vector, to_py, vector};
@@ -54,8 +54,19 @@ pub(crate) fn execution_dict<'py>(
 /// (= `first_violation`), `divergence` and `crash`.
 #[pyclass(module = "arslrm_rs._core", name = "Flight", extends = PyRecord, frozen)]
 pub(crate) struct PyFlight {
-    /// The core's execution (its trace moved into the record).
-    exec: Execution,
+    /// What the getters read of the core's execution (its trace and
+    /// measurements are in the record).
+    summary: FlightSummary,
+}
+
+/// The part of an [`Execution`] a `Flight` keeps beside its record.
+#[derive(Clone, Debug)]
+struct FlightSummary {
+    outcome: OutcomeKind,
+    collided: bool,
+    aero: bool,
+    duration: f64,
+    verdict: String,
 }
 
 impl PyFlight {
@@ -64,9 +75,24 @@ impl PyFlight {
         let block = guarded(|| Ok(ExecutionDoc::new(&exec)))?;
         let d = execution_dict(py, &block, &trace)?;
         d.set_item("violation", d.get_item("first_violation")?)?;
+        let summary = FlightSummary {
+            outcome: exec.flight.outcome.kind(),
+            collided: exec.collided,
+            aero: exec.aero,
+            duration: exec.duration,
+            verdict: exec.verdict(),
+        };
+        Self::build(py, d, summary)
+    }
+
+    fn build<'py>(
+        py: Python<'py>,
+        data: Bound<'py, PyDict>,
+        summary: FlightSummary,
+    ) -> PyResult<Bound<'py, PyFlight>> {
         Bound::new(
             py,
-            PyClassInitializer::from(PyRecord::new(d)).add_subclass(PyFlight { exec }),
+            PyClassInitializer::from(PyRecord::new(data)).add_subclass(PyFlight { summary }),
         )
     }
 }
@@ -85,7 +111,7 @@ impl PyFlight {
     /// How the flight ended: "completed", "collision" or "divergence".
     #[getter]
     fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.exec.flight.outcome.kind())
+        to_py(py, &self.summary.outcome)
     }
     /// The first violation {"t", "q", "clearance", "obstacle", "out_of_limits"}, or None.
     #[getter]
@@ -100,7 +126,7 @@ impl PyFlight {
     /// True when the flight violated the margin or the limits, or diverged.
     #[getter]
     fn collided(&self) -> bool {
-        self.exec.collided
+        self.summary.collided
     }
     /// Smallest exact clearance [m] (None without obstacles).
     #[getter]
@@ -110,12 +136,12 @@ impl PyFlight {
     /// The verdict in one line ("collision-free", "COLLISION at ...", "DIVERGED at ...").
     #[getter]
     fn verdict(&self) -> String {
-        self.exec.verdict()
+        self.summary.verdict.clone()
     }
     /// True when flown with aerodynamic effects.
     #[getter]
     fn aero(&self) -> bool {
-        self.exec.aero
+        self.summary.aero
     }
     /// The measurements (end-effector error, tracking, energies, path, duration, ...).
     #[getter]
@@ -137,10 +163,67 @@ impl PyFlight {
     fn __repr__(&self) -> String {
         format!(
             "Flight({} world, {:.2} s, {})",
-            if self.exec.aero { "aero" } else { "no-aero" },
-            self.exec.duration,
-            self.exec.verdict()
+            if self.summary.aero { "aero" } else { "no-aero" },
+            self.summary.duration,
+            self.summary.verdict
         )
+    }
+
+    /// Pickling and `copy`: the record (columns and measurements) and what
+    /// the getters read, rebuilt by `Flight._from_state`.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (
+            Bound<'py, PyDict>,
+            Bound<'py, PyAny>,
+            bool,
+            bool,
+            f64,
+            String,
+        ),
+    )> {
+        let ctor = slf.get_type().getattr("_from_state")?;
+        let s = &slf.get().summary;
+        let data = slf.as_super().get().data(py).copy()?;
+        Ok((
+            ctor,
+            (
+                data,
+                to_py(py, &s.outcome)?,
+                s.collided,
+                s.aero,
+                s.duration,
+                s.verdict.clone(),
+            ),
+        ))
+    }
+
+    /// Rebuilds a flight from what `__reduce__` gave (for pickle and copy).
+    #[staticmethod]
+    fn _from_state<'py>(
+        py: Python<'py>,
+        data: Bound<'py, PyDict>,
+        outcome: Bound<'py, PyAny>,
+        collided: bool,
+        aero: bool,
+        duration: f64,
+        verdict: String,
+    ) -> PyResult<Bound<'py, PyFlight>> {
+        let outcome: String = outcome.extract()?;
+        let outcome: OutcomeKind = serde_json::from_value(serde_json::Value::String(outcome))
+            .map_err(|e| PyTypeError::new_err(format!("Flight state: outcome: {e}")))?;
+        let summary = FlightSummary {
+            outcome,
+            collided,
+            aero,
+            duration,
+            verdict,
+        };
+        Self::build(py, data, summary)
     }
 }
 

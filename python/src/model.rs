@@ -37,6 +37,11 @@ impl PyModel {
         guarded(|| Ok(Self { m: Model::new(p) }))
     }
 
+    /// Pickling and `copy`: a model is its parameters.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (PyParams,))> {
+        Ok((slf.get_type().into_any(), (slf.get().params(),)))
+    }
+
     /// The parameters of this model (a copy).
     #[getter]
     fn params(&self) -> PyParams {

@@ -7,7 +7,7 @@
 
 use pyo3::exceptions::{PyAttributeError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::PyDict;
 use serde::de::value::{Error as DeError, MapDeserializer};
 use serde::Deserialize;
 
@@ -180,10 +180,19 @@ impl PyParams {
             .collect();
         Ok(format!("Params({})", body.join(", ")))
     }
-    fn __getnewargs_ex__<'py>(
-        &self,
+    /// Pickling (every protocol) and `copy`: the fields as a dict, rebuilt
+    /// by `Params._from_dict`.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
-        Ok((PyTuple::empty(py), self.to_dict(py)?))
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let ctor = slf.get_type().getattr("_from_dict")?;
+        Ok((ctor, (slf.borrow().to_dict(py)?,)))
+    }
+
+    /// Parameters from a dict of fields (what `__reduce__` gave).
+    #[staticmethod]
+    fn _from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
+        Self::new(Some(d))
     }
 }

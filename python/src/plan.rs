@@ -8,6 +8,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use arslrm::params::{MAX_ENSEMBLE, MAX_ITERATIONS, MAX_SEED};
+use arslrm::pipeline::{MAX_RISK_RUNS, MAX_THREADS};
 use arslrm::report::json::ReferenceDoc;
 use arslrm::{Hooks, PlanDocument, PlanRequest, PlannerKind, ReplayRequest, RiskRequest};
 
@@ -206,9 +208,9 @@ impl PyPlan {
         threads: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let doc = self.doc.clone();
-        let runs = int_arg(runs, "runs")?.unwrap_or(200);
-        let seed = int_arg(seed, "seed")?;
-        let threads = int_arg(threads, "threads")?;
+        let runs = int_arg(runs, "runs", 1..=MAX_RISK_RUNS)?.unwrap_or(200);
+        let seed = int_arg(seed, "seed", 0..=u64::MAX)?;
+        let threads = int_arg(threads, "threads", 0..=MAX_THREADS as u64)?;
         let scenario = doc
             .scenario("plan")
             .map_err(|e| core_error(py, &e.into()))?;
@@ -241,12 +243,29 @@ impl PyPlan {
             self.doc.seed
         ))
     }
+    /// Pickling and `copy`: the plan.json text and the tree, rebuilt by
+    /// `Plan._from_state`.
+    #[allow(clippy::type_complexity)]
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
         py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let ctor = slf.get_type().getattr("from_json")?;
-        Ok((ctor, (slf.get().to_json(py)?,)))
+    ) -> PyResult<(Bound<'py, PyAny>, (String, Option<Vec<[[f64; 3]; 2]>>))> {
+        let ctor = slf.get_type().getattr("_from_state")?;
+        let me = slf.get();
+        Ok((ctor, (me.to_json(py)?, me.tree.clone())))
+    }
+
+    /// Rebuilds a plan from what `__reduce__` gave (for pickle and copy).
+    #[staticmethod]
+    #[pyo3(signature = (text, tree))]
+    fn _from_state<'py>(
+        py: Python<'py>,
+        text: &str,
+        tree: Option<Vec<[[f64; 3]; 2]>>,
+    ) -> PyResult<Bound<'py, PyPlan>> {
+        let doc = guarded(|| Ok(py.allow_threads(|| PlanDocument::from_json(text, "<pickle>"))))?
+            .map_err(|e| document_error(py, &e))?;
+        Self::new(py, doc, tree)
     }
 }
 
@@ -268,12 +287,12 @@ pub(crate) fn plan<'py>(
 ) -> PyResult<Bound<'py, PyPlan>> {
     let kind = PlannerKind::from_str(planner).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let mut req = PlanRequest::new(scenario.get().scn.clone(), kind);
-    req.seed = int_arg(seed, "seed")?;
-    req.iterations = int_arg(iterations, "iterations")?;
+    req.seed = int_arg(seed, "planner.seed", 0..=MAX_SEED)?;
+    req.iterations = int_arg(iterations, "planner.iterations", 1..=MAX_ITERATIONS as u64)?;
     req.time_limit_s = time_limit;
-    req.threads = int_arg(threads, "threads")?;
+    req.threads = int_arg(threads, "threads", 0..=MAX_THREADS as u64)?;
     req.execute = execute;
-    req.ensemble = int_arg(ensemble, "ensemble")?;
+    req.ensemble = int_arg(ensemble, "planner.ensemble", 1..=MAX_ENSEMBLE as u64)?;
     // Refuse bad overrides before starting a thread.
     req.resolved().map_err(|e| core_error(py, &e))?;
     let doc = interruptible(py, |cancel| {

@@ -103,8 +103,13 @@ impl PyScenario {
             })?;
             list.push((key.clone(), toml_value(&v, &key)?));
         }
-        let origin =
-            origin.map_or_else(|| format!("{} (with_values)", self.origin), str::to_string);
+        let origin = origin.map_or_else(
+            || match self.origin.ends_with(" (with_values)") {
+                true => self.origin.clone(),
+                false => format!("{} (with_values)", self.origin),
+            },
+            str::to_string,
+        );
         let r = guarded(|| Ok(self.scn.with_changes(&list, &origin)))?;
         match r {
             Ok(s) => Ok(Self::from_core(s, origin)),
@@ -263,8 +268,8 @@ impl PyScenario {
     }
 
     /// MP-ARM's edge check from a to b, each (x, z, q7): the level footprint
-    /// at both ends and every planner.resolution of travel in between, the
-    /// arm the short way, as the planner checks its edges (for an OMPL motion validator).
+    /// at every pose between (the arm the short way) keeps the margin and the
+    /// limits, certified as the planner checks its edges (for an OMPL motion validator).
     fn motion_valid(&self, a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>) -> PyResult<bool> {
         let a = fixed::<3>(a, "a")?;
         let b = fixed::<3>(b, "b")?;
@@ -323,7 +328,15 @@ fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
             .collect::<PyResult<Vec<_>>>()?;
         return Ok(toml::Value::Array(items));
     }
-    // numpy scalars and other numbers
+    // numpy scalars (np.int64, np.bool_, np.float32) and arrays: their
+    // Python equivalents, so that an integer stays an integer.
+    if v.hasattr("dtype")? && v.hasattr("tolist")? {
+        let native = v.call_method0("tolist")?;
+        if !native.hasattr("dtype")? {
+            return toml_value(&native, key);
+        }
+    }
+    // other numbers (fractions, decimals)
     if let Ok(f) = v.extract::<f64>() {
         return Ok(toml::Value::Float(f));
     }

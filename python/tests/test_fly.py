@@ -138,3 +138,21 @@ def test_flights_run_in_parallel_threads(bridge):
     for f in flights:
         for c in COLUMNS:
             np.testing.assert_array_equal(f[c], serial[c])
+
+
+def test_a_flight_pickles_and_copies_whole(bridge):
+    import copy
+    import pickle
+
+    f = ar.fly(bridge, [bridge.start, (bridge.start[0] + 1.0, 8.5, bridge.start[2])], durations=[2.0])
+    for back in [pickle.loads(pickle.dumps(f, protocol=p)) for p in range(0, pickle.HIGHEST_PROTOCOL + 1)] + [
+        copy.copy(f),
+        copy.deepcopy(f),
+    ]:
+        assert isinstance(back, ar.Flight) and back is not f
+        assert back.keys() == f.keys()
+        for k in ar.TRACE_COLUMNS:
+            assert np.array_equal(back[k], f[k], equal_nan=True), k
+        assert (back.outcome, back.collided, back.aero, back.verdict) == (f.outcome, f.collided, f.aero, f.verdict)
+        assert back.measurements.keys() == f.measurements.keys()
+        assert back.min_clearance == f.min_clearance and repr(back) == repr(f)

@@ -78,7 +78,7 @@ def test_invalid_values_are_value_errors(kw, field):
 
 def test_pickle_copy_repr_round_trip():
     p = ar.Params(m_a=4.5, lambda_b=0.25, l_b=1.25)
-    for proto in range(2, pickle.HIGHEST_PROTOCOL + 1):
+    for proto in range(0, pickle.HIGHEST_PROTOCOL + 1):
         q = pickle.loads(pickle.dumps(p, protocol=proto))
         assert q == p and q is not p
         assert q.to_dict() == p.to_dict()
@@ -95,3 +95,14 @@ def test_model_keeps_its_params():
     assert m.params.m_a == 3.0
     assert ar.Model().params == ar.Params()
     assert "Model(Params(" in repr(m)
+
+
+def test_a_model_pickles_and_copies_as_its_params():
+    m = ar.Model(ar.Params(m_a=3.25))
+    q, u = (0.1, 2.0, 0.05, 1.0), (0.2, -0.1, 0.0, 0.3)
+    for proto in range(0, pickle.HIGHEST_PROTOCOL + 1):
+        back = pickle.loads(pickle.dumps(m, protocol=proto))
+        assert isinstance(back, ar.Model) and back.params == m.params
+        assert (back.mass_matrix(q) == m.mass_matrix(q)).all()
+        assert (back.forcing(q, u, 30.0, 0.1, 0.2) == m.forcing(q, u, 30.0, 0.1, 0.2)).all()
+    assert copy.copy(m).params == copy.deepcopy(m).params == m.params

@@ -1,6 +1,7 @@
 import _thread
 import json
 import os
+import copy as cp
 import pickle
 import shutil
 import subprocess
@@ -126,11 +127,14 @@ def test_planner_names_come_from_the_core():
     "kwargs, exc, match",
     [
         (dict(planner="rrt"), ValueError, "unknown planner"),
-        (dict(iterations=0), ValueError, "planner.iterations"),
+        (dict(iterations=0), ValueError, r"planner.iterations: must be an integer in \[1, 10000000\], got 0"),
+        (dict(iterations=-5), ValueError, r"planner.iterations: must be an integer in \[1, 10000000\], got -5"),
+        (dict(iterations=10**30), ValueError, r"in \[1, 10000000\]"),
+        (dict(seed=2**63 - 1, iterations=-1), ValueError, r"planner.iterations"),
         (dict(iterations=2.5), TypeError, "iterations"),
         (dict(iterations="10"), TypeError, "iterations"),
         (dict(seed=-1), ValueError, "seed"),
-        (dict(seed=2**63), ValueError, "planner.seed"),
+        (dict(seed=2**63), ValueError, r"planner.seed: must be an integer in \[0, 9223372036854775807\]"),
         (dict(seed=2**64), ValueError, "seed"),
         (dict(time_limit=float("nan")), ValueError, "planner.time_limit_s"),
         (dict(time_limit=0.0), ValueError, "planner.time_limit_s"),
@@ -238,6 +242,13 @@ def test_from_json_round_trips(solved):
         np.testing.assert_array_equal(back.execution[c], solved.execution[c])
     copy = pickle.loads(pickle.dumps(solved))
     assert isinstance(copy, ar.Plan) and copy.to_json() == text
+    assert solved.tree is not None and solved.tree.shape[0] > 0
+    for again in [copy, cp.copy(solved), cp.deepcopy(solved)] + [
+        pickle.loads(pickle.dumps(solved, protocol=p)) for p in range(0, pickle.HIGHEST_PROTOCOL + 1)
+    ]:
+        assert again.to_json() == text
+        np.testing.assert_array_equal(again.tree, solved.tree)
+    assert pickle.loads(pickle.dumps(back)).tree is None, "a plan read from JSON has no tree"
     assert dict(solved.to_dict()).keys() == set(solved.keys())
     assert solved.get("missing", 3) == 3 and "planning" in solved
     with pytest.raises(KeyError):

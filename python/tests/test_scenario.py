@@ -186,3 +186,29 @@ def test_state_and_motion_checks_are_mp_arm_s(bridge):
     assert all(bridge.motion_valid(u, v) for u, v in zip(w, w[1:]))
     with pytest.raises(ValueError, match=r"a\[0\]"):
         bridge.motion_valid((float("nan"), 10.0, 0.0), (1.0, 10.0, 0.0))
+
+
+def test_with_values_takes_numpy_scalars_and_names_fields_not_lines(bridge):
+    import numpy as np
+
+    s = bridge.with_values({
+        "planner.iterations": np.int64(300),
+        "planner.smooth": np.bool_(False),
+        "safety_margin": np.float32(0.25),
+        "goal.point": np.array([6.5, 9.0]),
+    })
+    toml = s.to_toml()
+    assert "iterations = 300\n" in toml and "smooth = false\n" in toml
+    assert s.safety_margin == 0.25 and s.goal["point"] == (6.5, 9.0)
+    assert s.origin == f"{bridge.origin} (with_values)"
+    assert s.with_values({"aero.k1": 6.0}).origin == s.origin, "said once"
+    assert s.with_values({"aero.k1": 6.0}, origin="sweep 3").origin == "sweep 3"
+    for change, field in [
+        ({"planner.iterations": 300.5}, "planner.iterations"),
+        ({"planner.smooth": 1}, "planner.smooth"),
+        ({"aero.k9": 1.0}, "aero.k9"),
+    ]:
+        with pytest.raises(ar.ScenarioError) as e:
+            bridge.with_values(change)
+        assert e.value.field == field, str(e.value)
+        assert str(e.value).startswith(f"{bridge.origin} (with_values): {field}: "), str(e.value)

@@ -5,6 +5,7 @@
 
 use anyhow::{Context, Result};
 use arslrm::pipeline::{execution_summary, Host, OutputSet};
+use arslrm::plan::StopReason;
 use arslrm::{
     CampaignHooks, CampaignRequest, Hooks, PlanRequest, PlannerKind, Progress, ReplayRequest,
     RiskRequest, RunSummary, Scenario,
@@ -377,10 +378,19 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let planned = result.context("nothing written")?;
             if !planned.solved() {
                 say(format_args!("{}\n", planned.summary()))?;
+                let (within, more) = match planned.plan.stop {
+                    StopReason::TimeLimit => (
+                        format!("the time limit ({} iterations)", planned.plan.iterations),
+                        "a longer --time-limit",
+                    ),
+                    _ => (
+                        format!("{} iterations", planned.plan.iterations),
+                        "more --iterations or planner.max_iterations",
+                    ),
+                };
                 say(format_args!(
-                    "no solution: no path reached the goal region within {} iterations; nothing written \
-                     (try more --iterations or planner.max_iterations, or check the goal with `arslrm check`)",
-                    planned.plan.iterations
+                    "no solution: no path reached the goal region within {within}; nothing written \
+                     (try {more}, or check the goal with `arslrm check`)"
                 ))?;
                 say("\n")?;
                 return Ok(ExitCode::from(EXIT_NO_SOLUTION));

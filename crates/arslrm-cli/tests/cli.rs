@@ -656,3 +656,88 @@ fn sigterm_stops_a_job_like_ctrl_c_and_leaves_nothing_behind() {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+#[test]
+fn messages_say_what_to_do_and_stay_short() {
+    // A time-limit stop suggests more time, not more iterations.
+    let out = bin()
+        .args(["plan", data("minimal.toml").to_str().unwrap()])
+        .args(["--planner", "mp-arm", "--time-limit", "0.000001", "--quiet"])
+        .arg("--out")
+        .arg(tmp("time-limit"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("within the time limit"), "{text}");
+    assert!(text.contains("try a longer --time-limit"), "{text}");
+    assert!(!text.contains("--iterations"), "{text}");
+    assert!(!tmp("time-limit").exists(), "nothing written");
+    // Huge numbers in scientific notation, not hundreds of digits.
+    let dir = tmp("huge");
+    std::fs::create_dir_all(&dir).unwrap();
+    let minimal = std::fs::read_to_string(data("minimal.toml")).unwrap();
+    for (from, to, needle) in [
+        ("q1 = -3.0", "q1 = 1e300", "1e300"),
+        ("safety_margin = 0.2", "safety_margin = 1e300", "1e300"),
+        ("point = [2.0, 4.5]", "point = [2.0, -1e300]", "-1e300"),
+    ] {
+        let f = dir.join("huge.toml");
+        std::fs::write(&f, minimal.replace(from, to)).unwrap();
+        let out = bin().arg("check").arg(&f).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{to}: {err}");
+        assert!(err.contains(needle) && err.len() < 400, "{to}: {err}");
+    }
+    // A campaign takes every seed a plan takes: its last run at 2^63 - 1.
+    let last = i64::MAX.to_string();
+    for (first, runs, ok) in [
+        (i64::MAX, "1", true),
+        (i64::MAX - 1, "2", true),
+        (i64::MAX, "2", false),
+    ] {
+        let out = bin()
+            .args(["campaign", data("minimal.toml").to_str().unwrap()])
+            .args(["--planners", "mp-arm", "--runs", runs, "--quiet"])
+            .args(["--first-seed", &first.to_string()])
+            .arg("--out")
+            .arg(tmp("seeds"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.success(), ok, "{first} + {runs}: {err}");
+        // The refusal names the option and the largest seed.
+        assert_eq!(
+            err.contains("first_seed") && err.contains(&last),
+            !ok,
+            "{err}"
+        );
+    }
+    let out = bin()
+        .args(["plan", data("minimal.toml").to_str().unwrap()])
+        .args(["--planner", "mp-arm", "--quiet", "--seed", &last])
+        .arg("--out")
+        .arg(tmp("seed-max"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn endless_and_oversized_inputs_are_refused_without_reading_them_whole() {
+    for args in [
+        vec!["check", "/dev/zero"],
+        vec!["plan", "/dev/zero"],
+        vec!["simulate", "/dev/zero"],
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("larger than"), "{args:?}: {err}");
+    }
+}

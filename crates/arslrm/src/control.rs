@@ -27,6 +27,7 @@
 
 use crate::angles::wrap_angle;
 use crate::dynamics::{Model, State};
+use crate::math;
 use crate::params::ControllerConfig;
 use crate::trajectory::Reference;
 use crate::trig::sin_cos;
@@ -147,7 +148,7 @@ impl Controller {
         let ax = r.a[0] + self.gx.kd * (r.v[0] - u[0]) + self.gx.kp * ex + self.gx.ki * st.ix;
         let az = r.a[1] + self.gz.kd * (r.v[1] - u[1]) + self.gz.kp * ez + self.gz.ki * st.iz;
         let vert = (self.g + az).max(0.2 * self.g);
-        let raw_pitch = ax.atan2(vert);
+        let raw_pitch = math::atan2(ax, vert);
         let pm = self.cfg.pitch_max;
         let pitch_ref = raw_pitch.clamp(-pm, pm);
         let sat_x = if raw_pitch > pm {

@@ -450,7 +450,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && W.is_multiple_of(crate::x4::N) {
+        if crate::x4::avx2() && W.is_multiple_of(crate::x4::N) {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { rk4_lanes_x4(p, plants, t5, v, dt, live) };
             return;
@@ -460,7 +460,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
     let inp: [Inputs; W] = std::array::from_fn(|l| *plants[l].inp);
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::x4::avx2() {
             // SAFETY: as above.
             unsafe { rk4_lanes_avx2(p, &mut x, &inp, t5, dt) };
         } else {
@@ -468,7 +468,11 @@ pub(crate) fn rk4_lanes<const W: usize>(
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    rk4_lanes_generic(p, &mut x, &inp, t5, dt);
+    {
+        // Every lane is stepped; only the AVX2 path skips the dead ones.
+        let _ = live;
+        rk4_lanes_generic(p, &mut x, &inp, t5, dt);
+    }
     for (l, (pl, x)) in plants.iter_mut().zip(x).enumerate() {
         *pl.x = x;
         v[l] = speed_bound(&x.u, p.body_radius[l], p.l_b[l]);

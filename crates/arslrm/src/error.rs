@@ -40,6 +40,30 @@ impl FieldError {
     }
 }
 
+/// Reads a text file of at most `cap` bytes: a larger file (or an endless
+/// one, such as `/dev/zero`) is refused after `cap + 1` bytes, not read
+/// until memory runs out. The error is the message to show.
+pub fn read_text(path: &std::path::Path, cap: u64) -> Result<String, String> {
+    use std::io::Read;
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut bytes = Vec::new();
+    f.take(cap + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > cap {
+        return Err(format!(
+            "larger than {} MiB: not a file of this kind",
+            cap >> 20
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
 /// A number for a message: plain decimal in `[1e-4, 1e15)`, else scientific
 /// (`1e308`, not 309 digits).
 pub fn num(v: f64) -> String {
@@ -48,6 +72,17 @@ pub fn num(v: f64) -> String {
         format!("{v}")
     } else {
         format!("{v:e}")
+    }
+}
+
+/// A number for a message with `digits` decimals: fixed in `[1e-4, 1e15)`,
+/// else scientific.
+pub fn num_p(v: f64, digits: usize) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.digits$e}")
     }
 }
 

@@ -6,6 +6,7 @@
 //! the thrust axis `a3 = (sin q5, cos q5)`; the arm points along
 //! `(cos θ, -sin θ)` with `θ = q5 + q7`.
 
+use crate::math;
 use crate::params::VehicleParams;
 use crate::trig::sin_cos;
 
@@ -29,7 +30,7 @@ pub fn rotor_positions_trig(p: &VehicleParams, q: &[f64; 4], (s5, c5): (f64, f64
 /// End-effector position: `(q1 + l_b cos θ, q3 - l_b sin θ)`, `θ = q5 + q7`.
 #[inline]
 pub fn end_effector(p: &VehicleParams, q: &[f64; 4]) -> P2 {
-    let (s, c) = (q[2] + q[3]).sin_cos();
+    let (s, c) = math::sin_cos(q[2] + q[3]);
     [q[0] + p.l_b * c, q[1] - p.l_b * s]
 }
 
@@ -58,14 +59,14 @@ impl Footprint {
         }
     }
 
-    /// `sin_cos` of the pitch (the C library's). A level footprint — every
+    /// `sin_cos` of the pitch ([`math::sin_cos`]). A level footprint — every
     /// pose MP-ARM checks — gets its exact value `(±0, 1)` without the call.
     #[inline(always)]
     pub fn pitch_sin_cos(&self) -> (f64, f64) {
         if self.pitch == 0.0 {
             (self.pitch, 1.0)
         } else {
-            self.pitch.sin_cos()
+            math::sin_cos(self.pitch)
         }
     }
 
@@ -106,7 +107,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn level_pitch_sin_cos_is_the_c_librarys() {
+    fn level_pitch_sin_cos_is_the_math_modules() {
         for pitch in [0.0f64, -0.0, 1e-300, -0.3, 2.0] {
             let fp = Footprint {
                 centre: [0.0; 2],
@@ -115,7 +116,7 @@ mod tests {
                 tip: [0.0; 2],
             };
             let (s, c) = fp.pitch_sin_cos();
-            let (s0, c0) = pitch.sin_cos();
+            let (s0, c0) = math::sin_cos(pitch);
             assert_eq!(
                 (s.to_bits(), c.to_bits()),
                 (s0.to_bits(), c0.to_bits()),

@@ -28,6 +28,7 @@ pub mod control;
 pub mod dynamics;
 pub mod error;
 pub mod geometry;
+pub mod math;
 pub mod params;
 pub mod pipeline;
 pub mod plan;

@@ -5,14 +5,15 @@
 //! is fdlibm's (as in musl): a three-part Cody-Waite reduction by π/2 and
 //! the degree-13/14 kernels on `[-π/4, π/4]`, accurate to about one ulp,
 //! branch-free up to `|x| < 2^19·π/2` (larger or non-finite arguments go
-//! to the C library). Because it is plain arithmetic, [`sin_cos_lanes`]
-//! computes `W` of them side by side, each bit-identical to [`sin_cos`].
+//! to `libm`'s). Because it is plain arithmetic, [`sin_cos_lanes`]
+//! computes `W` of them side by side, each bit-identical to [`sin_cos`],
+//! and it gives the same bits on every machine (no C library, no FMA).
 //!
-//! Used by the plant step (`dynamics`), the step's pitch and the rotor
-//! positions of the aerodynamic block (`sim`, `geometry::rotor_positions`),
-//! the perturbed worlds' noise and wind, and the edge pricing (`plan::cost`).
-//! The footprint and the collision checks keep the C library's, which has
-//! FMA kernels and is a little faster one call at a time.
+//! Used wherever a plan, a flight or a risk takes a sine or a cosine (see
+//! [`math`](crate::math)): the plant step (`dynamics`), the step's pitch and
+//! the rotor positions of the aerodynamic block (`sim`,
+//! `geometry::rotor_positions`), the footprint and the collision checks, the
+//! perturbed worlds' noise and wind, and the edge pricing (`plan::cost`).
 
 // fdlibm's constants, digit for digit as published.
 #![allow(clippy::excessive_precision)]
@@ -85,7 +86,7 @@ pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
 pub fn sin_cos4(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if crate::x4::avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { sin_cos4_avx2(x) };
         }
@@ -103,13 +104,13 @@ fn sin_cos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
     (s, c)
 }
 
-/// The C library's `sin_cos`, out of line: LLVM treats `f64::sin_cos` as
-/// free of side effects and would otherwise compute it on every call and
-/// select, so the fast path would pay for both.
+/// `libm`'s `sin` and `cos` (musl's, with the full Payne-Hanek reduction),
+/// out of line: LLVM would otherwise compute them on every call and select,
+/// so the fast path would pay for both.
 #[cold]
 #[inline(never)]
 fn far_sin_cos(x: f64) -> (f64, f64) {
-    x.sin_cos()
+    (libm::sin(x), libm::cos(x))
 }
 
 /// True when `x` is reduced here (false for NaN and infinities too).
@@ -245,9 +246,9 @@ mod tests {
     }
 
     #[test]
-    fn large_and_non_finite_arguments_go_to_the_c_library() {
+    fn large_and_non_finite_arguments_go_to_libm() {
         for x in [1e6, -3e7, 1e300] {
-            assert_eq!(sin_cos(x), x.sin_cos());
+            assert_eq!(sin_cos(x), (libm::sin(x), libm::cos(x)));
         }
         for x in [f64::INFINITY, f64::NEG_INFINITY] {
             let (s, c) = sin_cos(x);

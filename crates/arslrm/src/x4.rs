@@ -22,11 +22,24 @@
 //!
 //! Only compiled for x86-64. Every function here is compiled for AVX2
 //! (`#[target_feature]`), so it can only be called from code that is too,
-//! after `is_x86_feature_detected!("avx2")`. (Plain `#[inline(always)]`
+//! after [`avx2`] (which checks the CPU). (Plain `#[inline(always)]`
 //! helpers calling the intrinsics were inlined in the benchmarks but left as
 //! calls in the CLI's build, 1.4x slower than no lanes at all.)
 
 use std::arch::x86_64::*;
+
+/// True when the AVX2 lanes run: the CPU has AVX2 and the environment
+/// variable `ARSLRM_NO_AVX2` is unset, empty or `0` (read once per process).
+/// With it set, the lanes take the portable code, which gives the same bits:
+/// `scripts/test-all` checks that.
+#[inline]
+pub(crate) fn avx2() -> bool {
+    static ON: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *ON.get_or_init(|| {
+        std::arch::is_x86_feature_detected!("avx2")
+            && std::env::var_os("ARSLRM_NO_AVX2").is_none_or(|v| v.is_empty() || v == "0")
+    })
+}
 
 /// Registers per [`V`].
 const R: usize = 1;
@@ -391,6 +404,13 @@ pub(crate) fn rk4(p: &Models, inp: &Inputs, q: &mut [V; 4], u: &mut [V; 4], t5: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_lanes_switch_reads_the_environment_once() {
+        let off = std::env::var_os("ARSLRM_NO_AVX2").is_some_and(|v| !v.is_empty() && v != "0");
+        assert_eq!(avx2(), std::arch::is_x86_feature_detected!("avx2") && !off);
+        assert_eq!(avx2(), avx2());
+    }
 
     #[test]
     fn sin_cos_in_lanes_is_the_scalar_one_bit_for_bit() {

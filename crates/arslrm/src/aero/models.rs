@@ -1,5 +1,6 @@
 //! The single-rotor τ models of section 3: τ = F3,IAE / F3,OAE (eq. 7).
 
+use crate::math;
 /// Ground effect, eq. (8) (Cheeseman-Bennett): `τ = 1 / (1 - (R / 4z)²)`.
 ///
 /// `z` is the vertical distance \[m\] from the rotor centre to the surface
@@ -56,7 +57,7 @@ pub fn disk_fraction_below(u: f64) -> f64 {
     } else if u >= 1.0 {
         1.0
     } else {
-        0.5 + (u * (1.0 - u * u).sqrt() + u.asin()) * std::f64::consts::FRAC_1_PI
+        0.5 + (u * (1.0 - u * u).sqrt() + math::asin(u)) * std::f64::consts::FRAC_1_PI
     }
 }
 

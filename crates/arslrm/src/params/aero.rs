@@ -71,19 +71,28 @@ impl AeroConfig {
         if !(self.k1.is_finite() && self.k1 > 0.0) {
             return Err(FieldError::new(
                 "k1",
-                format!("must be a finite number > 0, got {}", self.k1),
+                format!(
+                    "must be a finite number > 0, got {}",
+                    crate::error::num(self.k1)
+                ),
             ));
         }
         if !(self.k2.is_finite() && self.k2 >= 0.0) {
             return Err(FieldError::new(
                 "k2",
-                format!("must be a finite number >= 0, got {}", self.k2),
+                format!(
+                    "must be a finite number >= 0, got {}",
+                    crate::error::num(self.k2)
+                ),
             ));
         }
         if !(self.tau_max.is_finite() && self.tau_max > 1.0) {
             return Err(FieldError::new(
                 "tau_max",
-                format!("must be a finite number > 1, got {}", self.tau_max),
+                format!(
+                    "must be a finite number > 1, got {}",
+                    crate::error::num(self.tau_max)
+                ),
             ));
         }
         if !(self.map_resolution.is_finite()
@@ -92,7 +101,10 @@ impl AeroConfig {
         {
             return Err(FieldError::new(
                 "map_resolution",
-                format!("must be in [0.005, 1] m, got {}", self.map_resolution),
+                format!(
+                    "must be in [0.005, 1] m, got {}",
+                    crate::error::num(self.map_resolution)
+                ),
             ));
         }
         Ok(())

@@ -50,7 +50,10 @@ impl ControllerConfig {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 10_000.0) {
             return Err(FieldError::new(
                 "rate_hz",
-                format!("must be in (0, 10000] Hz, got {}", self.rate_hz),
+                format!(
+                    "must be in (0, 10000] Hz, got {}",
+                    crate::error::num(self.rate_hz)
+                ),
             ));
         }
         for (name, poles) in [
@@ -71,13 +74,19 @@ impl ControllerConfig {
         if !(self.f_side_max.is_finite() && self.f_side_max > 0.0) {
             return Err(FieldError::new(
                 "f_side_max",
-                format!("must be a finite number > 0 N, got {}", self.f_side_max),
+                format!(
+                    "must be a finite number > 0 N, got {}",
+                    crate::error::num(self.f_side_max)
+                ),
             ));
         }
         if !(self.t7_max.is_finite() && self.t7_max > 0.0) {
             return Err(FieldError::new(
                 "t7_max",
-                format!("must be a finite number > 0 N m, got {}", self.t7_max),
+                format!(
+                    "must be a finite number > 0 N m, got {}",
+                    crate::error::num(self.t7_max)
+                ),
             ));
         }
         if !(self.pitch_max.is_finite()
@@ -86,7 +95,10 @@ impl ControllerConfig {
         {
             return Err(FieldError::new(
                 "pitch_max",
-                format!("must be in (0, pi/2) rad, got {}", self.pitch_max),
+                format!(
+                    "must be in (0, pi/2) rad, got {}",
+                    crate::error::num(self.pitch_max)
+                ),
             ));
         }
         Ok(())
@@ -138,13 +150,19 @@ impl SimConfig {
         if !(self.hold_s.is_finite() && (0.0..=120.0).contains(&self.hold_s)) {
             return Err(FieldError::new(
                 "hold_s",
-                format!("must be in [0, 120] s, got {}", self.hold_s),
+                format!(
+                    "must be in [0, 120] s, got {}",
+                    crate::error::num(self.hold_s)
+                ),
             ));
         }
         if !(self.max_speed.is_finite() && self.max_speed > 0.0) {
             return Err(FieldError::new(
                 "max_speed",
-                format!("must be a finite number > 0, got {}", self.max_speed),
+                format!(
+                    "must be a finite number > 0, got {}",
+                    crate::error::num(self.max_speed)
+                ),
             ));
         }
         Ok(())
@@ -161,8 +179,11 @@ pub fn controller_steps(ctrl: &ControllerConfig, sim: &SimConfig) -> Result<u64,
         return Err(FieldError::new(
             "controller.rate_hz",
             format!(
-                "the controller period 1/{} Hz = {period} s is not a whole number of sim.dt = {} s steps ({steps})",
-                ctrl.rate_hz, sim.dt
+                "the controller period 1/{} Hz = {} s is not a whole number of sim.dt = {} s steps ({})",
+                crate::error::num(ctrl.rate_hz),
+                crate::error::num(period),
+                crate::error::num(sim.dt),
+                crate::error::num(steps)
             ),
         ));
     }

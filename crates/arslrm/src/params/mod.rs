@@ -13,7 +13,7 @@ mod vehicle;
 
 pub use aero::{AeroConfig, LengthUnit};
 pub use control::{controller_steps, ControllerConfig, SimConfig};
-pub use planner::{EnergyModel, PlannerConfig};
+pub use planner::{EnergyModel, PlannerConfig, MAX_ENSEMBLE, MAX_ITERATIONS, MAX_SEED};
 pub use uncertainty::UncertaintyConfig;
 pub use vehicle::VehicleParams;
 

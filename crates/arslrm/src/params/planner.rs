@@ -3,6 +3,13 @@
 use crate::error::{in_range, FieldError};
 use serde::{Deserialize, Serialize};
 
+/// Largest `planner.iterations` (and `max_iterations`).
+pub const MAX_ITERATIONS: usize = 10_000_000;
+/// Largest seed: TOML integers are 64-bit signed.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+/// Largest MP-ARM-RADA ensemble (perturbed worlds).
+pub const MAX_ENSEMBLE: usize = 64;
+
 /// How the planner prices the energy of a motion (`planner.energy_model`);
 /// see `plan/cost.rs` for the formulas and sources.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -83,7 +90,10 @@ pub struct PlannerConfig {
     pub arm_copper_loss: f64,
     /// Largest subtree a rewire may re-validate by closed-loop simulation; default 64.
     pub rewire_subtree_max: usize,
-    /// Geometric interpolation resolution of MP-ARM edges \[m\]; default 0.02.
+    /// Scale of MP-ARM's edge certification \[m\]; default 0.02. Every pose
+    /// along an edge is certified by the clearance budgets of the poses
+    /// checked; a pose within `resolution / 1000` of the margin or a limit
+    /// refuses the edge (a path touching the margin cannot be certified).
     pub resolution: f64,
     /// Shortcut attempts on the solution path after the search (0 = none); default 200.
     pub shortcut_attempts: usize,
@@ -176,24 +186,26 @@ impl Default for PlannerConfig {
 impl PlannerConfig {
     /// Checks the configuration; the error names the first bad field.
     pub fn validate(&self) -> Result<(), FieldError> {
-        if self.iterations == 0 || self.iterations > 10_000_000 {
+        if self.iterations == 0 || self.iterations > MAX_ITERATIONS {
             return Err(FieldError::new(
                 "iterations",
-                format!("must be in [1, 10000000], got {}", self.iterations),
+                format!("must be in [1, {MAX_ITERATIONS}], got {}", self.iterations),
             ));
         }
-        if self.max_iterations > 10_000_000 {
+        if self.max_iterations > MAX_ITERATIONS {
             return Err(FieldError::new(
                 "max_iterations",
-                format!("must be at most 10000000, got {}", self.max_iterations),
+                format!(
+                    "must be at most {MAX_ITERATIONS}, got {}",
+                    self.max_iterations
+                ),
             ));
         }
-        if self.seed > i64::MAX as u64 {
+        if self.seed > MAX_SEED {
             return Err(FieldError::new(
                 "seed",
                 format!(
-                    "must be at most {} (TOML integers are 64-bit signed), got {}",
-                    i64::MAX,
+                    "must be at most {MAX_SEED} (TOML integers are 64-bit signed), got {}",
                     self.seed
                 ),
             ));
@@ -242,10 +254,13 @@ impl PlannerConfig {
         for (name, v, lo, hi) in checks {
             in_range(name, v, lo, hi)?;
         }
-        if self.ensemble == 0 || self.ensemble > 64 {
+        if self.ensemble == 0 || self.ensemble > MAX_ENSEMBLE {
             return Err(FieldError::new(
                 "ensemble",
-                format!("must be in [1, 64] perturbed worlds, got {}", self.ensemble),
+                format!(
+                    "must be in [1, {MAX_ENSEMBLE}] perturbed worlds, got {}",
+                    self.ensemble
+                ),
             ));
         }
         for (name, b) in [

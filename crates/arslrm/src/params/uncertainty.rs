@@ -119,8 +119,9 @@ impl UncertaintyConfig {
             return Err(FieldError::new(
                 "gust_time_s",
                 format!(
-                    "a gust lasts 2 t_g, which must fit in gust_interval_s = {} s, got t_g up to {hi} s",
-                    self.gust_interval_s
+                    "a gust lasts 2 t_g, which must fit in gust_interval_s = {} s, got t_g up to {} s",
+                    crate::error::num(self.gust_interval_s),
+                    crate::error::num(hi)
                 ),
             ));
         }

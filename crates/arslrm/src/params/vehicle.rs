@@ -1,6 +1,7 @@
 //! The vehicle: Table 1.
 
 use crate::error::{num, FieldError};
+use crate::math;
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the ARS-LRM (Table 1). SI units throughout.
@@ -70,7 +71,7 @@ impl VehicleParams {
     }
     /// Half-diagonal of the body box \[m\]: the farthest a body point is from the UAV centre.
     pub fn body_radius(&self) -> f64 {
-        0.5 * self.w.hypot(self.h)
+        0.5 * math::hypot(self.w, self.h)
     }
 
     /// Checks physical consistency; the error names the first bad field.

@@ -426,14 +426,19 @@ impl CampaignRequest {
                 format!("must be in [1, {MAX_RUNS}], got {}", self.runs),
             );
         }
+        // The last run's seed, like any plan's, must be at most MAX_SEED.
+        let max_seed = crate::params::MAX_SEED;
         if self
             .first_seed
-            .checked_add(self.runs)
-            .is_none_or(|e| e > i64::MAX as u64)
+            .checked_add(self.runs - 1)
+            .is_none_or(|last| last > max_seed)
         {
             return bad(
                 "first_seed",
-                "first_seed + runs must stay below 2^63".into(),
+                format!(
+                    "the last run's seed first_seed + runs - 1 must be at most {max_seed} (a plan's largest seed), got {} + {} - 1",
+                    self.first_seed, self.runs
+                ),
             );
         }
         super::check_threads(self.threads)?;

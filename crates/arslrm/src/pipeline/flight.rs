@@ -16,6 +16,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// (a recorded step takes ~150 B).
 pub const MAX_FLIGHT_S: f64 = 600.0;
 
+/// Largest `plan.json` read \[bytes\]: a plan of
+/// [`MAX_FLIGHT_ROWS`](crate::report::json::MAX_FLIGHT_ROWS) rows is about
+/// 0.5 GB.
+pub const MAX_PLAN_JSON_BYTES: u64 = 1 << 30;
+
 /// Fly a saved plan again, in the world with or without aerodynamics: its
 /// own scenario's, or on purpose another's (`simulate --scenario FILE`).
 #[derive(Clone, Debug)]
@@ -35,7 +40,7 @@ pub struct ReplayRequest {
 impl ReplayRequest {
     /// Reads a `plan.json` file and its embedded scenario.
     pub fn load(path: &Path, aero: bool) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+        let text = crate::error::read_text(path, MAX_PLAN_JSON_BYTES).map_err(|e| Error::Io {
             path: path.display().to_string(),
             message: format!("cannot read: {e}"),
         })?;
@@ -160,7 +165,10 @@ impl FlightRequest {
                 if !(x.is_finite() && *x > 0.0 && *x <= MAX_FLIGHT_S) {
                     return Err(FieldError::new(
                         format!("durations[{i}]"),
-                        format!("must be in (0, {MAX_FLIGHT_S}] s, got {x}"),
+                        format!(
+                            "must be in (0, {MAX_FLIGHT_S}] s, got {}",
+                            crate::error::num(*x)
+                        ),
                     ));
                 }
             }
@@ -169,7 +177,10 @@ impl FlightRequest {
             if !(h.is_finite() && (0.0..=MAX_FLIGHT_S).contains(&h)) {
                 return Err(FieldError::new(
                     "hold_s",
-                    format!("must be in [0, {MAX_FLIGHT_S}] s, got {h}"),
+                    format!(
+                        "must be in [0, {MAX_FLIGHT_S}] s, got {}",
+                        crate::error::num(h)
+                    ),
                 ));
             }
         }

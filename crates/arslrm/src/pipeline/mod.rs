@@ -19,7 +19,7 @@ mod risk;
 pub use campaign::{
     Aggregate, Campaign, CampaignHooks, CampaignRequest, OnRun, RunSummary, Stats, MAX_RUNS,
 };
-pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S};
+pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S, MAX_PLAN_JSON_BYTES};
 pub use ompl_log::Host;
 pub use output::OutputSet;
 pub use risk::{
@@ -172,7 +172,10 @@ impl PlanRequest {
             if !(t.is_finite() && t > 0.0) {
                 return Err(Error::Request(FieldError::new(
                     "planner.time_limit_s",
-                    format!("a time limit must be a positive number of seconds, got {t}"),
+                    format!(
+                        "a time limit must be a positive number of seconds, got {}",
+                        crate::error::num(t)
+                    ),
                 )));
             }
             scn.planner.time_limit_s = t;

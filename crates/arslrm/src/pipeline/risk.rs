@@ -6,6 +6,7 @@
 
 use super::{with_threads, Error, OutputSet, Stats};
 use crate::error::FieldError;
+use crate::math;
 use crate::params::UncertaintyConfig;
 use crate::report::PlanDocument;
 use crate::scenario::Scenario;
@@ -274,7 +275,7 @@ fn peak_gust(p: &Perturbation, t_end: f64) -> f64 {
     (0..=n)
         .map(|i| {
             let v = w.velocity(i as f64 * 0.01);
-            (v[0] - w.steady[0]).hypot(v[1] - w.steady[1])
+            math::hypot(v[0] - w.steady[0], v[1] - w.steady[1])
         })
         .fold(0.0, f64::max)
 }

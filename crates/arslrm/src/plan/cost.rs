@@ -81,6 +81,7 @@
 //! under `w_max` (at least 0.5 s), rounded up to whole controller periods.
 
 use crate::dynamics::Model;
+use crate::math;
 use crate::params::{EnergyModel, PlannerConfig};
 use crate::trajectory::spline::Quintic;
 use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
@@ -269,7 +270,7 @@ impl CostModel {
 
     /// Duration of an edge with displacement `delta`, in steps.
     pub(crate) fn steps(&self, delta: &[f64; 3]) -> u64 {
-        let t = (MIN_JERK_PEAK * delta[0].hypot(delta[1]) / self.v_max)
+        let t = (MIN_JERK_PEAK * math::hypot(delta[0], delta[1]) / self.v_max)
             .max(MIN_JERK_PEAK * delta[2].abs() / self.w_max)
             .max(MIN_EDGE_S);
         let period = self.ctrl_every as f64 * self.dt;

@@ -1,8 +1,9 @@
 //! Edge validators: how the planner decides an edge is safe (OMPL's motion
 //! validator). One trait, four strengths (the paper's three and one beyond it):
 //!
-//! * [`Geometric`] — MP-ARM: the footprint at configurations interpolated
-//!   along the edge (pitch 0), at a fixed resolution.
+//! * [`Geometric`] — MP-ARM: the level footprint (pitch 0) at every
+//!   configuration along the edge, certified from a finite set of poses by
+//!   their clearance budgets.
 //! * [`ClosedLoop`] with [`NoAero`](crate::aero::NoAero) — MP-ARM-DA: the
 //!   controlled system is simulated along the edge (Fig. 12).
 //! * [`ClosedLoop`] with the scene's τ-map — MP-ARM-ADA: the same simulation
@@ -32,6 +33,7 @@
 use super::batch::{add_batch_in_lanes, add_batch_plain, BatchJob, BatchResult, LaneChecks};
 use crate::aero::TauField;
 use crate::geometry::Footprint;
+use crate::math;
 use crate::params::VehicleParams;
 use crate::scene::Scene;
 use crate::sim::{SimState, Simulator};
@@ -92,20 +94,84 @@ pub(crate) fn level_pose_valid(params: &VehicleParams, scene: &Scene, q: &[f64; 
     !scene.is_collision(&Footprint::new(params, &[q[0], q[1], 0.0, q[2]]))
 }
 
-/// Room \[m\] a clearance budget keeps before [`Geometric`] skips poses: far
-/// above the rounding of the poses and the distances (~1e-15 m), far below
-/// any distance that matters.
+/// Room \[m\] a clearance budget keeps for rounding: far above the rounding
+/// of the poses and the distances (~1e-15 m), far below any distance that
+/// matters.
 const SKIP_SLACK: f64 = 1e-9;
 
-/// MP-ARM: geometric interpolation of the footprint along an edge.
+/// A pose whose clearance budget is below `planner.resolution` times this
+/// refuses an edge: no finite number of checks certifies a path that touches
+/// the margin, and this bounds the checks of one edge by
+/// `travel / (resolution · GRAZE) + 1`.
+const GRAZE: f64 = 1e-3;
+
+/// MP-ARM: the level footprint along an edge, certified pose to pose.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Geometric<'a> {
     /// Vehicle geometry.
     pub(crate) params: &'a VehicleParams,
     /// Scene to check against.
     pub(crate) scene: &'a Scene,
-    /// Largest displacement of any footprint point between two checks \[m\].
+    /// `planner.resolution` \[m\]: a budget below `resolution · GRAZE`
+    /// refuses the edge.
     pub(crate) resolution: f64,
+}
+
+/// Walks a polyline of level poses `(x, z, q7)` and certifies every pose on
+/// it, not only its vertices. Between two poses no footprint point moves
+/// more than the footprint travel `|Δ(x, z)| + l_b |Δq7|` (the box
+/// translates, a point of the arm at radius `r ≤ l_b` also turns by
+/// `Δq7`), and the clearance and the limit slack are 1-Lipschitz in that
+/// displacement. So a checked pose with budget `b` (clearance above the
+/// margin, or limit slack, whichever is less) clears the next `b` of travel,
+/// and the next check is where that runs out.
+struct Certifier<'a> {
+    v: &'a Geometric<'a>,
+    /// Travel still certified beyond the last point reached \[m\].
+    left: f64,
+    /// Smallest budget a checked pose may have \[m\].
+    floor: f64,
+}
+
+impl<'a> Certifier<'a> {
+    /// Starts at pose `q`, checked; `None` when it is not clear.
+    fn start(v: &'a Geometric<'a>, q: &[f64; 3]) -> Option<Self> {
+        let mut c = Self {
+            v,
+            left: 0.0,
+            floor: v.resolution * GRAZE,
+        };
+        c.left = c.budget(q)?;
+        Some(c)
+    }
+
+    /// The budget at `q` less [`SKIP_SLACK`]; `None` when it is below the
+    /// floor (a violation, or a graze no check can certify past).
+    #[inline]
+    fn budget(&self, q: &[f64; 3]) -> Option<f64> {
+        let chk = self
+            .v
+            .scene
+            .check(&Footprint::new(self.v.params, &[q[0], q[1], 0.0, q[2]]));
+        let margin = self.v.scene.safety_margin;
+        let b = (chk.clearance.distance - margin).min(chk.limit_slack) - SKIP_SLACK;
+        (b >= self.floor).then_some(b)
+    }
+
+    /// Certifies the straight piece from `a` (already reached) to `b`.
+    fn advance(&mut self, a: &[f64; 3], b: &[f64; 3]) -> Option<()> {
+        let d = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let travel = math::hypot(d[0], d[1]) + d[2].abs() * self.v.params.l_b;
+        let mut done = 0.0;
+        while travel - done > self.left {
+            done += self.left;
+            let s = done / travel;
+            let q = [a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]];
+            self.left = self.budget(&q)?;
+        }
+        self.left -= travel - done;
+        Some(())
+    }
 }
 
 impl EdgeValidator for Geometric<'_> {
@@ -113,44 +179,14 @@ impl EdgeValidator for Geometric<'_> {
     const PATH_DEPENDENT: bool = false;
     const PRICE_ALL: bool = false;
 
-    /// The poses at `s = i / n`, `n = ceil(travel / resolution)`: the edge
-    /// is valid iff every one keeps the margin and the limits. From one
-    /// pose to the next no footprint point moves more than `travel / n`
-    /// (the box translates, the arm also turns by `Δq7 / n`), and the
-    /// clearance and the limit slack change by no more than that. So after a
-    /// pose with clearance budget `b` (clearance above the margin, or limit
-    /// slack), the next `⌊b / (travel / n)⌋` poses are clear and are not
-    /// looked at ([`SKIP_SLACK`] is kept for rounding): the verdict is the
-    /// one checking every pose gives.
+    /// Every pose of the straight edge keeps the margin and the limits,
+    /// certified by [`Certifier`] (the end pose is checked too: it is a node).
     fn check_edge(&self, _parent: &(), seg: &Segment) -> Option<()> {
         let d = &seg.delta;
-        let travel = d[0].hypot(d[1]) + d[2].abs() * self.params.l_b;
-        let n = ((travel / self.resolution).ceil() as usize).max(1);
-        let step = travel / n as f64;
-        let margin = self.scene.safety_margin;
-        let mut i = 0;
-        while i <= n {
-            let s = i as f64 / n as f64;
-            let q = [
-                seg.from[0] + s * d[0],
-                seg.from[1] + s * d[1],
-                0.0,
-                seg.from[2] + s * d[2],
-            ];
-            let chk = self.scene.check(&Footprint::new(self.params, &q));
-            if chk.is_collision(margin) {
-                return None;
-            }
-            let budget = (chk.clearance.distance - margin).min(chk.limit_slack) - SKIP_SLACK;
-            // Poses `i + 1 ..= i + clear` are within the budget.
-            let clear = if budget > 0.0 {
-                (budget / step).floor().min(n as f64) as usize
-            } else {
-                0
-            };
-            i += 1 + clear;
-        }
-        Some(())
+        let end = [seg.from[0] + d[0], seg.from[1] + d[1], seg.from[2] + d[2]];
+        let mut c = Certifier::start(self, &seg.from)?;
+        c.advance(&seg.from, &end)?;
+        c.budget(&end).map(|_| ())
     }
 
     fn check_hold(&self, _at: &(), _seg: &Segment, _steps: u64) -> Option<()> {
@@ -158,24 +194,10 @@ impl EdgeValidator for Geometric<'_> {
         Some(())
     }
 
-    /// The level footprint along the reference's poses at the integration
-    /// steps `k0 ..= k1`, with the edge check's rule: a pose is checked when
-    /// the footprint's travel since the last checked pose (`|Δ(x, z)| +
-    /// l_b |Δq7|`, summed step by step) exceeds both that pose's clearance
-    /// budget and `resolution`, and the last pose when the budget does not
-    /// cover it. No checked pose is farther than `resolution` from the last
-    /// unless the budget covers the way between (steps of a smooth reference
-    /// are ~1 mm apart).
+    /// Every pose of the reference's polyline through its poses at the
+    /// integration steps `k0 ..= k1` (steps of a smooth reference are ~1 mm
+    /// apart, and the flight is flown at them), certified by [`Certifier`].
     fn check_span(&self, _: &(), r: &SmoothReference, k0: u64, k1: u64) -> Option<()> {
-        let margin = self.scene.safety_margin;
-        let l_b = self.params.l_b;
-        let check = |q: &[f64; 3]| -> Option<f64> {
-            let chk = self
-                .scene
-                .check(&Footprint::new(self.params, &[q[0], q[1], 0.0, q[2]]));
-            (!chk.is_collision(margin))
-                .then(|| (chk.clearance.distance - margin).min(chk.limit_slack) - SKIP_SLACK)
-        };
         // Positions as the reference gives them (its piece, evaluated here
         // without the search for it at every step).
         let piece = r.piece_of(k0, k1);
@@ -184,17 +206,11 @@ impl EdgeValidator for Geometric<'_> {
             None => r.at(k).q,
         };
         let mut prev = at(k0);
-        let mut budget = check(&prev)?;
-        let mut travel = 0.0;
+        let mut c = Certifier::start(self, &prev)?;
         for k in k0 + 1..=k1 {
             let q = at(k);
-            let (dx, dz) = (q[0] - prev[0], q[1] - prev[1]);
-            travel += (dx * dx + dz * dz).sqrt() + l_b * (q[2] - prev[2]).abs();
+            c.advance(&prev, &q)?;
             prev = q;
-            if travel > budget && (travel > self.resolution || k == k1) {
-                budget = check(&q)?;
-                travel = 0.0;
-            }
         }
         Some(())
     }
@@ -387,11 +403,14 @@ mod tests {
     use crate::scenario::Scenario;
     use std::f64::consts::PI;
 
-    /// Skipping the poses within a clearance budget gives the verdict of
-    /// checking every pose, on edges in the open, grazing and through the
-    /// bridge's deck and pillar, and beyond its limits.
+    /// The certified check against a fine sampling (1 mm of footprint
+    /// travel, a twentieth of `resolution`): a valid edge has no fine pose
+    /// out of the margin or the limits, and an edge whose fine poses all keep
+    /// a budget above the graze floor plus the sampling's own uncertainty is
+    /// valid. On edges in the open, grazing and through the bridge's deck
+    /// and pillar, and beyond its limits.
     #[test]
-    fn geometric_edges_get_the_verdict_of_every_pose() {
+    fn geometric_edges_are_certified_between_their_poses() {
         let scn = Scenario::load(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../scenarios/bridge.toml"
@@ -402,24 +421,30 @@ mod tests {
             scene: &scn.scene,
             resolution: 0.02,
         };
-        let every_pose = |seg: &Segment| {
+        let fine = 1e-3;
+        // The smallest budget over fine poses of the edge.
+        let fine_budget = |seg: &Segment| {
             let d = &seg.delta;
             let travel = d[0].hypot(d[1]) + d[2].abs() * v.params.l_b;
-            let n = ((travel / v.resolution).ceil() as usize).max(1);
-            (0..=n).all(|i| {
-                let s = i as f64 / n as f64;
-                let q = [
-                    seg.from[0] + s * d[0],
-                    seg.from[1] + s * d[1],
-                    seg.from[2] + s * d[2],
-                ];
-                level_pose_valid(v.params, v.scene, &q)
-            })
+            let n = ((travel / fine).ceil() as usize).max(1);
+            (0..=n)
+                .map(|i| {
+                    let s = i as f64 / n as f64;
+                    let q = [
+                        seg.from[0] + s * d[0],
+                        seg.from[1] + s * d[1],
+                        0.0,
+                        seg.from[2] + s * d[2],
+                    ];
+                    let chk = v.scene.check(&Footprint::new(v.params, &q));
+                    (chk.clearance.distance - v.scene.safety_margin).min(chk.limit_slack)
+                })
+                .fold(f64::INFINITY, f64::min)
         };
         let mut rng = Rng(<rand_chacha::ChaCha8Rng as rand_core::SeedableRng>::seed_from_u64(3));
         let mut unit = move || rng.unit();
-        let (mut valid, mut invalid) = (0, 0);
-        for t in 0..20_000 {
+        let (mut valid, mut invalid, mut grazing) = (0, 0, 0);
+        for t in 0..4_000 {
             let from = [
                 -2.0 + 11.0 * unit(),
                 6.0 + 6.5 * unit(),
@@ -443,17 +468,27 @@ mod tests {
                 from,
                 delta: [dx, dz, turn],
             };
-            let want = every_pose(&seg);
-            assert_eq!(v.check_edge(&(), &seg).is_some(), want, "edge {t}: {seg:?}");
-            if want {
+            let got = v.check_edge(&(), &seg).is_some();
+            let b = fine_budget(&seg);
+            if got {
                 valid += 1;
+                grazing += usize::from(b < 0.01);
+                assert!(
+                    b >= 0.0,
+                    "edge {t} valid with a fine pose at budget {b}: {seg:?}"
+                );
             } else {
                 invalid += 1;
+                // Between fine poses the budget falls by at most half a step.
+                assert!(
+                    b < v.resolution * GRAZE + fine,
+                    "edge {t} refused with every fine pose at budget {b} or more: {seg:?}"
+                );
             }
         }
         assert!(
-            valid > 3000 && invalid > 3000,
-            "{valid} valid, {invalid} invalid"
+            valid > 500 && invalid > 500 && grazing > 20,
+            "{valid} valid ({grazing} within 1 cm of the margin), {invalid} invalid"
         );
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::geometry::end_effector;
 use crate::geometry::rotor_positions;
+use crate::math;
 use crate::scenario::Start;
 use crate::scene::{Scene, VehiclePart};
 use crate::sim::{DivergenceReason, Outcome, SimError, Violation};
@@ -246,7 +247,7 @@ pub(crate) fn measure<R: ReferenceSource>(
             }
         }
         let r = reference.at(i as u64);
-        let e = (tr.q[0][i] - r.q[0]).hypot(tr.q[1][i] - r.q[1]);
+        let e = math::hypot(tr.q[0][i] - r.q[0], tr.q[1][i] - r.q[1]);
         sq += e * e;
         worst = worst.max(e);
         if tr.clearance[i].is_finite() {
@@ -254,11 +255,11 @@ pub(crate) fn measure<R: ReferenceSource>(
         }
         if i + 1 < n {
             // The planner's energy model on the flown lift and speeds.
-            let (s5, c5) = tr.q[2][i].sin_cos();
+            let (s5, c5) = math::sin_cos(tr.q[2][i]);
             let vc = s5 * tr.u[0][i] + c5 * tr.u[1][i];
             e_uav += world.energy.uav_power(tr.f3[i], vc) * dt;
             e_arm += world.energy.arm_power(tr.t7[i], tr.u[3][i]) * dt;
-            len += (tr.q[0][i + 1] - tr.q[0][i]).hypot(tr.q[1][i + 1] - tr.q[1][i]);
+            len += math::hypot(tr.q[0][i + 1] - tr.q[0][i], tr.q[1][i + 1] - tr.q[1][i]);
             arm += (tr.q[3][i + 1] - tr.q[3][i]).abs();
         }
     }
@@ -276,7 +277,7 @@ pub(crate) fn measure<R: ReferenceSource>(
         divergence,
         crash: None,
         min_clearance: min_c,
-        end_effector_error: (ee[0] - goal_point[0]).hypot(ee[1] - goal_point[1]),
+        end_effector_error: math::hypot(ee[0] - goal_point[0], ee[1] - goal_point[1]),
         tracking_rms: if n > 0 { (sq / n as f64).sqrt() } else { 0.0 },
         tracking_max: worst,
         energy_uav: e_uav,

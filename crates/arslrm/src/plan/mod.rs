@@ -46,10 +46,10 @@ pub fn geometric_state_valid(scn: &crate::scenario::Scenario, q: [f64; 3]) -> bo
 }
 
 /// MP-ARM's edge check (Algorithm 1's COLLISIONFREE for MP-ARM, the
-/// `Geometric` edge validator): the level footprint along the straight
-/// edge from `a` to `b` (`(x, z, q7)`, the arm the short way), checked at
-/// both ends and every `planner.resolution` of travel (position plus
-/// `l_b` × arm angle) in between, exactly as the planner checks its edges.
+/// `Geometric` edge validator): the level footprint at every pose of the
+/// straight edge from `a` to `b` (`(x, z, q7)`, the arm the short way)
+/// keeps the margin and the limits, certified from the poses it checks by
+/// their clearance budgets, exactly as the planner checks its edges.
 /// For peers (an OMPL motion validator).
 pub fn geometric_edge_valid(scn: &crate::scenario::Scenario, a: [f64; 3], b: [f64; 3]) -> bool {
     let v = Geometric {

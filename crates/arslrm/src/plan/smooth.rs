@@ -43,6 +43,7 @@ use super::rrt_star::SearchSpace;
 use crate::control::Controller;
 use crate::dynamics::Model;
 use crate::geometry::Footprint;
+use crate::math;
 use crate::params::{PlannerConfig, VehicleParams};
 use crate::scene::Scene;
 pub(crate) use crate::trajectory::spline::Limits;
@@ -79,7 +80,7 @@ const PAD_MAX_MOVE: f64 = 0.15;
 pub(crate) fn limits(model: &Model, controller: &Controller, cfg: &PlannerConfig) -> Limits {
     let c = &controller.cfg;
     let g = model.params.g;
-    let pitch = g * c.pitch_max.tan();
+    let pitch = g * math::tan(c.pitch_max);
     let thrust = 2.0 * c.f_side_max / model.total_mass() - g;
     let joint = (c.t7_max - model.arm_moment() * g) / model.arm_inertia();
     Limits {
@@ -169,7 +170,7 @@ pub(crate) fn knots_along(waypoints: &[[f64; 3]], deltas: &[[f64; 3]], l_b: f64)
     let mut at = waypoints[0];
     let edges = deltas.len();
     for (i, d) in deltas.iter().enumerate() {
-        let travel = d[0].hypot(d[1]).max(l_b * d[2].abs());
+        let travel = math::hypot(d[0], d[1]).max(l_b * d[2].abs());
         let n = ((travel / PIECE_M - 1e-9).ceil() as usize).max(1);
         let mut fr: Vec<f64> = (1..=n).map(|m| m as f64 / n as f64).collect();
         if i == 0 {
@@ -411,7 +412,7 @@ fn padded(params: &VehicleParams, scene: &Scene, line: &[[f64; 3]], pad: &[f64])
             }
             let f = ((pad[j] - r) / g2).min(0.05 / g2.sqrt());
             let next = [q[0] + f * g[0], q[1] + f * g[1], q[2]];
-            let moved = (next[0] - line[j][0]).hypot(next[1] - line[j][1]);
+            let moved = math::hypot(next[0] - line[j][0], next[1] - line[j][1]);
             if moved > PAD_MAX_MOVE {
                 break;
             }

@@ -1,6 +1,7 @@
 //! `plan.json`: the typed document of a planned (and executed) run — what the
 //! CLI writes, what Python's `Plan.to_json` gives and what `simulate` reads.
 
+use crate::error::num;
 use crate::plan::{CostSample, Crash, Divergence, Execution, PlanResult, PlanStatus, PlannerKind};
 use crate::plan::{SmoothingReport, StopReason, ViolationReport};
 use crate::scenario::Scenario;
@@ -370,12 +371,13 @@ impl ReferenceDoc {
             for ((name, col), w) in self.columns().iter().zip(want) {
                 if col[k as usize].to_bits() != w.to_bits() {
                     return Some(format!(
-                        "reference.{name}[{k}] = {} is not what the reference's {} give at that step ({w})",
-                        col[k as usize],
+                        "reference.{name}[{k}] = {} is not what the reference's {} give at that step ({})",
+                        num(col[k as usize]),
                         match self.kind {
                             TrajectoryKind::Smooth => "knots",
                             TrajectoryKind::RestToRest => "segments",
-                        }
+                        },
+                        num(w)
                     ));
                 }
             }
@@ -541,7 +543,10 @@ impl PlanDocument {
         }
         let r = &doc.reference;
         if !(r.dt.is_finite() && r.dt > 0.0) {
-            return Err(format(format!("reference.dt = {} is not a step", r.dt)));
+            return Err(format(format!(
+                "reference.dt = {} is not a step",
+                num(r.dt)
+            )));
         }
         for (i, s) in r.segments.iter().enumerate() {
             // Each segment starts where the last ended (the arm wrapped).
@@ -619,7 +624,8 @@ impl PlanDocument {
         if r.dt != scn.sim.dt {
             return Err(err(format!(
                 "reference.dt = {} differs from the scenario's sim.dt = {}",
-                r.dt, scn.sim.dt
+                num(r.dt),
+                num(scn.sim.dt)
             )));
         }
         let start = scn.start.config();
@@ -636,7 +642,12 @@ impl PlanDocument {
             if !same {
                 return Err(err(format!(
                     "the reference starts at ({}, {}, {}), not at the scenario's start ({}, {}, {})",
-                    q[0], q[1], q[2], start[0], start[1], start[2]
+                    num(q[0]),
+                    num(q[1]),
+                    num(q[2]),
+                    num(start[0]),
+                    num(start[1]),
+                    num(start[2])
                 )));
             }
         }
@@ -651,7 +662,10 @@ impl PlanDocument {
         if let Some(q) = points.into_iter().find(|q| !inside(*q)) {
             return Err(err(format!(
                 "the reference passes ({}, {}), outside the scenario's limits x {:?}, z {:?}",
-                q[0], q[1], l.x, l.z
+                num(q[0]),
+                num(q[1]),
+                l.x,
+                l.z
             )));
         }
         Ok(())

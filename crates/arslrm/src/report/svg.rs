@@ -2,6 +2,7 @@
 //! vehicle at labelled instants (Fig. 16-21).
 
 use crate::geometry::{end_effector, rotor_positions, Footprint};
+use crate::math;
 use crate::plan::{Execution, PlanResult};
 use crate::scenario::Scenario;
 use crate::trajectory::ReferenceSource;
@@ -315,7 +316,7 @@ impl Frame {
 /// A tick spacing of 1, 2 or 5 times a power of ten giving 5 to 12 ticks over `span` metres.
 fn tick_step(span: f64) -> f64 {
     let raw = span / 10.0;
-    let p = 10f64.powf(raw.log10().floor());
+    let p = math::powf(10.0, math::log10(raw).floor());
     [1.0, 2.0, 5.0, 10.0]
         .into_iter()
         .map(|m| m * p)

@@ -4,7 +4,9 @@
 use super::raw::RawScenario;
 use super::source::{non_finite_in_table, Source};
 use super::{Goal, Scenario, ScenarioError, MAX_MAP_NODES};
+use crate::error::{num, num_p};
 use crate::geometry::Footprint;
+use crate::math;
 use crate::params::controller_steps;
 use crate::params::VehicleParams;
 use crate::scene::{check_interval, Limits, Obstacle, Scene};
@@ -24,13 +26,16 @@ pub(super) fn free_goal_pose(
         for k in 0..8 {
             let a = k as f64 * std::f64::consts::FRAC_PI_4;
             let r = radius * goal.tolerance;
-            targets.push([goal.point[0] + r * a.cos(), goal.point[1] + r * a.sin()]);
+            targets.push([
+                goal.point[0] + r * math::cos(a),
+                goal.point[1] + r * math::sin(a),
+            ]);
         }
     }
     for target in targets {
         for i in 0..GOAL_ANGLE_SAMPLES {
             let th = std::f64::consts::TAU * i as f64 / GOAL_ANGLE_SAMPLES as f64;
-            let (s, c) = th.sin_cos();
+            let (s, c) = math::sin_cos(th);
             let q = [
                 target[0] - vehicle.l_b * c,
                 target[1] + vehicle.l_b * s,
@@ -61,18 +66,18 @@ fn limit_violation(limits: &Limits, fp: &Footprint) -> Option<String> {
             let candidates = [
                 (
                     range[0] - p[k],
-                    format!("below limits.{axis}[0] = {}", range[0]),
+                    format!("below limits.{axis}[0] = {}", num(range[0])),
                 ),
                 (
                     p[k] - range[1],
-                    format!("above limits.{axis}[1] = {}", range[1]),
+                    format!("above limits.{axis}[1] = {}", num(range[1])),
                 ),
             ];
             for (excess, side) in candidates {
                 if excess > 0.0 && worst.as_ref().is_none_or(|(w, _)| excess > *w) {
                     worst = Some((
                         excess,
-                        format!("the {part} reaches {axis} = {:.3}, {side}", p[k]),
+                        format!("the {part} reaches {axis} = {}, {side}", num_p(p[k], 3)),
                     ));
                 }
             }
@@ -121,8 +126,8 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
             "sim.hold_s",
             format!(
                 "{} s at sim.dt = {} s is {hold_rows} steps, more than the {max_rows} a flight may record",
-                raw.sim.hold_s,
-                crate::error::num(raw.sim.dt)
+                num(raw.sim.hold_s),
+                num(raw.sim.dt)
             ),
         ));
     }
@@ -151,8 +156,9 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         return Err(src.invalid(
             "vehicle.m_a",
             format!(
-                "the vehicle weighs {weight:.4e} N, but its rotors give at most 2 × controller.f_side_max = {thrust} N \
-                 (hover must leave at least 10 % of the thrust for control)"
+                "the vehicle weighs {weight:.4e} N, but its rotors give at most 2 × controller.f_side_max = {} N \
+                 (hover must leave at least 10 % of the thrust for control)",
+                num(thrust)
             ),
         ));
     }
@@ -218,7 +224,12 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
     let vehicle = raw.vehicle;
     let fp = Footprint::new(&vehicle, &start.q());
     let check = scene.check(&fp);
-    let pose = format!("(q1, q3, q7) = ({}, {}, {})", start.q1, start.q3, start.q7);
+    let pose = format!(
+        "(q1, q3, q7) = ({}, {}, {})",
+        num(start.q1),
+        num(start.q3),
+        num(start.q7)
+    );
     if check.limit_slack < 0.0 {
         let how = limit_violation(&scene.limits, &fp).unwrap_or_default();
         return Err(src.invalid(
@@ -230,10 +241,10 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         return Err(src.invalid(
             "start",
             format!(
-                "the start pose {pose} is in collision: clearance {:.3} m to obstacle {} is below the safety margin {} m",
-                check.clearance.distance,
+                "the start pose {pose} is in collision: clearance {} m to obstacle {} is below the safety margin {} m",
+                num_p(check.clearance.distance, 3),
                 obstacle_name(&scene, check.clearance.obstacle),
-                scene.safety_margin
+                num(scene.safety_margin)
             ),
         ));
     }
@@ -244,9 +255,9 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
             "goal.point",
             format!(
                 "the start pose {pose} already puts the end effector within {} m of [{}, {}]: nothing to plan",
-                crate::error::num(goal.tolerance),
-                goal.point[0],
-                goal.point[1]
+                num(goal.tolerance),
+                num(goal.point[0]),
+                num(goal.point[1])
             ),
         ));
     }
@@ -258,7 +269,11 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
             format!(
                 "no collision-free pose within the limits puts the end effector at [{}, {}]: the arm is {} m long \
                  (pitch 0, tolerance {} m, safety margin {} m)",
-                goal.point[0], goal.point[1], vehicle.l_b, goal.tolerance, scene.safety_margin
+                num(goal.point[0]),
+                num(goal.point[1]),
+                num(vehicle.l_b),
+                num(goal.tolerance),
+                num(scene.safety_margin)
             ),
         ));
     }

@@ -40,6 +40,7 @@
 //! goal (tolerance, and some collision-free pitch-0 pose reaching it) and the
 //! controller period (a whole number of simulation steps).
 
+use crate::math;
 mod checks;
 mod raw;
 mod source;
@@ -127,7 +128,7 @@ impl Goal {
     /// True when the end-effector position `ee` is within the tolerance of the point.
     #[inline]
     pub fn reached_by(&self, ee: [f64; 2]) -> bool {
-        (ee[0] - self.point[0]).hypot(ee[1] - self.point[1]) <= self.tolerance
+        math::hypot(ee[0] - self.point[0], ee[1] - self.point[1]) <= self.tolerance
     }
 }
 
@@ -213,14 +214,19 @@ impl ScenarioError {
     }
 }
 
+/// Largest scenario file read \[bytes\] (16 MiB: the bridge is 3 kB).
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+
 impl Scenario {
     /// Reads and validates a scenario file; messages name the path as given.
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();
         let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-            path: origin.clone(),
-            message: e.to_string(),
+        let text = crate::error::read_text(path, MAX_SCENARIO_BYTES).map_err(|message| {
+            ScenarioError::Io {
+                path: origin.clone(),
+                message,
+            }
         })?;
         Self::from_toml_str(&text, &origin)
     }
@@ -268,7 +274,14 @@ impl Scenario {
             table.insert(last.to_string(), value.clone());
         }
         let text = toml::to_string(&doc).expect("a TOML table serialises");
-        Self::from_toml_str(&text, origin)
+        // The text is ours, not the user's: name the field, not its line.
+        Self::from_toml_str(&text, origin).map_err(|e| match e {
+            ScenarioError::Parse { line, message, .. } => {
+                invalid(&field_at_line(&text, line), message)
+            }
+            ScenarioError::Invalid { field, message, .. } => invalid(&field, message),
+            other => other,
+        })
     }
 
     /// Parses and validates a scenario from TOML text; `origin` (usually the
@@ -303,5 +316,32 @@ impl Scenario {
         let body = toml::to_string(&RawScenario::from_scenario(self))
             .expect("a scenario serialises to TOML");
         format!("# Resolved scenario (all defaults filled in)\n{body}")
+    }
+}
+
+/// The dotted path (`aero.k1`, `obstacles[1].rect`) of the key on 1-based
+/// `line` of a TOML text `toml` wrote: its table header and its key.
+fn field_at_line(text: &str, line: usize) -> String {
+    let mut table = String::new();
+    let mut arrays: std::collections::HashMap<String, usize> = Default::default();
+    let mut key = String::new();
+    for l in text.lines().take(line) {
+        let t = l.trim();
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.strip_suffix("]]")) {
+            let n = arrays.entry(name.to_string()).or_insert(0);
+            table = format!("{name}[{n}]");
+            *n += 1;
+            key.clear();
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+            table = name.to_string();
+            key.clear();
+        } else if let Some((k, _)) = t.split_once('=') {
+            key = k.trim().trim_matches('"').to_string();
+        }
+    }
+    match (table.is_empty(), key.is_empty()) {
+        (true, _) => key,
+        (false, true) => table,
+        (false, false) => format!("{table}.{key}"),
     }
 }

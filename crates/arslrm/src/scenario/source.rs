@@ -26,14 +26,24 @@ pub(super) fn parse_error(
     span: Option<Range<usize>>,
     message: &str,
 ) -> ScenarioError {
-    let (line, column) = span.map_or((1, 1), |s| line_column(text, s.start));
-    let message = message
+    let at = span.as_ref().map_or(0, |s| s.start);
+    let (line, column) = line_column(text, at);
+    let mut message = message
         .trim()
         .lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join("; ");
+    // The TOML parser says nothing at some errors (e.g. `key =` at the end).
+    if message.is_empty() {
+        message = if text.get(at..).unwrap_or("").trim().is_empty() {
+            "the text ends here, in the middle of an entry (a value, a closing bracket or quote is missing)"
+        } else {
+            "this is not valid TOML"
+        }
+        .into();
+    }
     ScenarioError::Parse {
         origin: origin.to_string(),
         line,

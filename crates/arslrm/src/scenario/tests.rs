@@ -386,4 +386,30 @@ fn with_changes_sets_dotted_fields_and_validates_them_again() {
         .with_changes(&set("safety_margin.x", toml::Value::Float(1.0)), "sweep")
         .unwrap_err();
     assert_eq!(e.field(), Some("safety_margin"), "{e}");
+    // The text the changes are read through is not the user's: errors name
+    // the field, never a line of it.
+    for (key, value, field) in [
+        ("aero.k9", toml::Value::Float(1.0), "aero.k9"),
+        (
+            "planner.iterations",
+            toml::Value::Float(300.0),
+            "planner.iterations",
+        ),
+        ("planner.smooth", toml::Value::Integer(1), "planner.smooth"),
+        ("sim.dt", toml::Value::Float(-1.0), "sim.dt"),
+    ] {
+        let e = s.with_changes(&set(key, value), "sweep").unwrap_err();
+        assert_eq!(e.field(), Some(field), "{e}");
+        assert!(e.to_string().starts_with("sweep: "), "no line: {e}");
+    }
+}
+
+#[test]
+fn a_field_is_named_from_its_line_in_toml_s_own_text() {
+    let text = "name = \"x\"\n[aero]\nk1 = 1.0\n\n[[obstacles]]\nname = \"a\"\n\n[[obstacles]]\nname = \"b\"\nrect = { x = [0.0, 1.0] }\n[sim]\n";
+    assert_eq!(super::field_at_line(text, 1), "name");
+    assert_eq!(super::field_at_line(text, 3), "aero.k1");
+    assert_eq!(super::field_at_line(text, 6), "obstacles[0].name");
+    assert_eq!(super::field_at_line(text, 10), "obstacles[1].rect");
+    assert_eq!(super::field_at_line(text, 11), "sim");
 }

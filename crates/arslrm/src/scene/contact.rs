@@ -4,6 +4,7 @@
 use super::fast::{contact_zero2, Probe, Seg};
 use super::Scene;
 use crate::geometry::{rotor_positions, Footprint, P2};
+use crate::math;
 use crate::params::VehicleParams;
 
 /// A part of the vehicle, as a crash report names it.
@@ -79,7 +80,7 @@ impl Scene {
         let fp = Footprint::new(p, q);
         let probe = Probe::new(&fp);
         let (left, right) = rotor_positions(p, q);
-        let (s, c) = q[2].sin_cos();
+        let (s, c) = math::sin_cos(q[2]);
         let half = [p.r * c, -p.r * s];
         let disk = |r: P2| {
             Seg::new(

@@ -194,7 +194,10 @@ impl Scene {
         if !(safety_margin.is_finite() && safety_margin >= 0.0) {
             return Err(FieldError::new(
                 "safety_margin",
-                format!("must be >= 0 m and finite, got {safety_margin}"),
+                format!(
+                    "must be >= 0 m and finite, got {}",
+                    crate::error::num(safety_margin)
+                ),
             ));
         }
         for (i, ob) in obstacles.iter().enumerate() {

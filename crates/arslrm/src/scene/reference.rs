@@ -5,6 +5,7 @@
 use super::contact::Contact;
 use super::{Clearance, Scene, StateCheck};
 use crate::geometry::{rotor_positions, Footprint, P2};
+use crate::math;
 use crate::params::VehicleParams;
 use parry2d_f64::math::{Isometry, Point, Vector};
 use parry2d_f64::query::{self, PointQuery};
@@ -38,7 +39,7 @@ impl Scene {
         for part in &self.parts {
             let gap_x = (part.lo[0] - hi[0]).max(lo[0] - part.hi[0]).max(0.0);
             let gap_z = (part.lo[1] - hi[1]).max(lo[1] - part.hi[1]).max(0.0);
-            if gap_x.hypot(gap_z) >= best.distance {
+            if math::hypot(gap_x, gap_z) >= best.distance {
                 continue;
             }
             let d_body = query::distance(&body_pos, &body, &id, &part.shape).unwrap_or(0.0);
@@ -71,7 +72,7 @@ impl Scene {
     pub fn contact_reference(&self, p: &VehicleParams, q: &[f64; 4]) -> Contact {
         let fp = Footprint::new(p, q);
         let (left, right) = rotor_positions(p, q);
-        let (s, c) = q[2].sin_cos();
+        let (s, c) = math::sin_cos(q[2]);
         let half = [p.r * c, -p.r * s];
         let disk = |r: P2| {
             Segment::new(

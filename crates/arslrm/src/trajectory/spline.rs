@@ -28,6 +28,7 @@
 //! every integration step.
 
 use super::{Knot, SmoothReference};
+use crate::math;
 
 /// Position, velocity and acceleration of the three references `(x, z, q7)`
 /// at a knot \[m, m/s, m/s²; rad, rad/s, rad/s²\].
@@ -424,7 +425,7 @@ pub fn allocate(
     let mut t: Vec<f64> = (0..n)
         .map(|i| {
             let (a, b) = (q[i], q[i + 1]);
-            let l = (b[0] - a[0]).hypot(b[1] - a[1]);
+            let l = math::hypot(b[0] - a[0], b[1] - a[1]);
             (l / (slow[i] * lim.v))
                 .max((b[2] - a[2]).abs() / (slow[i] * lim.w))
                 .max(t_min)

@@ -12,6 +12,7 @@
 //! * Wind and noise are pure functions of time and step ([`Disturbance`]);
 //!   see [`wind`] for the gust and drag models.
 
+use crate::math;
 mod drawn;
 mod ensemble;
 pub mod wind;
@@ -62,7 +63,7 @@ fn gauss_pair(a: u64, b: u64) -> (f64, f64) {
 /// Box-Muller's radius `√(-2 ln(1 - U))` from 64 random bits.
 #[inline]
 fn gauss_radius(a: u64) -> f64 {
-    (-2.0 * (1.0 - unit(a)).ln()).sqrt()
+    (-2.0 * math::ln(1.0 - unit(a))).sqrt()
 }
 
 /// Box-Muller's angle `2π U` from 64 random bits.

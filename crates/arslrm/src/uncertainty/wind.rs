@@ -14,6 +14,7 @@
 
 use super::{mix64, unit};
 use crate::dynamics::State;
+use crate::math;
 
 /// How the gusts of a [`Wind`] are placed in time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,7 +127,7 @@ impl Wind {
     #[inline]
     pub fn drag(&self, w: [f64; 2], x: &State) -> [f64; 2] {
         let r = [w[0] - x.u[0], w[1] - x.u[1]];
-        let k = self.mass * self.rotor_drag + self.drag_factor * r[0].hypot(r[1]);
+        let k = self.mass * self.rotor_drag + self.drag_factor * math::hypot(r[0], r[1]);
         [k * r[0], k * r[1]]
     }
 }

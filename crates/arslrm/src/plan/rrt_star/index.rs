@@ -3,6 +3,7 @@
 
 use super::{rank, SearchSpace};
 use crate::angles::wrap_angle;
+use crate::math;
 use crate::params::PlannerConfig;
 use crate::scene::Limits;
 use crate::trajectory::delta as edge_delta;
@@ -82,7 +83,7 @@ impl Index {
         let (lx, lz) = (limits.x[1] - limits.x[0], limits.z[1] - limits.z[0]);
         let la = TAU * w;
         let c = cells as f64;
-        let mut h = (lx * lz * la / c).cbrt();
+        let mut h = math::cbrt(lx * lz * la / c);
         if !(la >= h && h > 0.0) {
             // The arm coordinate spans less than a cell: a grid in (x, z).
             h = (lx * lz / c).sqrt();
@@ -270,9 +271,13 @@ pub(super) fn sample(space: &SearchSpace<'_>, cfg: &PlannerConfig, rng: &mut Rng
         let rad = 0.5 * space.goal.tolerance * rng.unit().sqrt();
         let phi = rng.range(-PI, PI);
         let lb = space.params.l_b;
-        let px = space.goal.point[0] + rad * phi.cos();
-        let pz = space.goal.point[1] + rad * phi.sin();
-        [px - lb * th.cos(), pz + lb * th.sin(), wrap_angle(th)]
+        let px = space.goal.point[0] + rad * math::cos(phi);
+        let pz = space.goal.point[1] + rad * math::sin(phi);
+        [
+            px - lb * math::cos(th),
+            pz + lb * math::sin(th),
+            wrap_angle(th),
+        ]
     } else {
         [
             rng.range(l.x[0], l.x[1]),
@@ -285,7 +290,7 @@ pub(super) fn sample(space: &SearchSpace<'_>, cfg: &PlannerConfig, rng: &mut Rng
 /// STEER: at most `step_xz` of UAV motion and `step_arm` of arm rotation.
 pub(super) fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64; 3] {
     let d = edge_delta(from, to);
-    let lxz = d[0].hypot(d[1]);
+    let lxz = math::hypot(d[0], d[1]);
     let mut s: f64 = 1.0;
     if lxz > cfg.step_xz {
         s = s.min(cfg.step_xz / lxz);

@@ -36,6 +36,7 @@ use super::cost::{CostModel, EdgeCost};
 use super::edge::EdgeValidator;
 use crate::angles::wrap_angle;
 use crate::geometry::end_effector;
+use crate::math;
 use crate::params::{PlannerConfig, VehicleParams};
 use crate::scenario::Goal;
 use crate::scene::Scene;
@@ -362,7 +363,7 @@ pub(crate) fn search<V: EdgeValidator>(
                 return None;
             }
             let n = nodes.len() as f64;
-            let k = ((cfg.k_rrt * (n + 1.0).ln()).ceil() as usize).clamp(1, nodes.len());
+            let k = ((cfg.k_rrt * math::ln(n + 1.0)).ceil() as usize).clamp(1, nodes.len());
             let mut near = index.k_nearest(&q_new, k);
             if !near.contains(&nearest) {
                 near.push(nearest);
