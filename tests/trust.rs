@@ -272,3 +272,46 @@ fn a_plan_flown_on_purpose_in_another_world_says_so() {
         .to_string();
     assert!(e.contains("not at the scenario's start"), "{e}");
 }
+
+/// `simulate --dt`: the same reference flown at a finer step. At the plan's
+/// own step it is the executed flight, bit for bit; ten times finer it has
+/// ten times the rows and stays within RK4's error of the flight at the
+/// plan's step (the controller samples at the same instants); a step that
+/// does not divide the plan's, or a flight too long to record, is refused.
+#[test]
+fn a_plan_replayed_at_a_finer_step_differs_by_the_integration_error_only() {
+    for kind in [PlannerKind::Ada, PlannerKind::MpArm] {
+        let run = arslrm::PlanRequest::new(small(), kind)
+            .run(&Default::default())
+            .unwrap();
+        let exec = run.execution.as_ref().unwrap();
+        let json = run.document().to_json();
+        let load = || arslrm::ReplayRequest::from_json(&json, "plan.json", true).unwrap();
+        let dt = run.scenario.sim.dt;
+        let same = load().at_step(dt).unwrap().run(None).unwrap();
+        assert_eq!(same.flight.trace, exec.flight.trace, "{kind:?}");
+        let fine_req = load().at_step(dt / 10.0).unwrap();
+        assert!(fine_req.file_name().starts_with("flight-replay-dt-"));
+        let fine = fine_req.run(None).unwrap();
+        let (a, b) = (&exec.flight.trace, &fine.flight.trace);
+        assert_eq!(b.t.len(), 10 * (a.t.len() - 1) + 1, "{kind:?}");
+        let mut worst: f64 = 0.0;
+        for (k, ta) in a.t.iter().enumerate() {
+            assert!((b.t[10 * k] - ta).abs() < 1e-9 * (1.0 + ta), "t at {k}");
+            for j in 0..4 {
+                worst = worst.max((b.q[j][10 * k] - a.q[j][k]).abs());
+            }
+        }
+        assert!(worst > 0.0, "{kind:?}: another step integrates differently");
+        assert!(worst < 1e-6, "{kind:?}: {worst} m or rad apart");
+        for (bad, says) in [
+            (3e-4, "divided by a whole number"),
+            (0.0, "positive"),
+            (f64::NAN, "positive"),
+            (dt / 5000.0, "more than the 600000"),
+        ] {
+            let e = load().at_step(bad).unwrap_err().to_string();
+            assert!(e.contains("dt") && e.contains(says), "{bad}: {e}");
+        }
+    }
+}

@@ -378,10 +378,13 @@ class Plan(Record):
         ``tree[i, 0]`` to child ``tree[i, 1]``, each ``(q1, q3, q7)``; one edge per
         node but the root (the start). None for a Plan read from JSON (not in plan.json).
         The plan's waypoints are tree nodes, except those a shortcut made."""
-    def replay(self, aero: bool = True, *, scenario: Optional[Scenario] = None) -> Flight:
+    def replay(
+        self, aero: bool = True, *, scenario: Optional[Scenario] = None, dt: Optional[float] = None
+    ) -> Flight:
         """Flies the plan again in its embedded scenario (``arslrm simulate``), or on
         purpose in ``scenario``'s world (``simulate --scenario FILE``: the same step and
-        start pose; DocumentError otherwise)."""
+        start pose; DocumentError otherwise); ``dt`` [s] flies the same reference at a
+        finer integration step, the plan's divided by a whole number (``simulate --dt``)."""
     def risk(
         self, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
     ) -> Dict[str, Any]:

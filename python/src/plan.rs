@@ -168,13 +168,16 @@ impl PyPlan {
 
     /// Flies the plan again from its embedded scenario (as `arslrm simulate`),
     /// or on purpose in the world of another `scenario` (as `simulate
-    /// --scenario FILE`: the same step and start pose).
-    #[pyo3(signature = (aero=true, *, scenario=None))]
+    /// --scenario FILE`: the same step and start pose); `dt` flies it at a
+    /// finer integration step (the plan's divided by a whole number, as
+    /// `simulate --dt`), for checking the integration's accuracy.
+    #[pyo3(signature = (aero=true, *, scenario=None, dt=None))]
     fn replay<'py>(
         &self,
         py: Python<'py>,
         aero: bool,
         scenario: Option<&Bound<'py, PyScenario>>,
+        dt: Option<f64>,
     ) -> PyResult<Bound<'py, PyFlight>> {
         let doc = self.doc.clone();
         let other = scenario.map(|s| {
@@ -188,9 +191,13 @@ impl PyPlan {
                 scenario: own,
                 aero,
                 other_world: None,
+                refine: 1,
             };
             if let Some((scn, origin)) = other {
                 req = req.in_world(scn, &origin)?;
+            }
+            if let Some(dt) = dt {
+                req = req.at_step(dt)?;
             }
             req.run(Some(cancel))
         })?;

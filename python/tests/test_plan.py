@@ -263,6 +263,16 @@ def test_replay_flies_the_same_flight(solved):
     assert f.outcome == solved.execution["outcome"]
     g = solved.replay(aero=False)
     assert g.aero is False and not np.array_equal(g.tau_left, f.tau_left)
+    # At a finer step: every tenth row at the plan's instants, within RK4's error.
+    dt = solved.reference["dt"]
+    h = solved.replay(dt=dt / 10)
+    assert len(h.t) == 10 * (len(f.t) - 1) + 1
+    np.testing.assert_allclose(h.t[::10], f.t, rtol=0, atol=1e-9)
+    for c in ("q1", "q3", "q5", "q7"):
+        gap = np.max(np.abs(h[c][::10] - f[c]))
+        assert 0 < gap < 1e-6, (c, gap)
+    with pytest.raises(ValueError, match="dt: must be the plan's step"):
+        solved.replay(dt=dt / 2.5)
 
 
 @pytest.mark.parametrize(

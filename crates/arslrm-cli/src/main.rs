@@ -119,6 +119,11 @@ enum Command {
         /// own (same step and start; the flight is labelled as such).
         #[arg(long, value_name = "FILE")]
         scenario: Option<PathBuf>,
+        /// Fly at this integration step [s]: the plan's sim.dt divided by a
+        /// whole number (the same reference, the controller at its own rate),
+        /// to check the integration's accuracy (`flight-replay-dt-DT.csv`).
+        #[arg(long, value_name = "DT")]
+        dt: Option<f64>,
         /// Output directory for the flight CSV (default: next to the plan file).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -455,6 +460,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             plan,
             no_aero,
             scenario,
+            dt,
             out,
         } => {
             let mut req = ReplayRequest::load(&plan, !no_aero)?;
@@ -462,6 +468,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 let path = resolve(&f);
                 let scn = Scenario::load(&path)?;
                 req = req.in_world(scn, &path.display().to_string())?;
+            }
+            if let Some(dt) = dt {
+                req = req.at_step(dt)?;
             }
             let dir = out.unwrap_or_else(|| plan.parent().unwrap_or(Path::new(".")).to_path_buf());
             OutputSet::check_target(&dir)?;

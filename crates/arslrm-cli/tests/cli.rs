@@ -163,6 +163,28 @@ fn plan_writes_the_outputs_and_simulate_replays_them() {
         first_diff.is_none() && a.len() == b.len(),
         "replay differs from line {first_diff:?}"
     );
+    // At a finer step: its own file, ten times the rows (and the header).
+    let r = bin()
+        .arg("simulate")
+        .arg(dir.join("plan.json"))
+        .args(["--dt", "0.0001"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let fine = std::fs::read_to_string(dir.join("flight-replay-dt-0.0001.csv")).unwrap();
+    assert_eq!(fine.lines().count() - 1, 10 * (a.lines().count() - 2) + 1);
+    let r = bin()
+        .arg("simulate")
+        .arg(dir.join("plan.json"))
+        .args(["--dt", "0.0003"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("dt: must be the plan's step 0.001 s divided by a whole number"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -35,6 +35,10 @@ pub struct ReplayRequest {
     /// Where `scenario` came from when it is not the plan's own (None: the
     /// plan's): the flight is labelled as flown in another world.
     pub other_world: Option<String>,
+    /// Integration steps per step of the plan (1: the plan's own `sim.dt`;
+    /// `m`: `sim.dt / m`, the same reference flown at a finer step, for
+    /// checking the integration's accuracy; see [`ReplayRequest::at_step`]).
+    pub refine: u64,
 }
 
 impl ReplayRequest {
@@ -56,7 +60,42 @@ impl ReplayRequest {
             scenario,
             aero,
             other_world: None,
+            refine: 1,
         })
+    }
+
+    /// The same plan flown at the integration step `dt` \[s\]: the plan's
+    /// step divided by a whole number `m` (the reference is a function of
+    /// time; its steps are counted `m` times finer), with the controller
+    /// still sampling at `controller.rate_hz`. Nothing else changes, so the
+    /// difference to the plan's own flight is the integration error.
+    pub fn at_step(mut self, dt: f64) -> Result<Self, Error> {
+        let bad = |m: String| Error::Request(FieldError::new("dt", m));
+        let plan_dt = self.document.reference.dt;
+        let m = plan_dt / dt;
+        if !(dt.is_finite() && dt > 0.0 && m.is_finite()) {
+            return Err(bad(format!(
+                "must be a positive number of seconds, got {}",
+                crate::error::num(dt)
+            )));
+        }
+        let whole = m.round();
+        if whole < 1.0 || (m - whole).abs() > 1e-9 * m || whole > 1e4 {
+            return Err(bad(format!(
+                "must be the plan's step {} s divided by a whole number from 1 to 10000, got {} s",
+                crate::error::num(plan_dt),
+                crate::error::num(dt)
+            )));
+        }
+        let m = whole as u64;
+        let mut scn = self.scenario.clone();
+        scn.sim.dt = plan_dt / m as f64;
+        crate::params::controller_steps(&scn.controller, &scn.sim)
+            .map_err(|e| Error::Request(e.within("sim")))?;
+        super::check_flight_rows(self.document.reference.k_end * m, scn.sim.dt, "dt")?;
+        self.scenario = scn;
+        self.refine = m;
+        Ok(self)
     }
 
     /// The same plan, flown on purpose in the world of `scenario` (from
@@ -79,10 +118,15 @@ impl ReplayRequest {
         } else {
             "flight-no-aero"
         };
-        match &self.other_world {
-            None => format!("{base}.csv"),
-            Some(_) => format!("{base}-in-{}.csv", self.scenario.name.replace(' ', "_")),
-        }
+        let world = match &self.other_world {
+            None => String::new(),
+            Some(_) => format!("-in-{}", self.scenario.name.replace(' ', "_")),
+        };
+        let step = match self.refine {
+            1 => String::new(),
+            _ => format!("-dt-{}", crate::error::num(self.scenario.sim.dt)),
+        };
+        format!("{base}{world}{step}.csv")
     }
 
     /// Which world the plan is flown in, in words (for the summary).
@@ -100,16 +144,19 @@ impl ReplayRequest {
     pub fn run(&self, cancel: Option<&AtomicBool>) -> Result<Execution, Error> {
         let world = World::new(&self.scenario)?;
         let r = &self.document.reference;
-        let path = r.reference();
+        let (path, k_end) = match self.refine {
+            1 => (r.reference(), r.k_end),
+            m => (r.reference().refined(m), r.k_end * m),
+        };
         let mut e = execute(
             &world,
             &path,
-            r.k_end,
+            k_end,
             self.scenario.goal.point,
             self.aero,
             cancel,
         )?;
-        attribute(&world, &world.start, &path, r.k_end, &mut e, cancel)?;
+        attribute(&world, &world.start, &path, k_end, &mut e, cancel)?;
         if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
             return Err(Error::Cancelled("during the flight".into()));
         }

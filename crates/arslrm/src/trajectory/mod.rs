@@ -316,6 +316,31 @@ impl PlanReference {
         }
     }
 
+    /// The same reference counted in steps `m` times finer (`dt / m`): every
+    /// segment's and knot's step times `m`, so that step `m k` here is step
+    /// `k` there and the curve in time is the same.
+    pub fn refined(&self, m: u64) -> PlanReference {
+        let dt = self.dt() / m as f64;
+        match self {
+            PlanReference::RestToRest(r) => PlanReference::RestToRest(PathReference {
+                dt,
+                segments: r
+                    .segments
+                    .iter()
+                    .map(|s| Segment {
+                        k0: s.k0 * m,
+                        n: s.n * m,
+                        ..*s
+                    })
+                    .collect(),
+            }),
+            PlanReference::Smooth(r) => PlanReference::Smooth(SmoothReference {
+                dt,
+                knots: r.knots.iter().map(|k| Knot { k: k.k * m, ..*k }).collect(),
+            }),
+        }
+    }
+
     /// Rest-to-rest or smooth.
     pub fn kind(&self) -> TrajectoryKind {
         match self {
