@@ -92,8 +92,9 @@ pub struct PlannerConfig {
     pub rewire_subtree_max: usize,
     /// Scale of MP-ARM's edge certification \[m\]; default 0.02. Every pose
     /// along an edge is certified by the clearance budgets of the poses
-    /// checked; a pose within `resolution / 1000` of the margin or a limit
-    /// refuses the edge (a path touching the margin cannot be certified).
+    /// checked; a pose within `resolution / 1000` (at least 1 µm) of the
+    /// margin or a limit refuses the edge (a path touching the margin cannot
+    /// be certified).
     pub resolution: f64,
     /// Shortcut attempts on the solution path after the search (0 = none); default 200.
     pub shortcut_attempts: usize,

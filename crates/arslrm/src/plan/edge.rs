@@ -100,10 +100,13 @@ pub(crate) fn level_pose_valid(params: &VehicleParams, scene: &Scene, q: &[f64; 
 const SKIP_SLACK: f64 = 1e-9;
 
 /// A pose whose clearance budget is below `planner.resolution` times this
-/// refuses an edge: no finite number of checks certifies a path that touches
-/// the margin, and this bounds the checks of one edge by
-/// `travel / (resolution · GRAZE) + 1`.
+/// (and below [`GRAZE_MIN`]) refuses an edge: no finite number of checks
+/// certifies a path that touches the margin, and this bounds the checks of
+/// one edge by `travel / max(resolution · GRAZE, GRAZE_MIN) + 1`.
 const GRAZE: f64 = 1e-3;
+
+/// The smallest graze floor \[m\] (1 µm), whatever `planner.resolution`.
+const GRAZE_MIN: f64 = 1e-6;
 
 /// MP-ARM: the level footprint along an edge, certified pose to pose.
 #[derive(Clone, Copy, Debug)]
@@ -139,7 +142,7 @@ impl<'a> Certifier<'a> {
         let mut c = Self {
             v,
             left: 0.0,
-            floor: v.resolution * GRAZE,
+            floor: (v.resolution * GRAZE).max(GRAZE_MIN),
         };
         c.left = c.budget(q)?;
         Some(c)
