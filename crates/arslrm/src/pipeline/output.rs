@@ -100,7 +100,7 @@ impl OutputSet {
     /// Writes every file into `dir` (created if needed), as a set: first
     /// every file to its own temporary name (a failure, e.g. a full disk,
     /// removes them all and leaves the old set untouched), then every rename
-    /// under an exclusive lock on `dir` ([`lock_dir`]), together with the
+    /// under an exclusive lock on `dir` (`flock` on Unix), together with the
     /// removal of what the set makes stale, so that two jobs writing into one
     /// directory leave one whole set, never a mix.
     pub fn write_to(&self, dir: &Path) -> Result<(), Error> {
