@@ -185,14 +185,7 @@ impl PyPlan {
             (s.scn.clone(), s.origin.clone())
         });
         let exec = interruptible(py, move |cancel| {
-            let own = doc.scenario("plan")?;
-            let mut req = ReplayRequest {
-                document: doc,
-                scenario: own,
-                aero,
-                other_world: None,
-                refine: 1,
-            };
+            let mut req = ReplayRequest::new(doc, "plan", aero)?;
             if let Some((scn, origin)) = other {
                 req = req.in_world(scn, &origin)?;
             }

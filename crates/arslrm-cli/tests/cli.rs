@@ -19,6 +19,19 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// Starts `arslrm ARGS --out OUT` with stdout and stderr piped.
+fn spawn_piped(args: &[&str], out: &Path) -> std::process::Child {
+    use std::process::Stdio;
+    bin()
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
 /// Runs `cmd` and asserts it succeeded; returns its output.
 fn succeed(cmd: &mut Command) -> std::process::Output {
     let out = cmd.output().unwrap();
@@ -333,23 +346,19 @@ fn campaign_runs_every_planner_and_writes_a_summary() {
 
 #[test]
 fn a_closed_stdout_loses_no_result_and_a_full_one_is_an_error() {
-    use std::process::Stdio;
     // The reader goes away before anything is printed (`| head -0`).
     let dir = tmp("closed-pipe");
-    let mut child = bin()
-        .args([
+    let small = data("planner_small.toml");
+    let mut child = spawn_piped(
+        &[
             "plan",
-            data("planner_small.toml").to_str().unwrap(),
+            small.to_str().unwrap(),
             "--planner",
             "mp-arm",
             "--quiet",
-            "--out",
-        ])
-        .arg(&dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+        &dir,
+    );
     drop(child.stdout.take());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
@@ -641,13 +650,12 @@ fn the_output_files_are_documented_field_by_field() {
 #[cfg(unix)]
 #[test]
 fn sigterm_stops_a_job_like_ctrl_c_and_leaves_nothing_behind() {
-    use std::process::Stdio;
     for signal in ["-TERM", "-INT", "-HUP"] {
         let dir = tmp(&format!("sigterm{signal}"));
         std::fs::create_dir_all(&dir).unwrap();
         // A job of tens of seconds, stopped half a second in.
-        let child = bin()
-            .args([
+        let child = spawn_piped(
+            &[
                 "campaign",
                 "bridge.toml",
                 "--runs",
@@ -655,13 +663,9 @@ fn sigterm_stops_a_job_like_ctrl_c_and_leaves_nothing_behind() {
                 "--planners",
                 "rada",
                 "--quiet",
-                "--out",
-            ])
-            .arg(&dir)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+            ],
+            &dir,
+        );
         std::thread::sleep(std::time::Duration::from_millis(500));
         let killed = Command::new("kill")
             .arg(signal)

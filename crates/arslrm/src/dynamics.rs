@@ -661,10 +661,7 @@ mod tests {
 
     /// Small deterministic generator for test states (no RNG dependency).
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+        crate::lcg_unit(seed) * 2.0 - 1.0
     }
 
     #[test]

@@ -43,6 +43,16 @@ pub mod world;
 #[cfg(target_arch = "x86_64")]
 mod x4;
 
+/// A small deterministic generator for the unit tests (no RNG dependency):
+/// Knuth's MMIX LCG, its top 53 bits as a uniform number in `[0, 1)`.
+#[cfg(test)]
+pub(crate) fn lcg_unit(seed: &mut u64) -> f64 {
+    *seed = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    ((*seed >> 11) as f64) / ((1u64 << 53) as f64)
+}
+
 pub use error::FieldError;
 pub use pipeline::{
     Aggregate, Campaign, CampaignHooks, CampaignRequest, Error, FlightRequest, OutputSet,

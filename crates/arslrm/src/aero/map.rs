@@ -259,12 +259,7 @@ mod tests {
         assert!(map.cells.iter().any(|c| c[0] == MIXED || c[1] == MIXED));
         assert!(map.cells.iter().any(|c| c[0] < MIXED && c[1] < MIXED));
         let mut seed = 3u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64) / ((1u64 << 53) as f64)
-        };
+        let mut next = || crate::lcg_unit(&mut seed);
         let mut checked = 0;
         let mut worst: f64 = 0.0;
         for _ in 0..200_000 {

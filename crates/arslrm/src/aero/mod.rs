@@ -401,12 +401,7 @@ mod tests {
         let s = bridge_like();
         let t = SceneTau::new(&s, &AeroConfig::default(), 0.19);
         let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = || crate::lcg_unit(&mut seed);
         let (mut above, mut below) = (0, 0);
         for _ in 0..20_000 {
             let p = [-7.0 + 14.0 * next(), 10.0 * next()];

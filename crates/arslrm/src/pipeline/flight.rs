@@ -53,7 +53,12 @@ impl ReplayRequest {
 
     /// Reads a `plan.json` text; `origin` names it in errors.
     pub fn from_json(text: &str, origin: &str, aero: bool) -> Result<Self, Error> {
-        let document = PlanDocument::from_json(text, origin)?;
+        Self::new(PlanDocument::from_json(text, origin)?, origin, aero)
+    }
+
+    /// A read plan, to be flown in its own scenario at its own step;
+    /// `origin` names the plan in errors.
+    pub fn new(document: PlanDocument, origin: &str, aero: bool) -> Result<Self, Error> {
         let scenario = document.scenario(origin)?;
         Ok(Self {
             document,

@@ -623,12 +623,7 @@ mod tests {
     fn the_lower_bound_never_exceeds_the_price_and_holds_the_hover_energy() {
         let m = Model::new(VehicleParams::default());
         let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = || crate::lcg_unit(&mut seed);
         for model in [EnergyModel::RotorPower, EnergyModel::MechanicalWork] {
             for _ in 0..3000 {
                 let cfg = PlannerConfig {
