@@ -11,8 +11,8 @@
 //! `scripts/test-all` runs this once more with `ARSLRM_NO_AVX2=1` (the
 //! portable lanes): the digests must not change.
 //!
-//! `ARSLRM_BLESS=1 cargo test --test golden` rewrites the file (after a
-//! change that is meant to change plans; say why in the commit).
+//! `cargo test -p arslrm --test golden -- --ignored bless` rewrites the file
+//! (after a change that is meant to change plans; say why in the commit).
 
 use arslrm::{PlanRequest, PlannerKind, Scenario};
 use sha2::{Digest, Sha256};
@@ -91,14 +91,20 @@ fn cases() -> Vec<(String, String)> {
     out
 }
 
+fn digests_text() -> String {
+    cases().iter().map(|(l, d)| format!("{l} {d}\n")).collect()
+}
+
+/// Rewrites the committed digests (not a check; run on purpose).
+#[test]
+#[ignore = "rewrites tests/data/golden-digests.txt"]
+fn bless() {
+    std::fs::write(FILE, digests_text()).unwrap();
+}
+
 #[test]
 fn plans_flights_and_risks_have_their_committed_digests() {
-    let got = cases();
-    let text: String = got.iter().map(|(l, d)| format!("{l} {d}\n")).collect();
-    if std::env::var_os("ARSLRM_BLESS").is_some() {
-        std::fs::write(FILE, &text).unwrap();
-        return;
-    }
+    let text = digests_text();
     let want = std::fs::read_to_string(FILE).unwrap();
     let diff: Vec<String> = want
         .lines()
