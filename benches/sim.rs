@@ -1,7 +1,8 @@
 //! One simulated second of closed-loop flight in the bridge world
-//! (controller → aerodynamic block → RK4 plant at dt = 1 ms, one thread):
-//! with the τ-map, without aerodynamics, and recording a trace.
-//! Target: ≤ 200 µs per simulated second (≥ 5000× real time).
+//! (controller → aerodynamic block → RK4 plant, one step per 5 ms controller
+//! period, one thread): with the τ-map, without aerodynamics, recording a
+//! trace, and at 1 ms steps with the aerodynamic block every step.
+//! Target: ≤ 40 µs per simulated second with the τ-map.
 
 // `criterion_group!` expands to an undocumented `pub fn`.
 #![allow(missing_docs)]
@@ -18,7 +19,7 @@ fn bench_sim(c: &mut Criterion) {
     let world = common::bridge_world();
     let reference = common::hover_and_move(&world);
     let k_end = (1.0 / world.sim.dt).round() as u64;
-    assert_eq!(k_end, 1000, "the bridge scenario flies at dt = 1 ms");
+    assert_eq!(k_end as f64 * world.sim.dt, 1.0, "one simulated second");
     let start = world.start_state();
     let aero = world.simulator(&world.tau).expect("simulator");
     let no_aero = world.simulator(&NoAero).expect("simulator");
@@ -61,21 +62,25 @@ fn bench_sim(c: &mut Criterion) {
             (o, s)
         })
     });
+    // Five steps per controller period, the aerodynamic block at each.
+    let fine = arslrm::params::SimConfig {
+        dt: world.sim.dt / 5.0,
+        aero_every_step: true,
+        ..world.sim
+    };
     let every_step = arslrm::sim::Simulator::new(
         &world.model,
         &world.controller,
         &world.scene,
         &world.tau,
-        arslrm::params::SimConfig {
-            aero_every_step: true,
-            ..world.sim
-        },
+        fine,
     )
     .expect("simulator");
-    g.bench_function("aero_every_step", |b| {
+    let fine_reference = common::hover_and_move_at(&world, fine.dt);
+    g.bench_function("aero_every_step_dt1ms", |b| {
         b.iter(|| {
             let mut s = black_box(start);
-            let o = every_step.run(&mut s, black_box(&reference), k_end, None, None);
+            let o = every_step.run(&mut s, black_box(&fine_reference), 5 * k_end, None, None);
             (o, s)
         })
     });

@@ -219,11 +219,14 @@ fn small() -> Scenario {
     .unwrap()
 }
 
+/// A budget too small for some seeds of the small scene.
+const BUDGET: usize = 40;
+
 #[test]
 fn a_campaign_log_reads_back_by_the_format_s_grammar() {
     let mut scn = small();
     // A budget too small for some seeds, so the log has unsolved runs (empty fields).
-    scn.planner.iterations = 120;
+    scn.planner.iterations = BUDGET;
     let req = CampaignRequest {
         scenario: scn,
         planners: vec![PlannerKind::MpArm, PlannerKind::Da],
@@ -253,7 +256,7 @@ fn a_campaign_log_reads_back_by_the_format_s_grammar() {
     // The setup is the resolved scenario: it loads back to the same problem.
     let back = Scenario::from_toml_str(&log.setup, "setup").unwrap();
     assert_eq!(back.to_toml_string(), campaign.scenario.to_toml_string());
-    assert_eq!(back.planner.iterations, 120);
+    assert_eq!(back.planner.iterations, BUDGET);
     assert_eq!(log.seed, 3);
     assert!(log.time_limit.is_infinite() && log.memory_limit.is_infinite());
     assert_eq!(log.runs_per_planner, Some(6));
@@ -296,7 +299,7 @@ fn a_campaign_log_reads_back_by_the_format_s_grammar() {
         assert!(p
             .common
             .iter()
-            .any(|(k, v)| k == "planner.iterations" && v == "120"));
+            .any(|(k, v)| k == "planner.iterations" && *v == BUDGET.to_string()));
         assert!(
             !p.common.iter().any(|(k, _)| k == "planner.seed"),
             "the seed is per run"
@@ -339,7 +342,7 @@ fn a_campaign_log_reads_back_by_the_format_s_grammar() {
                 assert_eq!(column(p, "collision free in flight")[i], None);
             }
             assert!(
-                r.iterations > 0 && r.iterations <= 120 + 32,
+                r.iterations > 0 && r.iterations <= BUDGET + 32,
                 "{}",
                 r.iterations
             );

@@ -42,7 +42,8 @@ fn every_planner_solves_and_is_reproducible() {
         for w in segs.windows(2) {
             assert_eq!(w[1].k0, w[0].k_end());
         }
-        assert_eq!(a.k_end, a.reference.k_end() + 1000);
+        let hold = (scn.sim.hold_s / scn.sim.dt).round() as u64;
+        assert_eq!(a.k_end, a.reference.k_end() + hold);
     }
 }
 
@@ -210,7 +211,16 @@ fn an_unsolved_search_goes_on_to_its_first_solution_up_to_max_iterations() {
         assert_eq!(ext.status, PlanStatus::Solved, "{kind:?}");
         assert_eq!(ext.history[0].iteration, first.iteration, "{kind:?}");
         assert_eq!(ext.history[0].cost, first.cost, "{kind:?}");
-        assert_eq!(ext.iterations, first.iteration.div_ceil(batch) * batch);
+        // Rounds of 1, 2, 4, … samples, up to `batch`: the search stops at
+        // the end of the round holding the first solution's sample.
+        let mut round_end = 0;
+        for r in 0.. {
+            round_end += batch.min(1 << r);
+            if round_end >= first.iteration {
+                break;
+            }
+        }
+        assert_eq!(ext.iterations, round_end, "{kind:?}");
         let plain = with(ext.iterations, 0);
         assert_eq!(ext.waypoints, plain.waypoints, "{kind:?}");
         assert_eq!(ext.cost, plain.cost, "{kind:?}");

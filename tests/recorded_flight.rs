@@ -87,29 +87,33 @@ fn executed_bridge_flight_obeys_the_equations_of_motion() {
         let q = [tr.q[0][i], tr.q[1][i], tr.q[2][i], tr.q[3][i]];
         let u = [tr.u[0][i], tr.u[1][i], tr.u[2][i], tr.u[3][i]];
         // Forces are constant over [t_i, t_i+1): the forward difference of u is
-        // the mean acceleration over the step, equal to the one at its middle to O(dt²).
-        let acc = paper_accelerations(q, u, tr.f3[i], tr.t2[i], tr.t7[i]);
-        let acc1 = paper_accelerations(
-            [
-                tr.q[0][i + 1],
-                tr.q[1][i + 1],
-                tr.q[2][i + 1],
-                tr.q[3][i + 1],
-            ],
-            [
-                tr.u[0][i + 1],
-                tr.u[1][i + 1],
-                tr.u[2][i + 1],
-                tr.u[3][i + 1],
-            ],
-            tr.f3[i],
-            tr.t2[i],
-            tr.t7[i],
-        );
+        // the mean acceleration over the step, Simpson's rule on the
+        // accelerations at its ends and its middle (the middle state from the
+        // ends' cubic Hermite interpolant) to O(dt⁴).
+        let q1 = [
+            tr.q[0][i + 1],
+            tr.q[1][i + 1],
+            tr.q[2][i + 1],
+            tr.q[3][i + 1],
+        ];
+        let u1 = [
+            tr.u[0][i + 1],
+            tr.u[1][i + 1],
+            tr.u[2][i + 1],
+            tr.u[3][i + 1],
+        ];
+        let qm: [f64; 4] =
+            std::array::from_fn(|k| 0.5 * (q[k] + q1[k]) + dt / 8.0 * (u[k] - u1[k]));
+        let um: [f64; 4] =
+            std::array::from_fn(|k| 1.5 * (q1[k] - q[k]) / dt - 0.25 * (u[k] + u1[k]));
+        let (f3, t2, t7) = (tr.f3[i], tr.t2[i], tr.t7[i]);
+        let acc = paper_accelerations(q, u, f3, t2, t7);
+        let accm = paper_accelerations(qm, um, f3, t2, t7);
+        let acc1 = paper_accelerations(q1, u1, f3, t2, t7);
         for k in 0..4 {
-            let fd = (tr.u[k][i + 1] - tr.u[k][i]) / dt;
-            let mid = 0.5 * (acc[k] + acc1[k]);
-            worst = worst.max((fd - mid).abs() / (1.0 + mid.abs()));
+            let fd = (u1[k] - u[k]) / dt;
+            let mean = (acc[k] + 4.0 * accm[k] + acc1[k]) / 6.0;
+            worst = worst.max((fd - mean).abs() / (1.0 + mean.abs()));
         }
         // Aerodynamic block: F_j = τ_j F_j,cmd (eq. 12), recombined by eq. (10).
         let fl = 0.5 * tr.f3_cmd[i] + 0.5 * tr.t2_cmd[i] / d1;

@@ -178,7 +178,7 @@ fn parameter_tables() {
         data!("bad_sim_dt.toml"),
         "sim.dt",
         23,
-        "must be in [1e-5, 0.002] s, got 0.01",
+        "must be in [1e-5, 0.01] s, got 0.02",
     );
     expect_invalid(
         data!("bad_name_path.toml"),

@@ -106,7 +106,8 @@ fn every_planner_flies_a_smooth_trajectory_within_its_limits() {
         assert_eq!(first.q, w0, "{kind:?}");
         assert_eq!(&last.q[..2], &wn[..2], "{kind:?}");
         assert!((arslrm::angles::wrap_angle(last.q[2] - wn[2])).abs() < 1e-12);
-        assert_eq!(p.k_end, r.k_end() + 1000);
+        let hold = (scn.sim.hold_s / scn.sim.dt).round() as u64;
+        assert_eq!(p.k_end, r.k_end() + hold);
         // Shorter and cheaper than the rest-to-rest edges it replaced.
         let rr = p.rest_to_rest.as_ref().expect("the edges' figures");
         assert!(p.cost < rr.cost && p.k_end < rr.k_end, "{kind:?}");

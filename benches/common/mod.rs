@@ -106,19 +106,25 @@ pub(crate) fn random_rotor_points(world: &World, n: usize, seed: u64) -> Vec<P2>
 /// 0.8 s minimum-jerk move of (+0.3 m, -0.1 m, -0.3 rad) over the deck (the
 /// rotors stay about 1.1 m above it, in its ground effect).
 pub(crate) fn hover_and_move(world: &World) -> PathReference {
+    hover_and_move_at(world, world.sim.dt)
+}
+
+/// [`hover_and_move`] sampled at step `dt` \[s\].
+pub(crate) fn hover_and_move_at(world: &World, dt: f64) -> PathReference {
     let from = world.start.config();
+    let (hover, moving) = ((0.2 / dt).round() as u64, (0.8 / dt).round() as u64);
     PathReference {
-        dt: world.sim.dt,
+        dt,
         segments: vec![
             Segment {
                 k0: 0,
-                n: 200,
+                n: hover,
                 from,
                 delta: [0.0; 3],
             },
             Segment {
-                k0: 200,
-                n: 800,
+                k0: hover,
+                n: moving,
                 from,
                 delta: [0.3, -0.1, -0.3],
             },

@@ -11,6 +11,10 @@ validity checker calling the project's own footprint check
 validator and state check use), its motion checks MP-ARM's own
 (``Scenario.motion_valid``) and its goal region made of ``arslrm_rs.end_effector``.
 
+Natively (``native/``): the same two OMPL planners in C++ (Debian's OMPL), with a C++ port
+of the footprint check and of MP-ARM's certified edge check (``native/scene.hpp``), checked
+state by state against ``arslrm_rs`` (``native/agree.py``) before any native timing.
+
 Simulation: ``arslrm_rs.fly`` (closed loop, with and without aerodynamics)
 per step, against MuJoCo (RK4, the same dt) on an MJCF of the same planar
 4-DoF model, a NumPy RK4 of eq. 3-5 and ``scipy.integrate.solve_ivp``; the
@@ -25,9 +29,11 @@ import json
 import math
 import os
 import platform
+import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from importlib import metadata
 from pathlib import Path
@@ -160,6 +166,10 @@ def budget_label(kind, val):
     return f"{val:g} s" if kind == "time" else f"{val} it"
 
 
+def mp_arm_label(threads: int) -> str:
+    return "mp-arm" if threads == 1 else f"mp-arm ({threads} threads)"
+
+
 def run_mp_arm(scn, seed, kind, val, threads, cost_model, w):
     import arslrm_rs as a
 
@@ -171,7 +181,8 @@ def run_mp_arm(scn, seed, kind, val, threads, cost_model, w):
     hist = pl["cost_history"]
     wps = [tuple(q) for q in pl["waypoints"]]
     r = {
-        "planner": "mp-arm",
+        "planner": mp_arm_label(threads),
+        "threads": threads,
         "seed": seed,
         "budget": [kind, val],
         "solved": bool(pl["solved"]),
@@ -423,6 +434,49 @@ def run_ompl(spec, python, timeout):
     raise RuntimeError(f"OMPL worker failed for {spec}:\n{out.stderr[-3000:]}")
 
 
+def run_native(native, binary, problem, scn, planner, seed, kind, val, foci, motion_check, cost_model, w, timeout):
+    """One native OMPL run (its own process); the path priced and re-checked here as the Python runs'."""
+    r = native.run_plan(binary, problem, planner, seed, kind, val, foci=foci, motion_check=motion_check, timeout=timeout)
+    r["planner_id"] = planner
+    if r["solved"]:
+        qs = [tuple(q) for q in r["waypoints"]]
+        r["weighted_length"] = weighted_length(qs, w)
+        r["cost_repriced"] = cost_model.path(qs)
+        # The path again by the project's own checks, through arslrm_rs.
+        r["path_states_valid"] = all(not scn.is_collision((q[0], q[1], 0.0, q[2])) for q in qs)
+        r["path_edges_valid"] = all(scn.motion_valid(a, b) for a, b in zip(qs, qs[1:]))
+    return r
+
+
+def compare_native_python(runs):
+    """Per native planner: does it search the same tree as OMPL's Python run with the same seed?
+    (The same RNG stream, the same verdicts: then the first solution comes at the same iteration,
+    and after the same number of iterations the path costs the same.)"""
+    out = {}
+    py = {(r["planner"], r["seed"], tuple(r["budget"])): r for r in runs if "planner_id" not in r}
+    for r in runs:
+        if "planner_id" not in r:
+            continue
+        base = r["planner"].replace(" (C++)", "")
+        o = out.setdefault(r["planner"], {"python_planner": base, "runs_matched": 0, "same_first_iteration": 0,
+                                          "iteration_budget_runs": 0, "same_cost": 0, "same_checks": 0})
+        p = py.get((base, r["seed"], tuple(r["budget"])))
+        if p is None or p.get("motion_check") != r.get("motion_check"):
+            continue
+        o["runs_matched"] += 1
+        o["same_first_iteration"] += int(p.get("first_solution_iteration") == r.get("first_solution_iteration"))
+        if r["budget"][0] == "iterations":
+            o["iteration_budget_runs"] += 1
+            o["same_cost"] += int(p.get("ompl_cost") == r.get("ompl_cost"))
+            # The checks made: motion checks (edge-rs), or state checks (OMPL's discrete validator).
+            if r.get("motion_check") == "ompl":
+                same = p.get("callbacks", {}).get("validity_n") == r.get("counts", {}).get("state_validity")
+            else:
+                same = p.get("callbacks", {}).get("motion_n") == r.get("counts", {}).get("motion")
+            o["same_checks"] += int(same)
+    return out
+
+
 def median(xs):
     xs = [x for x in xs if x is not None]
     return statistics.median(xs) if xs else None
@@ -451,11 +505,19 @@ def summarise_planning(runs):
             "median_weighted_length": median([r.get("weighted_length") for r in ok]),
             "median_energy_cost_j": median([r.get("cost_repriced") for r in ok]),
         }
-        if planner == "mp-arm":
+        if planner.startswith("mp-arm"):
+            row["threads"] = rs[0]["threads"]
             row["median_cost_tree_j"] = median([r["cost_tree"] for r in ok])
             row["max_cost_reprice_rel_error"] = max(
                 [abs(r["cost_repriced"] - r["cost"]) / r["cost"] for r in ok], default=None
             )
+        elif "planner_id" in rs[0]:
+            # Native OMPL: no Python in the loop; the path re-checked by arslrm_rs afterwards.
+            row["native"] = True
+            row["median_motion_checks"] = median([r.get("counts", {}).get("motion") for r in rs])
+            row["median_certifier_poses"] = median([r.get("counts", {}).get("certifier_poses") for r in rs])
+            row["all_path_states_valid"] = all(r.get("path_states_valid", True) for r in ok)
+            row["all_path_edges_valid"] = all(r.get("path_edges_valid", True) for r in ok)
         else:
             row["median_python_share"] = median([r["python_share"] for r in rs])
             row["median_iterations_per_s_without_callbacks"] = median(
@@ -727,6 +789,11 @@ def machine():
 
         vers["arslrm-rs"] = getattr(arslrm_rs, "__version__", None)
     try:
+        vers["libompl (C++)"] = subprocess.run(["pkg-config", "--modversion", "ompl"], capture_output=True,
+                                               text=True).stdout.strip() or None
+    except OSError:
+        vers["libompl (C++)"] = None
+    try:
         load = os.getloadavg()
     except OSError:
         load = None
@@ -745,19 +812,36 @@ def fmt(x, spec):
     return "-" if x is None else format(x, spec)
 
 
-def table(plan_rows, sim):
+def table(plan_rows, sim, native_doc=None):
     out = []
     if plan_rows:
         out.append("PLANNING  bridge, start -> end effector in the goal circle; medians over solved runs (first/len/cost) or all runs (it/s)")
-        out.append(f"{'planner':<16}{'budget':>9}{'solved':>8}{'t_first s':>10}{'it_first':>9}{'it/s':>9}{'w-length':>10}{'cost J':>11}{'py share':>9}{'it/s w/o py':>12}")
+        width = max([16] + [len(r["planner"]) + 1 for r in plan_rows])
+        out.append(f"{'planner':<{width}}{'budget':>9}{'solved':>8}{'t_first s':>10}{'it_first':>9}{'it/s':>9}{'w-length':>10}{'cost J':>11}{'py share':>9}{'it/s w/o py':>12}")
         for r in plan_rows:
             out.append(
-                f"{r['planner']:<16}{budget_label(*r['budget']):>9}{str(r['solved']) + '/' + str(r['runs']):>8}"
+                f"{r['planner']:<{width}}{budget_label(*r['budget']):>9}{str(r['solved']) + '/' + str(r['runs']):>8}"
                 f"{fmt(r['median_first_solution_s'], '.3f'):>10}{fmt(r['median_first_solution_iteration'], '.0f'):>9}"
                 f"{fmt(r['median_iterations_per_s'], '.0f'):>9}{fmt(r['median_weighted_length'], '.2f'):>10}"
                 f"{fmt(r['median_energy_cost_j'], '.0f'):>11}{fmt(r.get('median_python_share'), '.0%'):>9}"
                 f"{fmt(r.get('median_iterations_per_s_without_callbacks'), '.0f'):>12}"
             )
+        if native_doc:
+            a = native_doc["agreement"]
+            sets = ", ".join(f"{x['states']} {x['set'].split(' (')[0]}" for x in a["state_sets"])
+            out.append(
+                f"(C++): OMPL {native_doc['ompl_version']} in C++, the footprint check and edge.rs's certified edge check ported "
+                f"(native/scene.hpp); against arslrm_rs on {a['states']} states ({sets}): {a['disagree']} verdicts differ, "
+                f"clearance max |diff| {a['clearance_max_abs_diff_m']:.1e} m; on {a['edges']} edges {a['edges_disagree']} differ"
+            )
+            for name, c in native_doc.get("same_search_as_python", {}).items():
+                if c["runs_matched"]:
+                    out.append(
+                        f"{name} vs {c['python_planner']} (Python), same seeds: first solution at the same iteration in "
+                        f"{c['same_first_iteration']}/{c['runs_matched']} runs; same path cost and number of checks in "
+                        f"{c['same_cost']}/{c['iteration_budget_runs']} and {c['same_checks']}/{c['iteration_budget_runs']} "
+                        f"iteration-budget runs"
+                    )
     if sim:
         if out:
             out.append("")
@@ -796,8 +880,12 @@ def main():
     ap.add_argument("--scenario", default=str(DEFAULT_SCENARIO))
     ap.add_argument("--seeds", default="1-10", help="e.g. 1-10 or 1,2,5")
     ap.add_argument("--budgets", default="0.2s,1s,5s,1000,3000,10000", help="time budgets end in s, others are iterations")
-    ap.add_argument("--planners", default="mp-arm,RRTstar,InformedRRTstar,RRTstar-energy")
-    ap.add_argument("--mp-arm-threads", type=int, default=1, help="MP-ARM worker threads (default 1, as OMPL)")
+    ap.add_argument("--planners", default="mp-arm,RRTstar,RRTstar-cpp,InformedRRTstar,InformedRRTstar-cpp,RRTstar-energy",
+                    help="RRTstar-cpp / InformedRRTstar-cpp: native OMPL (C++), rows 'RRTstar (C++)' / 'InformedRRTstar (C++)'")
+    ap.add_argument("--mp-arm-threads", default="1,2",
+                    help="MP-ARM worker threads, one set of rows per value (default 1,2; OMPL runs on one)")
+    ap.add_argument("--no-native", action="store_true",
+                    help="leave out the native OMPL planners (no build, no agreement check)")
     ap.add_argument("--energy-budgets", default="0.2s,1s,5s,1000",
                     help="budgets of RRTstar-energy (its Python objective makes 3000+ iterations take minutes per run)")
     ap.add_argument("--motion-check", choices=["edge-rs", "ompl"], default="edge-rs",
@@ -827,6 +915,19 @@ def main():
     seeds = parse_seeds(args.seeds)
     budgets = [parse_budget(b) for b in args.budgets.split(",") if b.strip()]
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+    mp_threads = [int(t) for t in str(args.mp_arm_threads).split(",") if t.strip()]
+    native_ids = None
+    if args.no_native:
+        planners = [p for p in planners if not p.endswith("-cpp")]
+    if any(p.endswith("-cpp") for p in planners) and not args.no_plan:
+        sys.path.insert(0, str(Path(__file__).resolve().parent / "native"))
+        import native
+        import agree
+
+        native_ids = native.PLANNERS
+        unknown = [p for p in planners if p.endswith("-cpp") and p not in native_ids]
+        if unknown:
+            ap.error(f"unknown native planner(s) {', '.join(unknown)} (have {', '.join(native_ids)})")
     doc = {
         "machine": machine(),
         "scenario": args.scenario,
@@ -834,12 +935,32 @@ def main():
         "budgets": budgets,
         "energy_budgets": args.energy_budgets,
         "planners": planners,
-        "mp_arm_threads": args.mp_arm_threads,
+        "mp_arm_threads": mp_threads,
         "motion_check": args.motion_check,
         "command": " ".join([Path(sys.argv[0]).name] + sys.argv[1:]),
         "note": args.note,
     }
     plan_runs = []
+    if native_ids is not None:
+        # Build the harness, write its problem file, and show that its footprint check is the
+        # project's before any native timing.
+        binary = native.build()
+        problem_dir = Path(tempfile.mkdtemp(prefix="arslrm-peers-native-"))
+        problem = native.write_problem(scn, problem_dir / "problem.txt")
+        print("peers: native footprint check against arslrm_rs (native/agree.py)", file=sys.stderr, flush=True)
+        agreement = agree.run(scn, binary, log=lambda m: print(m, file=sys.stderr, flush=True))
+        if not agreement["agree"]:
+            print("peers: the native footprint check disagrees with arslrm_rs: no native timing", file=sys.stderr)
+            sys.exit(1)
+        doc["native"] = {
+            "binary": str(binary),
+            "ompl_version": doc["machine"]["versions"].get("libompl (C++)"),
+            "compiler": subprocess.run([os.environ.get("CXX", "g++"), "--version"], capture_output=True,
+                                       text=True).stdout.splitlines()[0],
+            "build_flags": (binary.parent / ".build-flags").read_text() if (binary.parent / ".build-flags").exists() else None,
+            "problem": problem.read_text(),
+            "agreement": agreement,
+        }
     if not args.no_plan:
         cm = CostModel(scn)
         w = scn.planner["arm_metric_weight"]
@@ -847,31 +968,48 @@ def main():
         i = 0
         energy_budgets = [parse_budget(b) for b in args.energy_budgets.split(",") if b.strip()]
         energy_budgets = [b for b in energy_budgets if b in budgets]
-        total = sum(len(energy_budgets if p == "RRTstar-energy" else budgets) for p in planners) * len(seeds)
+        jobs = []
         for planner in planners:
-            for kind, val in (energy_budgets if planner == "RRTstar-energy" else budgets):
-                for seed in seeds:
-                    i += 1
-                    if planner == "mp-arm":
-                        r = run_mp_arm(scn, seed, kind, val, args.mp_arm_threads, cm, w)
-                    else:
-                        spec = {"planner": planner, "seed": seed, "budget": [kind, val], "scenario": str(args.scenario), "sys_path": spec_path, "foci": args.foci,
-                                "motion_check": args.motion_check}
-                        limit = 60.0 + (10.0 * val if kind == "time" else 0.05 * val)
-                        try:
-                            r = run_ompl(spec, sys.executable, limit)
-                        except subprocess.TimeoutExpired:
-                            r = {"planner": planner, "seed": seed, "budget": [kind, val], "solved": False,
-                                 "iterations": 0, "time_s": float("nan"), "first_solution_s": None,
-                                 "first_solution_iteration": None, "python_share": None,
-                                 "error": f"worker killed after {limit:.0f} s"}
-                    plan_runs.append(r)
-                    print(
-                        f"[{i}/{total}] {planner} {budget_label(kind, val)} seed {seed}: "
-                        f"{'solved' if r['solved'] else 'unsolved'}, {r['iterations']} it in {r['time_s']:.2f} s",
-                        file=sys.stderr, flush=True,
-                    )
+            for threads in (mp_threads if planner == "mp-arm" else [None]):
+                for kind, val in (energy_budgets if planner == "RRTstar-energy" else budgets):
+                    for seed in seeds:
+                        jobs.append((planner, threads, kind, val, seed))
+        total = len(jobs)
+        for planner, threads, kind, val, seed in jobs:
+            i += 1
+            if planner == "mp-arm":
+                r = run_mp_arm(scn, seed, kind, val, threads, cm, w)
+            elif planner.endswith("-cpp"):
+                limit = 60.0 + (10.0 * val if kind == "time" else 0.05 * val)
+                try:
+                    r = run_native(native, binary, problem, scn, planner, seed, kind, val, args.foci,
+                                   args.motion_check, cm, w, limit)
+                except subprocess.TimeoutExpired:
+                    r = {"planner": native.LABELS[planner], "planner_id": planner, "seed": seed,
+                         "budget": [kind, val], "solved": False, "iterations": 0, "time_s": float("nan"),
+                         "first_solution_s": None, "first_solution_iteration": None,
+                         "error": f"arslrm-ompl killed after {limit:.0f} s"}
+            else:
+                spec = {"planner": planner, "seed": seed, "budget": [kind, val], "scenario": str(args.scenario), "sys_path": spec_path, "foci": args.foci,
+                        "motion_check": args.motion_check}
+                limit = 60.0 + (10.0 * val if kind == "time" else 0.05 * val)
+                try:
+                    r = run_ompl(spec, sys.executable, limit)
+                except subprocess.TimeoutExpired:
+                    r = {"planner": planner, "seed": seed, "budget": [kind, val], "solved": False,
+                         "iterations": 0, "time_s": float("nan"), "first_solution_s": None,
+                         "first_solution_iteration": None, "python_share": None,
+                         "error": f"worker killed after {limit:.0f} s"}
+            plan_runs.append(r)
+            print(
+                f"[{i}/{total}] {r['planner']} {budget_label(kind, val)} seed {seed}: "
+                f"{'solved' if r['solved'] else 'unsolved'}, {r['iterations']} it in {r['time_s']:.2f} s",
+                file=sys.stderr, flush=True,
+            )
         doc["planning"] = {"rows": summarise_planning(plan_runs), "runs": plan_runs}
+        if native_ids is not None:
+            doc["native"]["same_search_as_python"] = compare_native_python(plan_runs)
+            shutil.rmtree(problem_dir, ignore_errors=True)
     sim = None
     if not args.no_sim:
         sim = run_simulation(scn, args.sim_reps, args.quick)
@@ -882,7 +1020,7 @@ def main():
         else:
             sim["agree"] = True
         doc["simulation"] = sim
-    text = table(doc.get("planning", {}).get("rows"), sim)
+    text = table(doc.get("planning", {}).get("rows"), sim, doc.get("native"))
     doc["table"] = text
     print(text)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

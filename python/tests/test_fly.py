@@ -20,7 +20,7 @@ def test_hover_at_the_start(bridge):
     assert f.violation is None and f.divergence is None and f["violation"] is None
     assert f.collided is False and f.verdict == "collision-free" and f.aero is True
     n = len(f.t)
-    assert n == 2001
+    assert n == round(2.0 / bridge.sim["dt"]) + 1
     for c in COLUMNS:
         assert isinstance(f[c], np.ndarray) and f[c].dtype == np.float64
         assert len(f[c]) == n, c
@@ -54,7 +54,9 @@ def test_fly_into_the_deck_is_a_collision(bridge):
     assert f.verdict.startswith("COLLISION at t = ") and "`deck`" in f.verdict
     assert v["obstacle"] == "deck"
     assert v["out_of_limits"] is False
-    assert v["clearance"] < bridge.safety_margin
+    # Found inside a step by conservative advancement: a pose within 1 um
+    # of the margin is the violation (sim::GRAZE).
+    assert bridge.safety_margin <= v["clearance"] < bridge.safety_margin + 1e-6
     assert 0.0 < v["t"] < 3.0
     assert len(v["q"]) == 4
     n = len(f["t"])

@@ -263,13 +263,19 @@ def test_replay_flies_the_same_flight(solved):
     assert f.outcome == solved.execution["outcome"]
     g = solved.replay(aero=False)
     assert g.aero is False and not np.array_equal(g.tau_left, f.tau_left)
-    # At a finer step: every tenth row at the plan's instants, within RK4's error.
+    # At a finer step: every tenth row at the plan's instants, within RK4's
+    # error, and the violation (this flight has one: its last row, inside a
+    # step) at the same time.
     dt = solved.reference["dt"]
     h = solved.replay(dt=dt / 10)
-    assert len(h.t) == 10 * (len(f.t) - 1) + 1
-    np.testing.assert_allclose(h.t[::10], f.t, rtol=0, atol=1e-9)
+    v, w = f.violation, h.violation
+    assert v is not None and w is not None and f.t[-1] == v["t"] and h.t[-1] == w["t"]
+    assert abs(v["t"] - w["t"]) < 1e-6
+    n = len(f.t) - 1  # the rows at the plan's steps
+    assert len(h.t) - 1 == 10 * (n - 1) + int(round((w["t"] - f.t[n - 1]) / (dt / 10) + 0.5))
+    np.testing.assert_allclose(h.t[: 10 * n : 10], f.t[:n], rtol=0, atol=1e-9)
     for c in ("q1", "q3", "q5", "q7"):
-        gap = np.max(np.abs(h[c][::10] - f[c]))
+        gap = np.max(np.abs(h[c][: 10 * n : 10] - f[c][:n]))
         assert 0 < gap < 1e-6, (c, gap)
     with pytest.raises(ValueError, match="dt: must be the plan's step"):
         solved.replay(dt=dt / 2.5)

@@ -23,7 +23,7 @@ def test_bridge_properties(bridge):
     assert bridge.goal == {"point": (0.4, 7.6), "tolerance": 0.1}
     assert bridge.vehicle == ar.Params()
     assert bridge.planner["iterations"] == 2000
-    assert bridge.sim["dt"] == 0.001
+    assert bridge.sim["dt"] == 0.005
     assert bridge.aero["k2_unit"] == "cm"
     assert bridge.controller["rate_hz"] == 200.0
     assert "bridge" in repr(bridge)

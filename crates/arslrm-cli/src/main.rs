@@ -61,7 +61,7 @@ enum Command {
         /// Scenario file (a bare name is also looked up in scenarios/).
         file: PathBuf,
     },
-    /// Plan, execute the plan in the world with aerodynamics, write plan.json, flight.csv, plan.svg.
+    /// Plan, execute the plan in the world with aerodynamics, write plan.json and plan.svg.
     Plan {
         /// Scenario file (a bare name is also looked up in scenarios/).
         file: PathBuf,

@@ -139,9 +139,11 @@ fn plan_writes_the_outputs_and_simulate_replays_them() {
     );
     assert!(stdout.contains("planning: solved"));
     assert!(stdout.contains("executed with aerodynamics"));
-    for f in ["plan.json", "flight.csv", "plan.svg"] {
+    for f in ["plan.json", "plan.svg"] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
+    // The executed flight's columns are in plan.json alone.
+    assert!(!dir.join("flight.csv").exists());
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
     assert_eq!(doc["planner"], "mp-arm-da");
@@ -168,23 +170,37 @@ fn plan_writes_the_outputs_and_simulate_replays_them() {
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    // The replay is the same flight: identical CSV.
-    let a = std::fs::read_to_string(dir.join("flight.csv")).unwrap();
-    let b = std::fs::read_to_string(dir.join("flight-replay.csv")).unwrap();
-    let first_diff = a.lines().zip(b.lines()).position(|(x, y)| x != y);
-    assert!(
-        first_diff.is_none() && a.len() == b.len(),
-        "replay differs from line {first_diff:?}"
-    );
+    // The replay is the same flight: every CSV cell is plan.json's
+    // execution column, bit for bit.
+    let a = std::fs::read_to_string(dir.join("flight-replay.csv")).unwrap();
+    let mut lines = a.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), n);
+    for (j, name) in header.iter().enumerate() {
+        let col = ex[*name]
+            .as_array()
+            .unwrap_or_else(|| panic!("column {name}"));
+        for (i, row) in rows.iter().enumerate() {
+            let want = col[i].as_f64().unwrap_or(f64::NAN);
+            assert!(
+                row[j].to_bits() == want.to_bits() || (row[j].is_nan() && want.is_nan()),
+                "{name}[{i}]: replay {} vs plan.json {want}",
+                row[j]
+            );
+        }
+    }
     // At a finer step: its own file, ten times the rows (and the header).
     let r = bin()
         .arg("simulate")
         .arg(dir.join("plan.json"))
-        .args(["--dt", "0.0001"])
+        .args(["--dt", "0.0005"])
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let fine = std::fs::read_to_string(dir.join("flight-replay-dt-0.0001.csv")).unwrap();
+    let fine = std::fs::read_to_string(dir.join("flight-replay-dt-0.0005.csv")).unwrap();
     assert_eq!(fine.lines().count() - 1, 10 * (a.lines().count() - 2) + 1);
     let r = bin()
         .arg("simulate")
@@ -195,7 +211,7 @@ fn plan_writes_the_outputs_and_simulate_replays_them() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("dt: must be the plan's step 0.001 s divided by a whole number"),
+        err.contains("dt: must be the plan's step 0.005 s divided by a whole number"),
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -364,7 +380,7 @@ fn a_closed_stdout_loses_no_result_and_a_full_one_is_an_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(!err.contains("panicked"), "{err}");
-    for f in ["plan.json", "flight.csv", "plan.svg"] {
+    for f in ["plan.json", "plan.svg"] {
         assert!(dir.join(f).is_file(), "{f} written before printing");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -504,8 +520,7 @@ fn a_disk_that_fills_during_the_write_leaves_the_old_set_whole() {
         "{}",
         String::from_utf8_lossy(&first.stderr)
     );
-    let read_set =
-        || ["plan.json", "flight.csv", "plan.svg"].map(|f| std::fs::read(dir.join(f)).unwrap());
+    let read_set = || ["plan.json", "plan.svg"].map(|f| std::fs::read(dir.join(f)).unwrap());
     let old = read_set();
     assert!(
         old[0].len() > 128 * 512,
@@ -586,7 +601,7 @@ fn the_output_files_are_documented_field_by_field() {
             .args(["--runs", "4", "--quiet", "--out"])
             .arg(&dir),
     );
-    // A campaign with a crash (MP-ARM on the bridge, seed 1) and perturbed flights.
+    // A campaign with a crash (MP-ARM on the bridge, seed 3) and perturbed flights.
     succeed(
         bin()
             .args([
@@ -594,6 +609,8 @@ fn the_output_files_are_documented_field_by_field() {
                 "bridge.toml",
                 "--planners",
                 "mp-arm",
+                "--first-seed",
+                "3",
                 "--runs",
                 "1",
                 "--perturb",

@@ -304,8 +304,8 @@ impl<const W: usize> LaneModels<W> {
 
 /// A bound on the speed of every footprint point \[m/s\] at velocities `u`:
 /// the UAV's centre, the body's rotation at its corner radius
-/// `body_radius`, the arm's at its length `l_b` (the collision monitor's
-/// clearance budget, `sim`).
+/// `body_radius`, the arm's at its length `l_b` (the simulator's divergence
+/// check; along a step the monitor bounds the interpolant's, `sim::dense`).
 #[inline(always)]
 pub(crate) fn speed_bound(u: &[f64; 4], body_radius: f64, l_b: f64) -> f64 {
     (u[0] * u[0] + u[1] * u[1]).sqrt() + u[2].abs() * body_radius + (u[2] + u[3]).abs() * l_b

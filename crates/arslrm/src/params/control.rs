@@ -109,7 +109,9 @@ impl ControllerConfig {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Fixed RK4 step \[s\]; default 0.001.
+    /// Fixed RK4 step \[s\]; default 0.005, the controller period: one step
+    /// per controller sample, whose inputs it holds. `1/controller.rate_hz`
+    /// must be a whole number of steps.
     pub dt: f64,
     /// Time the vehicle keeps hovering at the end of a plan before the flight
     /// ends \[s\] (the inspection itself); default 3.
@@ -126,7 +128,7 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         Self {
-            dt: 0.001,
+            dt: 0.005,
             hold_s: 3.0,
             max_speed: 50.0,
             aero_every_step: false,
@@ -138,11 +140,11 @@ impl SimConfig {
     /// Checks the configuration; the error names the first bad field.
     pub fn validate(&self) -> Result<(), FieldError> {
         // Below 10 µs a flight of a minute is millions of steps per edge.
-        if !(self.dt.is_finite() && (1e-5..=0.002).contains(&self.dt)) {
+        if !(self.dt.is_finite() && (1e-5..=0.01).contains(&self.dt)) {
             return Err(FieldError::new(
                 "dt",
                 format!(
-                    "must be in [1e-5, 0.002] s, got {}",
+                    "must be in [1e-5, 0.01] s, got {}",
                     crate::error::num(self.dt)
                 ),
             ));

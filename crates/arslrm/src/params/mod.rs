@@ -47,7 +47,7 @@ mod tests {
         };
         assert_eq!(p.validate().unwrap_err().field, "lambda_b");
         let s = SimConfig {
-            dt: 0.01,
+            dt: 0.02,
             ..Default::default()
         };
         assert_eq!(s.validate().unwrap_err().field, "dt");

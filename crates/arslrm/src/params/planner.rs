@@ -117,6 +117,8 @@ pub struct PlannerConfig {
     /// left beside the arm's weight is used).
     pub alpha_max: f64,
     /// Samples drawn, validated in parallel and inserted per round; default 32.
+    /// The first rounds draw 1, 2, 4, … samples up to it (samples of one
+    /// round do not see each other, so a young tree grows a node per round).
     /// The tree depends on it, not on the thread count.
     pub batch: usize,
     /// MP-ARM-RADA: perturbed worlds (from `[uncertainty]`) each edge is

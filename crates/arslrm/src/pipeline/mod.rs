@@ -380,19 +380,16 @@ impl PlanRun {
         )
     }
 
-    /// The files `arslrm plan` writes: `plan.json`, `flight.csv` (when
-    /// executed) and `plan.svg`. What described an earlier plan in the same
-    /// directory goes with them: its `risk.json`, `risk.csv`, the replays
-    /// `simulate` wrote (`flight-replay*.csv`, `flight-no-aero*.csv`) and,
-    /// when this plan is not executed, its `flight.csv`.
+    /// The files `arslrm plan` writes: `plan.json` (with the executed
+    /// flight's columns) and `plan.svg`. What described an earlier plan in
+    /// the same directory goes with them: its `risk.json`, `risk.csv`, the
+    /// replays `simulate` wrote (`flight-replay*.csv`, `flight-no-aero*.csv`)
+    /// and a `flight.csv` of earlier versions (which repeated the columns;
+    /// `simulate` writes them as CSV, bit for bit).
     pub fn files(&self) -> OutputSet {
         let mut out = OutputSet::default();
         out.add("plan.json", self.document().to_json());
-        if let Some(e) = &self.execution {
-            out.add("flight.csv", e.flight.trace.to_csv());
-        } else {
-            out.replaces("flight.csv", "");
-        }
+        out.replaces("flight.csv", "");
         out.add("plan.svg", self.svg());
         out.replaces("risk.json", "");
         out.replaces("risk.csv", "");

@@ -17,8 +17,8 @@ use serde::{Deserialize, Serialize};
 pub const SCHEMA_VERSION: u32 = 2;
 
 /// Most rows a flight may record (and steps a saved plan may ask to fly):
-/// 10 min at the default 1 ms step, about 350 MB of `plan.json` and 220 MB
-/// of `flight.csv`. A longer flight is refused before it is flown, naming
+/// 50 min at the default 5 ms step (10 min at 1 ms), about 350 MB of
+/// `plan.json`. A longer flight is refused before it is flown, naming
 /// `sim.dt` (or the plan's `reference.k_end`).
 pub const MAX_FLIGHT_ROWS: u64 = 600_000;
 

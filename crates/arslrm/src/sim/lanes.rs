@@ -4,11 +4,12 @@
 //! waits on each result's latency. Independent flights (the members of an
 //! ensemble, the candidate edges of a planner batch) have independent
 //! chains, so [`fly_lanes`] steps `W` of them together: the controller,
-//! collision monitor and aerodynamic block stay per flight (they run one step
-//! in five, or when a clearance budget runs out), and the plants move in one
+//! collision monitor and aerodynamic block stay per flight (the controller
+//! and the block at each controller sample, the monitor's exact checks when
+//! a clearance budget runs out), and the plants move in one
 //! structure-of-arrays RK4 step (`dynamics::rk4_lanes`), each flight's own
-//! state in place, which also gives the monitor the moved states' speed
-//! bounds. Each flight ends
+//! state in place, which also gives the moved states' speed bounds for the
+//! divergence check. Each flight ends
 //! exactly as [`Simulator::run`] would end it, bit for bit: the same code
 //! before and after the plant, and a plant step with the same operations in
 //! the same order. A lane whose flight ends takes the next one from the feed.

@@ -3,15 +3,25 @@
 //!
 //! * The plant (eq. 3-5) is integrated with step `dt`; the controller is
 //!   sampled every `period / dt` steps and its command held (zero-order hold).
+//!   By default `dt` is the controller period (5 ms): one RK4 step per
+//!   sample, over which the plant's inputs are constant.
 //! * With each controller sample, τ is read at both rotor centres (eq. 11)
 //!   and the command is passed through the aerodynamic block (eq. 10, 12);
 //!   the resulting `(F3, T2, T7)` are held with the command (or renewed every
 //!   step with `sim.aero_every_step`). A recorded row holds the state at `t`
 //!   and exactly the forces that act over `[t, t + dt)`.
-//! * Collisions: an exact footprint check (closed form, `scene/fast.rs`) gives a clearance budget;
-//!   each step spends `dt · v_max`, where `v_max` bounds the speed of every
-//!   footprint point, and a new exact check is made when it runs out. No
-//!   state between checks can come closer than the margin unnoticed.
+//! * Collisions: between two steps the flight is the cubic Hermite
+//!   interpolant of their states (`dense`). An exact footprint check (closed
+//!   form, `scene/fast.rs`) gives a clearance budget; each step spends
+//!   `dt · v`, where `v` bounds the speed of every footprint point along the
+//!   interpolant. A step the budget does not cover is certified inside by
+//!   conservative advancement (exact checks at the interpolated states, each
+//!   clearing the next `slack / v` of time), which also finds the first
+//!   violation's time inside the step. A checked pose less than [`GRAZE`]
+//!   from the margin or the limits is a violation (a graze cannot be told
+//!   from a contact in finitely many checks). The checks depend on the
+//!   flight's states alone: a recorded flight (whose rows get their own
+//!   clearances) ends exactly as an unrecorded one.
 //! * A [`Disturbance`] (none in the paper's world: [`Calm`]) may add an
 //!   external force at the UAV's centre, renewed with the aerodynamic block,
 //!   and noise on what the controller is fed of `q` and `u`; both are pure
@@ -29,6 +39,12 @@ pub use disturbance::{Calm, Disturbance};
 pub use lanes::{fly_lanes, Either, LaneFeed, LaneFlight, LaneSim};
 pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
+
+mod dense;
+
+/// A checked pose closer than this to the safety margin (or the limits)
+/// counts as a violation \[m\] (see the module doc).
+pub const GRAZE: f64 = 1e-6;
 
 use crate::aero::{block, TauField};
 use crate::control::{Command, Controller};
@@ -134,29 +150,40 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         crate::dynamics::speed_bound(&x.u, self.body_radius, self.model.params.l_b)
     }
 
-    /// Exact footprint check of the current state: renews the clearance
-    /// budget and the minimum clearance; returns the clearance and, when the
-    /// state violates the margin or the limits, the violation.
+    /// Exact footprint check of the monitor at time `t`, pose `q`: renews
+    /// the minimum clearance; gives the clearance budget `q` leaves, or the
+    /// violation when it is within [`GRAZE`] of the margin or the limits.
     #[inline]
-    fn exact_update(&self, s: &mut SimState, margin: f64) -> (f64, Option<Violation>) {
-        let chk = self
-            .scene
-            .check(&Footprint::new(&self.model.params, &s.x.q));
+    fn pose_check(&self, s: &mut SimState, t: f64, q: &[f64; 4]) -> Result<f64, Violation> {
+        let chk = self.scene.check(&Footprint::new(&self.model.params, q));
         let c = chk.clearance.distance;
         s.min_clearance = s.min_clearance.min(c);
-        s.budget = (c - margin).min(chk.limit_slack);
-        if let Some(eps) = self.min_clearance_resolution {
-            // Between checks no state comes closer than `c - budget`.
-            s.budget = s.budget.min(c - s.min_clearance + eps);
+        let slack = (c - self.scene.safety_margin).min(chk.limit_slack);
+        // NaN (a state that diverged) is a violation too.
+        if slack < GRAZE || slack.is_nan() {
+            return Err(Violation {
+                t,
+                q: *q,
+                clearance: c,
+                obstacle: chk.clearance.obstacle,
+                out_of_limits: chk.limit_slack < GRAZE,
+            });
         }
-        let violation = (s.budget < 0.0).then(|| Violation {
-            t: self.time(s),
-            q: s.x.q,
-            clearance: c,
-            obstacle: chk.clearance.obstacle,
-            out_of_limits: chk.limit_slack < 0.0,
-        });
-        (c, violation)
+        Ok(match self.min_clearance_resolution {
+            // Between checks no state comes closer than `c - budget`.
+            Some(eps) => slack.min(c - s.min_clearance + eps),
+            None => slack,
+        })
+    }
+
+    /// The clearance of a recorded row (the recorder's own check: the
+    /// monitor does not see it).
+    #[inline]
+    fn row_clearance(&self, q: &[f64; 4]) -> f64 {
+        self.scene
+            .check(&Footprint::new(&self.model.params, q))
+            .clearance
+            .distance
     }
 
     /// Flies from `s` until step `k_end` (or the first violation), following
@@ -180,6 +207,10 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 };
             s.x = self.model.rk4_step_trig(&s.x, &s.inp, self.cfg.dt, t5);
             if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x)) {
+                if let (Some(tr), Outcome::Collision(v)) = (trace.as_deref_mut(), &o) {
+                    let c = self.row_clearance(&v.q);
+                    tr.push(v.t, &s.x, &s.cmd, &s.inp, s.tau, c);
+                }
                 return o;
             }
         }
@@ -193,7 +224,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             // Steps until the next controller sample (k ≡ 0 mod ctrl_every),
             // kept as a countdown so the loop needs no division per step.
             to_tick: (self.ctrl_every - s.k % self.ctrl_every) % self.ctrl_every,
-            v_now: self.speed_bound(&s.x),
+            x0: s.x,
         }
     }
 
@@ -224,17 +255,19 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 .controller
                 .update(&mut s.ctrl, &fed, &reference.at(s.k));
         }
-        // Collision monitor (before the step: the state at time k).
-        let recording = trace.is_some();
-        let mut clearance = f64::NAN;
-        if recording || s.budget < 0.0 {
-            let (c, violation) = self.exact_update(s, self.scene.safety_margin);
-            clearance = c;
-            if let Some(v) = violation {
-                if let Some(tr) = trace {
-                    tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
+        // Collision monitor: the first state of a flight (later states are
+        // covered by the steps that reach them, `after_plant`).
+        if s.budget < 0.0 {
+            let q = s.x.q;
+            match self.pose_check(s, self.time(s), &q) {
+                Ok(b) => s.budget = b,
+                Err(v) => {
+                    if let Some(tr) = trace {
+                        let c = v.clearance;
+                        tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
+                    }
+                    return Err(Outcome::Collision(v));
                 }
-                return Err(Outcome::Collision(v));
             }
         }
         debug_assert_eq!(
@@ -247,14 +280,17 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             [s.inp.fx, s.inp.fz] = self.disturbance.force(s.k, self.time(s), &s.x);
         }
         if let Some(tr) = trace {
-            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, clearance);
+            let c = self.row_clearance(&s.x.q);
+            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
         }
+        cur.x0 = s.x;
         Ok(t5)
     }
 
     /// The part of a step after the plant has moved `s.x` to step `k + 1`
     /// (whose speed bound is `v1`): the step counter, divergence checks and
-    /// the clearance budget.
+    /// the collision monitor over the step. On a collision inside the step,
+    /// `s.x` becomes the interpolated state at the violation.
     #[inline(always)]
     pub(crate) fn after_plant(
         &self,
@@ -265,8 +301,6 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         debug_assert_eq!(v1.to_bits(), self.speed_bound(&s.x).to_bits());
         s.k += 1;
         cur.to_tick -= 1;
-        let v0 = cur.v_now;
-        cur.v_now = v1;
         if v1.is_nan() || v1 >= self.cfg.max_speed * 4.0 {
             return Some(Outcome::Divergence {
                 t: self.time(s),
@@ -284,23 +318,68 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 reason: DivergenceReason::SpeedRunaway,
             });
         }
-        s.budget -= self.cfg.dt * v0.max(v1);
-        None
+        let h = self.cfg.dt;
+        let v = dense::speed_bound(&cur.x0, &s.x, h, self.body_radius, self.model.params.l_b);
+        let need = h * v;
+        if s.budget >= need {
+            s.budget -= need;
+            return None;
+        }
+        self.certify_step(s, &cur.x0, v).map(Outcome::Collision)
+    }
+
+    /// Certifies the rest of the step `x0 → s.x` the budget does not cover,
+    /// by conservative advancement along the interpolant at speed bound `v`
+    /// (> 0): each exact check clears the next `slack / v` of time. Gives
+    /// the first violation (then `s.x` is the state there), or renews the
+    /// budget for the next step.
+    #[cold]
+    #[inline(never)]
+    fn certify_step(&self, s: &mut SimState, x0: &State, v: f64) -> Option<Violation> {
+        let h = self.cfg.dt;
+        let t0 = (s.k - 1) as f64 * h;
+        let x1 = s.x;
+        // Time into the step still covered by the budget.
+        let mut tau = s.budget / v;
+        loop {
+            let x = if tau < h {
+                dense::at(x0, &x1, h, tau / h)
+            } else {
+                x1
+            };
+            let slack = match self.pose_check(s, t0 + tau.min(h), &x.q) {
+                Ok(b) => b,
+                Err(violation) => {
+                    s.x = x;
+                    return Some(violation);
+                }
+            };
+            if tau >= h {
+                s.budget = slack;
+                return None;
+            }
+            // Each pass advances at least GRAZE / v: a step takes at most
+            // h v / GRAZE checks.
+            let reach = tau + slack / v;
+            if reach >= h {
+                s.budget = slack - (h - tau) * v;
+                return None;
+            }
+            tau = reach;
+        }
     }
 
     /// The end of a flight that reached its last step.
     ///
-    /// The final state is covered by the budget (a lower bound on its slack);
-    /// a recorded flight also gets its exact clearance in the last row. The
-    /// check schedule depends only on the states, never on where a run was
-    /// split, so a flight continued from a stored state is bit-identical.
+    /// The final state is covered by the step that reached it; a recorded
+    /// flight also gets its clearance in the last row. The check schedule
+    /// depends only on the states, never on where a run was split or whether
+    /// it is recorded, so a flight continued from a stored state is
+    /// bit-identical.
     pub(crate) fn finish(&self, s: &mut SimState, trace: Option<&mut Trace>) -> Outcome {
         if let Some(tr) = trace {
-            let (c, violation) = self.exact_update(s, self.scene.safety_margin);
+            let c = self.row_clearance(&s.x.q);
             tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
-            if let Some(v) = violation {
-                return Outcome::Collision(v);
-            }
         }
         Outcome::Completed
     }
@@ -338,8 +417,8 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
 pub struct Cursor {
     /// Steps until the next controller sample.
     to_tick: u64,
-    /// Speed bound of the current state (`Simulator::speed_bound`).
-    v_now: f64,
+    /// The state at the start of the step being taken.
+    x0: State,
 }
 
 #[cfg(test)]

@@ -8,6 +8,20 @@ use crate::params::{ControllerConfig, VehicleParams};
 use crate::scene::Limits;
 use crate::trajectory::{PathReference, Segment};
 
+/// The default step \[s\].
+const DT: f64 = 0.005;
+
+/// Steps of the default step in `t` seconds.
+fn k(t: f64) -> u64 {
+    (t / DT).round() as u64
+}
+
+#[test]
+fn the_default_step_is_the_controller_period() {
+    assert_eq!(SimConfig::default().dt, DT);
+    assert_eq!(1.0 / ControllerConfig::default().rate_hz, DT);
+}
+
 fn world() -> (Model, Controller, Scene) {
     let m = Model::new(VehicleParams::default());
     let c = Controller::new(&m, ControllerConfig::default());
@@ -29,7 +43,7 @@ fn closed_loop_hover_stays_put() {
     let sim = Simulator::new(&m, &c, &s, &NoAero, SimConfig::default()).unwrap();
     let mut st = sim.hover_start(0.0, 0.0, 0.9);
     let r = PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
             n: 1,
@@ -37,7 +51,7 @@ fn closed_loop_hover_stays_put() {
             delta: [0.0; 3],
         }],
     };
-    assert!(sim.run(&mut st, &r, 5000, None, None).is_completed());
+    assert!(sim.run(&mut st, &r, k(5.0), None, None).is_completed());
     for v in st.x.q.iter().zip([0.0, 0.0, 0.0, 0.9]) {
         assert!((v.0 - v.1).abs() < 1e-9, "{:?}", st.x.q);
     }
@@ -50,7 +64,7 @@ fn integral_action_rejects_ten_percent_extra_thrust() {
     let sim = Simulator::new(&m, &c, &s, &tau, SimConfig::default()).unwrap();
     let mut st = sim.hover_start(0.0, 0.0, std::f64::consts::FRAC_PI_2);
     let r = PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
             n: 1,
@@ -60,7 +74,7 @@ fn integral_action_rejects_ten_percent_extra_thrust() {
     };
     let mut tr = Trace::default();
     assert!(sim
-        .run(&mut st, &r, 30_000, Some(&mut tr), None)
+        .run(&mut st, &r, k(30.0), Some(&mut tr), None)
         .is_completed());
     let peak = tr.q[1].iter().fold(0.0f64, |a, v| a.max(*v));
     // Linear prediction: z'' = 1.1 a_cmd + 0.1 g with the PID on z, i.e.
@@ -94,17 +108,17 @@ fn arm_swings_through_180_without_a_jump() {
     // From 2.8 rad across ±π to -2.8 (= 3.48): a 0.68 rad move the short way.
     let delta = crate::angles::wrap_angle(-2.8 - start);
     let r = PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
-            n: 3000,
+            n: k(3.0),
             from: [0.0, 0.0, start],
             delta: [0.0, 0.0, delta],
         }],
     };
     let mut tr = Trace::default();
     assert!(sim
-        .run(&mut st, &r, 6000, Some(&mut tr), None)
+        .run(&mut st, &r, k(6.0), Some(&mut tr), None)
         .is_completed());
     let max_step = tr.q[3]
         .windows(2)
@@ -117,17 +131,17 @@ fn arm_swings_through_180_without_a_jump() {
     // And a full turn the long way round (through the top and bottom).
     let mut st = sim.hover_start(0.0, 0.0, 0.0);
     let r = PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
-            n: 8000,
+            n: k(8.0),
             from: [0.0, 0.0, 0.0],
             delta: [0.0, 0.0, -std::f64::consts::TAU],
         }],
     };
     let mut tr = Trace::default();
     assert!(sim
-        .run(&mut st, &r, 12_000, Some(&mut tr), None)
+        .run(&mut st, &r, k(12.0), Some(&mut tr), None)
         .is_completed());
     let last = *tr.q[3].last().unwrap();
     assert!((last + std::f64::consts::TAU).abs() < 0.01, "{last}");
@@ -140,34 +154,36 @@ fn continuation_is_bit_identical() {
     let (m, c, s) = world();
     let sim = Simulator::new(&m, &c, &s, &NoAero, SimConfig::default()).unwrap();
     let r = PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![
             Segment {
                 k0: 0,
-                n: 1500,
+                n: k(1.5),
                 from: [0.0, 0.0, 0.0],
                 delta: [1.0, 0.5, 1.0],
             },
             Segment {
-                k0: 1500,
-                n: 2000,
+                k0: k(1.5),
+                n: k(2.0),
                 from: [1.0, 0.5, 1.0],
                 delta: [-2.0, 0.0, -2.0],
             },
         ],
     };
     let mut a = sim.hover_start(0.0, 0.0, 0.0);
-    sim.run(&mut a, &r, 4000, None, None);
+    sim.run(&mut a, &r, k(4.0), None, None);
     let mut b = sim.hover_start(0.0, 0.0, 0.0);
-    sim.run(&mut b, &r, 1500, None, None);
-    sim.run(&mut b, &r, 4000, None, None);
+    sim.run(&mut b, &r, k(1.5), None, None);
+    sim.run(&mut b, &r, k(4.0), None, None);
     assert_eq!(a, b);
 }
 
 #[test]
 fn holding_tau_with_the_command_matches_evaluating_it_every_step() {
     // A pass under a ceiling, through its edge: the held aerodynamic block
-    // and the per-step one give the same flight to well under a millimetre.
+    // and the per-step one give the same flight to well under a millimetre
+    // (at 1 ms steps, five per controller period: at the default step the
+    // two are the same thing).
     let m = Model::new(VehicleParams::default());
     let c = Controller::new(&m, ControllerConfig::default());
     let scene = Scene::new(
@@ -196,6 +212,7 @@ fn holding_tau_with_the_command_matches_evaluating_it_every_step() {
     for every in [false, true] {
         let cfg = SimConfig {
             aero_every_step: every,
+            dt: 1e-3,
             ..SimConfig::default()
         };
         let sim = Simulator::new(&m, &c, &scene, &tau, cfg).unwrap();
@@ -275,7 +292,7 @@ fn mixed_flights<'s>(
         let mut st = sim.hover_start(from[0], from[1], from[2]);
         st.k = k0;
         let reference = PathReference {
-            dt: 1e-3,
+            dt: sim.cfg.dt,
             segments: vec![Segment { k0, n, from, delta }],
         };
         let k_end = if i == 5 { k0 } else { k0 + n + 200 * (i % 3) };
@@ -292,7 +309,6 @@ fn mixed_flights<'s>(
 
 #[test]
 fn flights_in_lanes_end_bit_for_bit_as_alone() {
-    use crate::scene::Obstacle;
     let models: Vec<Model> = [1.0, 1.04, 0.95]
         .iter()
         .map(|f| {
@@ -303,29 +319,29 @@ fn flights_in_lanes_end_bit_for_bit_as_alone() {
         })
         .collect();
     let c = Controller::new(&models[0], ControllerConfig::default());
-    let slab = Obstacle {
-        name: "slab".into(),
-        polygon: vec![[-10.0, 2.4], [10.0, 2.4], [10.0, 3.0], [-10.0, 3.0]],
-    };
-    let scene = Scene::new(
-        Limits {
-            x: [-20.0, 20.0],
-            z: [-20.0, 20.0],
-        },
-        vec![slab],
-        0.2,
-    )
-    .unwrap();
+    let (_, _, scene) = slab_world();
     let tau = UniformTau(1.03);
+    // At the default step, and at 1 ms (flights that start between
+    // controller samples).
+    for dt in [DT, 1e-3] {
+        lanes_match_alone(&models, &c, &scene, &tau, dt);
+    }
+}
+
+fn lanes_match_alone(models: &[Model], c: &Controller, scene: &Scene, tau: &UniformTau, dt: f64) {
+    let cfg = SimConfig {
+        dt,
+        ..SimConfig::default()
+    };
     let mut sims: Vec<_> = models
         .iter()
-        .map(|m| Simulator::new(m, &c, &scene, &tau, SimConfig::default()).unwrap())
+        .map(|m| Simulator::new(m, c, scene, tau, cfg).unwrap())
         .collect();
     let slow = SimConfig {
         max_speed: 1.0,
-        ..SimConfig::default()
+        ..cfg
     };
-    sims.push(Simulator::new(&models[1], &c, &scene, &tau, slow).unwrap());
+    sims.push(Simulator::new(&models[1], c, scene, tau, slow).unwrap());
     let flights = mixed_flights(&sims);
     let alone: Vec<(Outcome, SimState)> = flights
         .iter()
@@ -380,4 +396,130 @@ fn flights_in_lanes_end_bit_for_bit_as_alone() {
         }
     }
     assert_eq!(ends[first_bad].unwrap(), alone[first_bad]);
+}
+
+/// A world with a slab whose underside is at z = 2.4 (margin 0.2).
+fn slab_world() -> (Model, Controller, Scene) {
+    let (m, c, _) = world();
+    let slab = crate::scene::Obstacle {
+        name: "slab".into(),
+        polygon: vec![[-10.0, 2.4], [10.0, 2.4], [10.0, 3.0], [-10.0, 3.0]],
+    };
+    let scene = Scene::new(
+        Limits {
+            x: [-20.0, 20.0],
+            z: [-20.0, 20.0],
+        },
+        vec![slab],
+        0.2,
+    )
+    .unwrap();
+    (m, c, scene)
+}
+
+#[test]
+fn a_contact_inside_a_step_is_found_where_a_fine_flight_finds_it() {
+    let (m, c, scene) = slab_world();
+    let climb = |dt: f64| {
+        let per = (DT / dt).round() as u64;
+        let r = PathReference {
+            dt,
+            segments: vec![Segment {
+                k0: 0,
+                n: k(2.0) * per,
+                from: [0.0, 1.0, 0.0],
+                delta: [0.3, 1.2, 0.4],
+            }],
+        };
+        let cfg = SimConfig {
+            dt,
+            ..SimConfig::default()
+        };
+        let sim = Simulator::new(&m, &c, &scene, &NoAero, cfg).unwrap();
+        let mut s = sim.hover_start(0.0, 1.0, 0.0);
+        let out = sim.run(&mut s, &r, k(3.0) * per, None, None);
+        // A recorded flight ends exactly as an unrecorded one, its last row
+        // at the violation.
+        let mut t = sim.hover_start(0.0, 1.0, 0.0);
+        let mut tr = Trace::default();
+        assert_eq!(sim.run(&mut t, &r, k(3.0) * per, Some(&mut tr), None), out);
+        let Outcome::Collision(v) = out else {
+            panic!("the climb reaches the slab: {out:?}")
+        };
+        assert_eq!(*tr.t.last().unwrap(), v.t);
+        assert_eq!(tr.q[1].last(), Some(&v.q[1]));
+        v
+    };
+    let coarse = climb(DT);
+    let fine = climb(DT / 50.0);
+    let margin = scene.safety_margin;
+    for v in [coarse, fine] {
+        assert!(
+            v.clearance >= margin && v.clearance < margin + GRAZE,
+            "{v:?}"
+        );
+    }
+    // Inside a step, not at its end (where a check of the steps alone
+    // would put it), and where the 0.1 ms flight puts it.
+    let steps = coarse.t / DT;
+    assert!(
+        steps.fract() > 1e-6 && steps.fract() < 1.0 - 1e-6,
+        "{steps}"
+    );
+    assert!(
+        (coarse.t - fine.t).abs() < 2e-5,
+        "{} vs {}",
+        coarse.t,
+        fine.t
+    );
+}
+
+#[test]
+fn a_graze_between_two_clear_steps_is_caught() {
+    // Two step states 2 mm clear of the margin, rising at 2 m/s and falling
+    // at 2 m/s: between them the flight rises 2.5 mm, into the margin.
+    let (m, c, scene) = slab_world();
+    let sim = Simulator::new(&m, &c, &scene, &NoAero, SimConfig::default()).unwrap();
+    let clearance = |z: f64| {
+        scene
+            .check(&Footprint::new(&m.params, &[0.0, z, 0.0, 0.0]))
+            .clearance
+            .distance
+    };
+    let z0 = 1.5 + (clearance(1.5) - scene.safety_margin - 0.002);
+    assert!((clearance(z0) - scene.safety_margin - 0.002).abs() < 1e-9);
+    let x0 = State {
+        q: [0.0, z0, 0.0, 0.0],
+        u: [0.0, 2.0, 0.0, 0.0],
+    };
+    let x1 = State {
+        q: [0.0, z0, 0.0, 0.0],
+        u: [0.0, -2.0, 0.0, 0.0],
+    };
+    // The step from t = 0 (after_plant counts it).
+    let mut s = sim.hover_start(0.0, z0, 0.0);
+    s.x = x1;
+    let mut cur = Cursor { to_tick: 1, x0 };
+    // With the budget of the first state's check, nothing is missed.
+    s.budget = clearance(z0) - scene.safety_margin;
+    let v1 = sim.speed_bound(&x1);
+    let Some(Outcome::Collision(v)) = sim.after_plant(&mut s, &mut cur, v1) else {
+        panic!("the graze is a violation");
+    };
+    assert!(v.t > 0.0 && v.t < 0.5 * DT, "{v:?}");
+    assert!(v.q[1] > z0 + 0.002 - 1e-6, "{v:?}");
+    // The same step, 4 mm clear at both ends, rises only 2.5 mm: clear.
+    let mut s = sim.hover_start(0.0, z0 - 0.002, 0.0);
+    let lower = |x: State| State {
+        q: [0.0, z0 - 0.002, 0.0, 0.0],
+        ..x
+    };
+    s.x = lower(x1);
+    let mut cur = Cursor {
+        to_tick: 1,
+        x0: lower(x0),
+    };
+    s.budget = clearance(z0 - 0.002) - scene.safety_margin;
+    assert_eq!(sim.after_plant(&mut s, &mut cur, v1), None);
+    assert!(s.budget >= 0.0 && s.budget < 0.004);
 }

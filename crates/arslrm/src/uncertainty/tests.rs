@@ -42,9 +42,12 @@ fn world_with_deck(deck: bool) -> World {
     .unwrap()
 }
 
+/// The default step \[s\].
+const DT: f64 = 0.005;
+
 fn hold(at: [f64; 3], n: u64) -> PathReference {
     PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
             n,
@@ -56,10 +59,10 @@ fn hold(at: [f64; 3], n: u64) -> PathReference {
 
 fn moving() -> PathReference {
     PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
-            n: 4000,
+            n: 800,
             from: [0.0, 5.0, std::f64::consts::FRAC_PI_2],
             delta: [2.0, 0.3, 1.0],
         }],
@@ -97,9 +100,9 @@ fn the_nominal_draw_flies_exactly_the_nominal_world() {
     let w = world();
     let pw = PerturbedWorld::new(&w, Perturbation::nominal(&w.model.params));
     let r = moving();
-    let nominal = w.fly(&r, 6000, true, None).unwrap();
+    let nominal = w.fly(&r, 1200, true, None).unwrap();
     let mut tr = Trace::default();
-    let (out, _) = pw.fly(&w.start, &r, 6000, Some(&mut tr), None);
+    let (out, _) = pw.fly(&w.start, &r, 1200, Some(&mut tr), None);
     assert_eq!(out, nominal.outcome);
     assert_eq!(tr, nominal.trace, "bit for bit");
 }
@@ -115,7 +118,7 @@ fn a_perturbed_plant_hovers_still_under_the_nominal_controller() {
     p.plant.i_a *= 1.1;
     let pw = PerturbedWorld::new(&w, p);
     let start = Start::from_config([0.0, 3.0, 0.7]);
-    let (out, s) = pw.fly(&start, &hold(start.config(), 1), 5000, None, None);
+    let (out, s) = pw.fly(&start, &hold(start.config(), 1), 1000, None, None);
     assert!(out.is_completed());
     for (a, b) in s.x.q.iter().zip(start.q()) {
         assert!((a - b).abs() < 1e-9, "{:?}", s.x.q);
@@ -123,7 +126,7 @@ fn a_perturbed_plant_hovers_still_under_the_nominal_controller() {
     // Started from the nominal integrators instead, it would move.
     let mut s2 = SimState::hover(&w.controller, 0.0, 3.0, 0.7);
     pw.simulator()
-        .run(&mut s2, &hold(start.config(), 1), 5000, None, None);
+        .run(&mut s2, &hold(start.config(), 1), 1000, None, None);
     assert!((s2.x.q[1] - 3.0).abs() > 1e-3, "{:?}", s2.x.q);
 }
 
@@ -299,7 +302,7 @@ fn lockstep_and_sequential_ensemble_flights_agree() {
     let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds, &w.scene);
     assert_eq!(ens.len(), 5);
     let r = moving();
-    for k_end in [1500, 4000, 6000] {
+    for k_end in [300, 800, 1200] {
         let mut b = ens.root(&w);
         assert!(
             ens.fly_sequential(&mut b, &r, k_end),
@@ -329,7 +332,7 @@ fn many_ensemble_flights_in_lanes_are_each_flown_alone() {
     let worlds = ensemble_worlds(&w, 5, 6, 2);
     let ens = Ensemble::new(w.simulator(&w.tau).unwrap(), &worlds, &w.scene);
     let up = |dz: f64, n: u64| PathReference {
-        dt: 1e-3,
+        dt: DT,
         segments: vec![Segment {
             k0: 0,
             n,
@@ -340,12 +343,12 @@ fn many_ensemble_flights_in_lanes_are_each_flown_alone() {
     // Climbing 1.2 m takes the arm (1 m, pointing up) into the deck at z = 6.
     let refs = [
         moving(),
-        up(-0.5, 1200),
-        up(1.2, 1500),
-        up(0.1, 900),
+        up(-0.5, 240),
+        up(1.2, 300),
+        up(0.1, 180),
         moving(),
     ];
-    let k_ends = [3000, 2000, 2500, 2200, 4000];
+    let k_ends = [600, 400, 500, 440, 800];
     let mut many: Vec<_> = refs.iter().map(|_| ens.root(&w)).collect();
     let verdicts = ens.fly_many(&mut many, &refs, &k_ends);
     let alone: Vec<_> = refs
@@ -369,7 +372,7 @@ fn perturbed_members_keep_the_buffer_beyond_the_margin_and_the_nominal_the_margi
     let w = world();
     let worlds = ensemble_worlds(&w, 5, 4, 2);
     let r = moving();
-    let k_end = 6000;
+    let k_end = 1200;
     // The clearance the moving reference keeps in every member.
     let mut least = f64::INFINITY;
     for pw in &worlds {

@@ -12,7 +12,8 @@
 //!   order, then NEAREST/STEER/NEAR and the parent search run in parallel
 //!   against the tree as it was before the batch, and the new nodes are
 //!   inserted in sample order (batch RRT*: samples of one batch do not see
-//!   each other).
+//!   each other). The first batches hold 1, 2, 4, 8 and 16 samples, so that
+//!   the young tree grows as fast as a sequential RRT*'s.
 //! * ADD: near nodes sorted by the cost through them; the first valid one in
 //!   that order becomes the parent (idle threads, and for the closed-loop
 //!   validators idle lanes, may check later candidates speculatively; the
@@ -325,7 +326,9 @@ pub(crate) fn search<V: EdgeValidator>(
     let mut history = Vec::new();
     let mut rewires = 0u64;
     let mut refused = 0u64;
-    let batch = cfg.batch.max(1);
+    let full_batch = cfg.batch.max(1);
+    // Rounds drawn so far: round r draws min(2^r, batch) samples.
+    let mut round = 0u32;
     let mut stop = StopReason::Iterations;
     let mut it = 0;
     // The root itself may already be a solution.
@@ -350,6 +353,8 @@ pub(crate) fn search<V: EdgeValidator>(
         }
         // SAMPLE a batch, in RNG order.
         let left = budget(best.is_some()) - it;
+        let batch = full_batch.min(1usize << round.min(20));
+        round += 1;
         let draws: Vec<[f64; 3]> = (0..batch.min(left))
             .map(|_| sample(space, cfg, &mut rng))
             .collect();
