@@ -208,8 +208,8 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             s.x = self.model.rk4_step_trig(&s.x, &s.inp, self.cfg.dt, t5);
             if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x)) {
                 if let (Some(tr), Outcome::Collision(v)) = (trace.as_deref_mut(), &o) {
-                    let c = self.row_clearance(&v.q);
-                    tr.push(v.t, &s.x, &s.cmd, &s.inp, s.tau, c);
+                    // The monitor's own check of that pose gave its clearance.
+                    tr.push(v.t, &s.x, &s.cmd, &s.inp, s.tau, v.clearance);
                 }
                 return o;
             }
