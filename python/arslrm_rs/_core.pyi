@@ -385,6 +385,30 @@ class Plan(Record):
         purpose in ``scenario``'s world (``simulate --scenario FILE``: the same step and
         start pose; DocumentError otherwise); ``dt`` [s] flies the same reference at a
         finer integration step, the plan's divided by a whole number (``simulate --dt``)."""
+    def trajectory(
+        self,
+        *,
+        rate: float = 50.0,
+        frame: Literal["ned", "enu", "plane"] = "ned",
+        unsafe_ok: bool = False,
+        pandas: Optional[bool] = None,
+    ) -> Any:
+        """The validated trajectory for a flight stack (``arslrm export``), sampled at
+        ``rate`` Hz in ``frame`` (the scenario's [frame] places the plane): t; x y z
+        (no y in the plane), vx.., ax.., jx..; yaw, yawspeed; pitch, pitch_rate,
+        pitch_acc; q7, q7_rate, q7_acc; f3_ff, t2_ff, t7_ff; and the validated flight's
+        tau_left, tau_right, clearance. A pandas DataFrame when ``pandas`` (None: when
+        pandas imports), else a dict of numpy arrays. A plan whose flight collided
+        raises ValueError unless ``unsafe_ok``."""
+    def export(
+        self,
+        format: Literal["px4", "ros2", "poly", "csv"],
+        *,
+        rate: float = 50.0,
+        mcap: bool = False,
+        unsafe_ok: bool = False,
+    ) -> bytes:
+        """The bytes of ``arslrm export --format FORMAT`` (px4: CSV, or MCAP with ``mcap``)."""
     def risk(
         self, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
     ) -> Dict[str, Any]:

@@ -197,6 +197,66 @@ impl PyPlan {
         PyFlight::new(py, exec)
     }
 
+    /// The validated trajectory for a flight stack (as `arslrm export`),
+    /// sampled at `rate` Hz in `frame` ("ned", "enu" or "plane"; the
+    /// scenario's [frame] places the plane): a dict of numpy arrays, or a
+    /// pandas DataFrame when `pandas` is true (None: when pandas imports).
+    #[pyo3(signature = (*, rate=arslrm::export::DEFAULT_RATE_HZ, frame="ned", unsafe_ok=false, pandas=None))]
+    fn trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        rate: f64,
+        frame: &str,
+        unsafe_ok: bool,
+        pandas: Option<bool>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let which = arslrm::export::ColumnFrame::from_str(frame)
+            .map_err(|m| crate::errors::field_error(&arslrm::FieldError::new("frame", m)))?;
+        let doc = self.doc.clone();
+        let cols = guarded(|| {
+            Ok(py.allow_threads(|| {
+                arslrm::export::Export::new(doc, "plan", unsafe_ok)?.columns(rate, which)
+            }))
+        })?
+        .map_err(|e| core_error(py, &e))?;
+        let d = PyDict::new(py);
+        for (name, col) in cols {
+            d.set_item(name, PyArray1::from_vec(py, col))?;
+        }
+        let want = match pandas {
+            Some(w) => w,
+            None => py.import("pandas").is_ok(),
+        };
+        if want {
+            let pd = py.import("pandas")?;
+            return pd.getattr("DataFrame")?.call1((d,));
+        }
+        Ok(d.into_any())
+    }
+
+    /// The file `arslrm export --format FORMAT` writes, as bytes: "px4"
+    /// (CSV, or MCAP with `mcap`), "ros2" (MCAP), "poly" (JSON) or "csv".
+    #[pyo3(signature = (format, *, rate=arslrm::export::DEFAULT_RATE_HZ, mcap=false, unsafe_ok=false))]
+    fn export<'py>(
+        &self,
+        py: Python<'py>,
+        format: &str,
+        rate: f64,
+        mcap: bool,
+        unsafe_ok: bool,
+    ) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+        let f = arslrm::export::Format::from_str(format)
+            .map_err(|m| crate::errors::field_error(&arslrm::FieldError::new("format", m)))?;
+        let doc = self.doc.clone();
+        let bytes = guarded(|| {
+            Ok(py.allow_threads(|| {
+                arslrm::export::Export::new(doc, "plan", unsafe_ok)?.write(f, rate, mcap)
+            }))
+        })?
+        .map_err(|e| core_error(py, &e))?;
+        Ok(pyo3::types::PyBytes::new(py, &bytes))
+    }
+
     /// The plan's risk (as `arslrm risk`): flown in `runs` perturbed worlds
     /// of its scenario's `[uncertainty]` (default 200); the `risk.json` document as a dict.
     #[pyo3(signature = (runs=None, seed=None, threads=None))]

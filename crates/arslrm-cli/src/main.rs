@@ -50,6 +50,10 @@ struct RunOpts {
     quiet: bool,
 }
 
+fn format_arg(s: &str) -> Result<arslrm::export::Format, String> {
+    s.parse()
+}
+
 fn planner_arg(s: &str) -> Result<PlannerKind, String> {
     s.parse().map_err(|e: arslrm::UnknownPlanner| e.to_string())
 }
@@ -127,6 +131,26 @@ enum Command {
         /// Output directory for the flight CSV (default: next to the plan file).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Export a saved, validated plan for a flight stack, in the world frame
+    /// of its scenario's [frame] table: px4 (TrajectorySetpoint, NED; CSV, or
+    /// MCAP for a .mcap --out), ros2 (MCAP: trajectory messages and a
+    /// Foxglove scene), poly (the polynomial pieces, JSON) or csv (every column).
+    Export {
+        /// A plan.json written by `arslrm plan`.
+        plan: PathBuf,
+        /// px4, ros2, poly or csv.
+        #[arg(long, value_parser = format_arg)]
+        format: arslrm::export::Format,
+        /// Samples per second [Hz] (not for poly).
+        #[arg(long, default_value_t = arslrm::export::DEFAULT_RATE_HZ, allow_negative_numbers = true)]
+        rate: f64,
+        /// Output file (default: next to the plan file, trajectory-<format>.<ext>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Export even a plan whose validated flight collided or is missing.
+        #[arg(long = "unsafe")]
+        unsafe_ok: bool,
     },
     /// The risk of a saved plan: fly it in perturbed worlds drawn from its
     /// scenario's [uncertainty] table; writes risk.json and risk.csv.
@@ -483,6 +507,36 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 "flown in {}\n{}\n{wrote}",
                 req.world_line(),
                 execution_summary(&exec)
+            ))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Export {
+            plan,
+            format,
+            rate,
+            out,
+            unsafe_ok,
+        } => {
+            let file = out.unwrap_or_else(|| {
+                plan.parent()
+                    .unwrap_or(Path::new("."))
+                    .join(format.default_file())
+            });
+            let (dir, name) = single_file_target(&file)?;
+            let mcap = name.ends_with(".mcap");
+            let ex = arslrm::export::Export::load(&plan, unsafe_ok)?;
+            let bytes = ex.write(format, rate, mcap)?;
+            let mut set = OutputSet::default();
+            set.add(&name, bytes);
+            let wrote = write(&set, &dir)?;
+            say(format_args!(
+                "{} · {} · seed {} · {:.2} s · frame: heading {}°, facing {}\n{wrote}",
+                ex.document.scenario,
+                ex.document.planner.name(),
+                ex.document.seed,
+                ex.duration(),
+                ex.frame.config.heading_deg,
+                ex.frame.config.facing.name(),
             ))?;
             Ok(ExitCode::SUCCESS)
         }

@@ -784,3 +784,65 @@ fn endless_and_oversized_inputs_are_refused_without_reading_them_whole() {
         assert!(err.contains("larger than"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn export_writes_each_format_the_same_bytes_twice_and_refuses_bad_options() {
+    let dir = tmp("export");
+    succeed(
+        bin()
+            .args([
+                "plan",
+                data("planner_small.toml").to_str().unwrap(),
+                "--planner",
+                "ada",
+                "--quiet",
+                "--out",
+            ])
+            .arg(&dir),
+    );
+    let plan = dir.join("plan.json");
+    let files: [(&str, &str, &[u8]); 4] = [
+        (
+            "px4",
+            "trajectory-px4.csv",
+            b"timestamp,position[0],position[1]",
+        ),
+        ("csv", "trajectory.csv", b"t,x,z,q7,vx"),
+        ("poly", "trajectory-poly.json", b"{"),
+        ("ros2", "trajectory-ros2.mcap", b"\x89MCAP0\r\n"),
+    ];
+    for (format, file, head) in files {
+        let args = ["export", plan.to_str().unwrap(), "--format", format];
+        let out = succeed(bin().args(args));
+        assert!(String::from_utf8_lossy(&out.stdout).contains(file));
+        let first = std::fs::read(dir.join(file)).unwrap();
+        assert!(first.starts_with(head), "{format}");
+        let other = dir.join(format!("again-{file}"));
+        succeed(bin().args(args).arg("--out").arg(&other));
+        assert_eq!(
+            std::fs::read(&other).unwrap(),
+            first,
+            "{format}: same bytes"
+        );
+    }
+    for (args, says) in [
+        (vec!["--format", "px4", "--rate", "0"], "rate"),
+        (vec!["--format", "csv", "--rate", "1e9"], "rate"),
+        (vec!["--format", "kml"], "unknown format"),
+    ] {
+        let r = bin().arg("export").arg(&plan).args(&args).output().unwrap();
+        assert!(!r.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+    // An output path under a file fails before any work, and writes nothing.
+    let r = bin()
+        .arg("export")
+        .arg(&plan)
+        .args(["--format", "csv", "--out"])
+        .arg(plan.join("x.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    let _ = std::fs::remove_dir_all(&dir);
+}

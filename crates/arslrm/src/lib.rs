@@ -15,6 +15,7 @@
 //! | section 5, scenarios | [`scene`], [`scenario`], [`world`] |
 //! | section 4, Algorithm 1, MP-ARM / -DA / -ADA; section 6, execution | [`plan`] |
 //! | min-jerk reference trajectories | [`trajectory`] |
+//! | beyond the paper: the plane in the world (ENU, NED, WGS84); export for PX4 and ROS 2 | [`frame`], [`export`] |
 //! | beyond the paper: perturbed worlds (plant, τ, wind, noise) | [`uncertainty`] |
 //! | the jobs: plan → execute → document, replay, campaigns | [`pipeline`], [`report`] |
 //!
@@ -27,6 +28,8 @@ pub mod angles;
 pub mod control;
 pub mod dynamics;
 pub mod error;
+pub mod export;
+pub mod frame;
 pub mod geometry;
 pub mod math;
 pub mod params;

@@ -7,12 +7,14 @@
 
 mod aero;
 mod control;
+mod frame;
 mod planner;
 mod uncertainty;
 mod vehicle;
 
 pub use aero::{AeroConfig, LengthUnit};
 pub use control::{controller_steps, ControllerConfig, SimConfig};
+pub use frame::{Facing, FrameConfig};
 pub use planner::{EnergyModel, PlannerConfig, MAX_ENSEMBLE, MAX_ITERATIONS, MAX_SEED};
 pub use uncertainty::UncertaintyConfig;
 pub use vehicle::VehicleParams;

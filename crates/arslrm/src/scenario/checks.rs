@@ -107,6 +107,7 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         ("sim", raw.sim.validate()),
         ("planner", raw.planner.validate()),
         ("uncertainty", raw.uncertainty.validate()),
+        ("frame", raw.frame.validate()),
     ];
     for (table, result) in checks {
         result.map_err(|e| src.field_error(e.within(table)))?;
@@ -289,5 +290,6 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         sim: raw.sim,
         planner: raw.planner,
         uncertainty: raw.uncertainty,
+        frame: raw.frame,
     })
 }

@@ -28,7 +28,7 @@
 //! tolerance = 0.05
 //!
 //! # Optional tables, read straight into the crate::params structs:
-//! # [vehicle], [aero], [controller], [sim], [planner], [uncertainty]
+//! # [vehicle], [aero], [controller], [sim], [planner], [uncertainty], [frame]
 //! ```
 //!
 //! Unknown keys are errors everywhere. [`Scenario::from_toml_str`] first reads
@@ -54,7 +54,8 @@ use toml_edit::ImDocument;
 
 use crate::error::FieldError;
 use crate::params::{
-    AeroConfig, ControllerConfig, PlannerConfig, SimConfig, UncertaintyConfig, VehicleParams,
+    AeroConfig, ControllerConfig, FrameConfig, PlannerConfig, SimConfig, UncertaintyConfig,
+    VehicleParams,
 };
 use crate::scene::Scene;
 use checks::build;
@@ -155,6 +156,8 @@ pub struct Scenario {
     pub planner: PlannerConfig,
     /// How the flown world may differ from the model (`[uncertainty]`).
     pub uncertainty: UncertaintyConfig,
+    /// Where the plane lies in the world (`[frame]`; for export only).
+    pub frame: FrameConfig,
 }
 
 /// Why a scenario file could not be loaded.

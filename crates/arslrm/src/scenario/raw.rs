@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use super::{Goal, Scenario, Start};
 use crate::geometry::P2;
 use crate::params::{
-    AeroConfig, ControllerConfig, PlannerConfig, SimConfig, UncertaintyConfig, VehicleParams,
+    AeroConfig, ControllerConfig, FrameConfig, PlannerConfig, SimConfig, UncertaintyConfig,
+    VehicleParams,
 };
 use crate::scene::Limits;
 
@@ -33,6 +34,8 @@ pub(super) struct RawScenario {
     pub(super) planner: PlannerConfig,
     #[serde(default)]
     pub(super) uncertainty: UncertaintyConfig,
+    #[serde(default)]
+    pub(super) frame: FrameConfig,
 }
 
 /// An obstacle as written: a polygon or a rectangle.
@@ -80,6 +83,7 @@ impl RawScenario {
             sim: s.sim,
             planner: s.planner,
             uncertainty: s.uncertainty,
+            frame: s.frame,
         }
     }
 }
