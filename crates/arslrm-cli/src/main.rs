@@ -1,9 +1,12 @@
 //! `arslrm`: check scenarios, plan with MP-ARM / MP-ARM-DA / MP-ARM-ADA,
 //! execute the plan in the world with aerodynamics, fly saved plans again,
-//! and run campaigns. Every job is the core's ([`arslrm::pipeline`]); this
-//! file parses arguments, shows progress and prints.
+//! run campaigns, and fit the τ models to bench measurements. Every job is
+//! the core's ([`arslrm::pipeline`], [`arslrm::aero::fit`]); this file
+//! parses arguments, shows progress and prints.
 
 use anyhow::{Context, Result};
+use arslrm::aero::fit::{Effect, FitError, Measurements};
+use arslrm::params::{LengthUnit, VehicleParams};
 use arslrm::pipeline::{execution_summary, Host, OutputSet};
 use arslrm::plan::StopReason;
 use arslrm::{
@@ -53,6 +56,26 @@ struct RunOpts {
 fn planner_arg(s: &str) -> Result<PlannerKind, String> {
     s.parse().map_err(|e: arslrm::UnknownPlanner| e.to_string())
 }
+
+fn effect_arg(s: &str) -> Result<Effect, String> {
+    match s {
+        "ceiling" => Ok(Effect::Ceiling),
+        "ground" => Ok(Effect::Ground),
+        _ => Err(format!("`{s}`: expected ceiling or ground")),
+    }
+}
+
+fn unit_arg(s: &str) -> Result<LengthUnit, String> {
+    match s {
+        "m" => Ok(LengthUnit::M),
+        "cm" => Ok(LengthUnit::Cm),
+        "mm" => Ok(LengthUnit::Mm),
+        _ => Err(format!("`{s}`: expected cm, m or mm")),
+    }
+}
+
+/// Most bootstrap resamples `fit-tau` draws (a few seconds' work).
+const MAX_BOOTSTRAP: usize = 100_000;
 
 #[derive(Subcommand)]
 enum Command {
@@ -141,6 +164,32 @@ enum Command {
         seed: Option<u64>,
         #[command(flatten)]
         run: RunOpts,
+    },
+    /// Fit the ceiling (eq. 9) or ground (eq. 8) effect to bench measurements
+    /// and print the fit with the [aero] / [uncertainty] lines a scenario can
+    /// include (CSV format: docs/fit-tau.md).
+    FitTau {
+        /// Measurement CSV: distance [m], thrust, and free_thrust or free-air
+        /// rows (empty or inf distance); optional radius [m], command.
+        file: PathBuf,
+        /// The effect measured: ceiling or ground.
+        #[arg(long, value_parser = effect_arg)]
+        effect: Effect,
+        /// Rotor radius R [m] of rows without a radius cell (default: the vehicle's, 0.19).
+        #[arg(long, allow_negative_numbers = true)]
+        radius: Option<f64>,
+        /// Unit of k2 in the output (the scenario's aero.k2_unit): cm, m or mm.
+        #[arg(long, value_parser = unit_arg, default_value = "cm")]
+        k2_unit: LengthUnit,
+        /// Bootstrap resamples besides the covariance intervals (0: none).
+        #[arg(long, default_value_t = 0)]
+        bootstrap: usize,
+        /// Seed of the bootstrap's resampling.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write the TOML lines alone to this file (atomically).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
     },
 }
 
@@ -525,6 +574,46 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 report.risk.seed,
                 report.risk.summary()
             ))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::FitTau {
+            file,
+            effect,
+            radius,
+            k2_unit,
+            bootstrap,
+            seed,
+            out,
+        } => {
+            let radius = radius.unwrap_or(VehicleParams::default().r);
+            if !(radius.is_finite() && radius > 0.0) {
+                anyhow::bail!("--radius: must be a finite number > 0 [m], got {radius}");
+            }
+            if bootstrap > MAX_BOOTSTRAP {
+                anyhow::bail!("--bootstrap: at most {MAX_BOOTSTRAP} resamples, got {bootstrap}");
+            }
+            let out = out.map(|f| single_file_target(&f)).transpose()?;
+            let in_file = |e: FitError| match e {
+                FitError::Io { .. } => anyhow::Error::new(e),
+                _ => anyhow::anyhow!("{}: {e}", file.display()),
+            };
+            let m = Measurements::load(&file, radius).map_err(in_file)?;
+            let fit = arslrm::aero::fit::fit(&m, effect, bootstrap, seed).map_err(in_file)?;
+            let summary = fit.summary(k2_unit);
+            let snippet = match fit.snippet(k2_unit) {
+                Ok(s) => s,
+                Err(e) => {
+                    say(&summary)?;
+                    return Err(in_file(e).context("no snippet"));
+                }
+            };
+            let mut wrote = String::new();
+            if let Some((dir, name)) = out {
+                let mut set = OutputSet::default();
+                set.add(&name, snippet.as_str());
+                wrote = write(&set, &dir)?;
+            }
+            say(format_args!("{summary}\n{snippet}{wrote}"))?;
             Ok(ExitCode::SUCCESS)
         }
     }

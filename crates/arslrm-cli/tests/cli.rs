@@ -784,3 +784,81 @@ fn endless_and_oversized_inputs_are_refused_without_reading_them_whole() {
         assert!(err.contains("larger than"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn fit_tau_prints_and_writes_a_snippet_that_the_bridge_scenario_takes() {
+    let dir = tmp("fit-tau");
+    std::fs::create_dir_all(&dir).unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let csv = root.join("scenarios/measurements/ceiling-synthetic.csv");
+    let fit = |extra: &[&str]| {
+        let mut cmd = bin();
+        cmd.arg("fit-tau").arg(&csv).args(["--effect", "ceiling"]);
+        let out = succeed(cmd.args(["--bootstrap", "200", "--seed", "7"]).args(extra));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let file = dir.join("ceiling.toml");
+    let text = fit(&["--out", file.to_str().unwrap()]);
+    for needle in [
+        "k1 = ",
+        "k2_unit = \"cm\"",
+        "tau_rel = ",
+        "200 resamples (seed 7",
+    ] {
+        assert!(text.contains(needle), "{needle}: {text}");
+    }
+    let snippet = std::fs::read_to_string(&file).unwrap();
+    assert!(
+        snippet.starts_with("# arslrm fit-tau") && text.contains(&snippet),
+        "{snippet}"
+    );
+    assert!(leftovers(&dir).is_empty());
+    // The same seed gives the same report.
+    assert_eq!(fit(&[]), fit(&[]));
+    // Added to the bridge, the snippet makes a scenario that checks.
+    let merged = dir.join("bridge-fit.toml");
+    let bridge = std::fs::read_to_string(root.join("scenarios/bridge.toml")).unwrap();
+    std::fs::write(&merged, format!("{bridge}\n{snippet}")).unwrap();
+    succeed(bin().arg("check").arg(&merged));
+    // The ground effect: c is reported, and only tau_rel goes into the snippet.
+    let ground = dir.join("ground.csv");
+    let rows: String = (0..12)
+        .map(|i| {
+            let z = 0.19 * (0.4 + 0.07 * i as f64);
+            let tau = 1.0 / (1.0 - (0.19 / (4.0 * z)).powi(2)) * (1.0 + 0.01 * (i as f64).sin());
+            format!("{z},{},10\n", 10.0 * tau)
+        })
+        .collect();
+    std::fs::write(&ground, format!("Distance,Thrust,Free_Thrust\n{rows}")).unwrap();
+    let out = succeed(
+        bin()
+            .arg("fit-tau")
+            .arg(&ground)
+            .args(["--effect", "ground"]),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("c = ") && text.contains("no key for c"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[uncertainty]") && !text.contains("[aero]"),
+        "{text}"
+    );
+    // Bad input: the file, line and column named, nothing written.
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "distance,thrust,free_thrust\n0.1,14,10\n0.2,-1,10\n").unwrap();
+    let not_written = dir.join("bad.toml");
+    let out = bin()
+        .arg("fit-tau")
+        .arg(&bad)
+        .args(["--effect", "ceiling", "--out"])
+        .arg(&not_written)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("bad.csv: line 3: thrust: must be"), "{err}");
+    assert!(!not_written.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -43,9 +43,9 @@ pub mod world;
 #[cfg(target_arch = "x86_64")]
 mod x4;
 
-/// A small deterministic generator for the unit tests (no RNG dependency):
-/// Knuth's MMIX LCG, its top 53 bits as a uniform number in `[0, 1)`.
-#[cfg(test)]
+/// A small deterministic generator for the unit tests and the τ fit's
+/// bootstrap ([`aero::fit`]; no RNG dependency): Knuth's MMIX LCG, its top
+/// 53 bits as a uniform number in `[0, 1)`.
 pub(crate) fn lcg_unit(seed: &mut u64) -> f64 {
     *seed = seed
         .wrapping_mul(6364136223846793005)

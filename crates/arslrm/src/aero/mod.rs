@@ -4,6 +4,7 @@
 //! * [`models`]: the single-rotor τ models, ground (eq. 8) and ceiling (eq. 9).
 //! * [`SceneTau`]: τ for a rotor anywhere in a scene (exact evaluation).
 //! * [`map::TauMap`]: the precomputed τ-map over a scene (Fig. 9, 15).
+//! * [`fit`]: eq. (8), (9) fitted to bench measurements, with intervals and `tau_rel`.
 //! * [`block`]: commanded `(F3, T2)` → per-rotor thrust × τ → `(F3, T2)` (eq. 10, 12).
 //!
 //! ## How a rotor sees a scene (our choices, see the model notes)
@@ -27,6 +28,7 @@
 //!   long before in any sensible scenario.
 
 pub mod block;
+pub mod fit;
 pub mod map;
 pub mod models;
 
