@@ -139,6 +139,8 @@ def test_csv_has_every_column_and_geodetic_points(plans):
     p, _ = plans["bridge"]
     rows = list(csv.DictReader(io.StringIO(p.export("csv", rate=20.0).decode())))
     assert {"lat", "lon", "alt", "f3_ff", "t2_ff", "t7_ff", "tau_left", "clearance"} <= set(rows[0])
+    # Every row has exactly the header's cells.
+    assert all(None not in r and None not in r.values() for r in rows)
     # Lat/lon/alt of the start: the ENU point (east, north, up) from the
     # frame origin 37.41 N, 6.0 W, 30 m, by a flat-Earth hand estimate
     # (good to a few mm over 200 m).
