@@ -162,35 +162,35 @@ pub fn render_svg(
         },
         plan.cost
     );
-    let line2 = match exec {
-        Some(e) => format!(
-            "executed {}: {} — min clearance {:.3} m — end-effector error {:.3} m",
-            e.world_name(),
-            e.verdict(),
-            e.min_clearance,
-            e.end_effector_error
-        ),
-        None => "not executed".to_string(),
-    };
-    let line3 = exec
-        .and_then(|e| e.crash.as_ref())
-        .map(|c| c.line())
-        .unwrap_or_default();
+    // The verdict and the measurements on lines of their own: a verdict
+    // with its violation is long enough to fill the width by itself.
+    let mut lines: Vec<(String, u32)> = vec![(head, 14)];
+    match exec {
+        Some(e) => {
+            lines.push((format!("executed {}: {}", e.world_name(), e.verdict()), 14));
+            lines.push((
+                format!(
+                    "min clearance {:.3} m — end-effector error {:.3} m",
+                    e.min_clearance, e.end_effector_error
+                ),
+                12,
+            ));
+            if let Some(c) = &e.crash {
+                lines.push((c.line(), 11));
+            }
+        }
+        None => lines.push(("not executed".to_string(), 14)),
+    }
     s.push_str("</g>\n");
-    s.push_str(&legend(f.bottom(), light, dark));
-    let y = f.bottom() + LEGEND_H;
-    s.push_str(&format!(
-        "<text class=\"summary\" x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n<text class=\"summary\" x=\"10\" y=\"{:.1}\" font-size=\"14\">{}</text>\n",
-        y + 18.0,
-        xml(&head),
-        y + 36.0,
-        xml(&line2)
-    ));
-    if !line3.is_empty() {
+    let violation = exec.is_some_and(|e| e.violation.is_some());
+    s.push_str(&f.scale_bar());
+    s.push_str(&legend(f.bottom(), f.width(), light, dark, violation));
+    let mut y = f.bottom() + LEGEND_H;
+    for (text, size) in lines {
+        y += f64::from(size) + 4.0;
         s.push_str(&format!(
-            "<text class=\"summary\" x=\"10\" y=\"{:.1}\" font-size=\"11\">{}</text>\n",
-            y + 54.0,
-            xml(&line3)
+            "<text class=\"summary\" x=\"10\" y=\"{y:.1}\" font-size=\"{size}\">{}</text>\n",
+            xml(&text)
         ));
     }
     s.push_str("</svg>\n");
@@ -205,10 +205,12 @@ const TOP: f64 = 12.0;
 const PLOT_W: f64 = 900.0;
 /// Below the scene: x tick labels and axis title \[px\].
 const X_AXIS_H: f64 = 42.0;
-/// The legend's row \[px\].
-const LEGEND_H: f64 = 26.0;
-/// The summary lines \[px\].
-const SUMMARY_H: f64 = 64.0;
+/// One legend row \[px\].
+const LEGEND_ROW_H: f64 = 18.0;
+/// The legend's block: two rows \[px\].
+const LEGEND_H: f64 = 2.0 * LEGEND_ROW_H + 8.0;
+/// The summary lines (up to 14 + 14 + 12 + 11 px, each with 4 px of leading) \[px\].
+const SUMMARY_H: f64 = 74.0;
 /// Scene padding around the operational limits \[m\].
 const PAD: f64 = 1.0;
 
@@ -247,8 +249,12 @@ impl Frame {
         self.pz(self.z0) + X_AXIS_H
     }
 
-    /// Frame, ticks every `tick_step` metres with grid lines, axis titles and
-    /// a scale bar in the lower-left corner of the scene.
+    /// Tick spacing \[m\]: the same in x and z.
+    fn step(&self) -> f64 {
+        tick_step((self.x1 - self.x0).max(self.z1 - self.z0))
+    }
+
+    /// Frame, ticks every [`Frame::step`] metres with grid lines, and axis titles.
     fn axes(&self) -> String {
         let mut s = String::from("<g class=\"axes\" font-size=\"12\">\n");
         let (left, right, top, bottom) = (
@@ -257,7 +263,7 @@ impl Frame {
             self.pz(self.z1),
             self.pz(self.z0),
         );
-        let step = tick_step((self.x1 - self.x0).max(self.z1 - self.z0));
+        let step = self.step();
         for v in ticks(self.x0, self.x1, step) {
             let x = self.px(v);
             s.push_str(&format!(
@@ -289,27 +295,33 @@ impl Frame {
             0.5 * (top + bottom),
             0.5 * (top + bottom)
         ));
-        // Scale bar: `step` metres, in the lower-left corner of the scene.
-        let (bx, by) = (left + 14.0, bottom - 14.0);
-        let len = step * self.scale;
-        s.push_str(&format!(
-            "<g class=\"scale-bar\"><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"26\" fill=\"white\" fill-opacity=\"0.85\"/><line x1=\"{bx:.1}\" y1=\"{by:.1}\" x2=\"{:.1}\" y2=\"{by:.1}\" stroke=\"black\" stroke-width=\"3\"/><line x1=\"{bx:.1}\" y1=\"{:.1}\" x2=\"{bx:.1}\" y2=\"{:.1}\" stroke=\"black\"/><line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\"/><text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{} m</text></g>\n",
-            bx - 6.0,
-            by - 18.0,
-            len + 12.0,
-            bx + len,
-            by - 5.0,
-            by + 5.0,
-            bx + len,
-            by - 5.0,
-            bx + len,
-            by + 5.0,
-            bx + 0.5 * len,
-            by - 6.0,
-            num(step)
-        ));
         s.push_str("</g>\n");
         s
+    }
+}
+
+impl Frame {
+    /// A scale bar one tick step long, labelled, under the frame's right
+    /// end (outside the scene, so that no obstacle hides it).
+    fn scale_bar(&self) -> String {
+        let step = self.step();
+        let len = step * self.scale;
+        let right = self.px(self.x1);
+        let by = self.pz(self.z0) + 30.0;
+        let bx = right - 40.0 - len;
+        format!(
+            "<g class=\"scale-bar\" font-size=\"12\"><line x1=\"{bx:.1}\" y1=\"{by:.1}\" x2=\"{:.1}\" y2=\"{by:.1}\" stroke=\"black\" stroke-width=\"3\"/><line x1=\"{bx:.1}\" y1=\"{:.1}\" x2=\"{bx:.1}\" y2=\"{:.1}\" stroke=\"black\"/><line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\"/><text x=\"{:.1}\" y=\"{:.1}\">{} m</text></g>\n",
+            bx + len,
+            by - 5.0,
+            by + 5.0,
+            bx + len,
+            by - 5.0,
+            bx + len,
+            by + 5.0,
+            bx + len + 6.0,
+            by + 4.0,
+            num(step)
+        )
     }
 }
 
@@ -342,8 +354,13 @@ fn num(v: f64) -> String {
     }
 }
 
-/// The legend's row at `y`: what each stroke of the drawing is.
-fn legend(y: f64, light: &str, dark: &str) -> String {
+/// Width of one legend character at 11 px \[px\] (DejaVu Sans' widest
+/// lowercase average, so that entries never run into each other).
+const LEGEND_CHAR_W: f64 = 6.6;
+
+/// The legend at `y`, in rows no wider than `width`: what each stroke of
+/// the drawing is; the first violation's circle only when there is one.
+fn legend(y: f64, width: f64, light: &str, dark: &str, violation: bool) -> String {
     let items: [(&str, &str, &str, f64); 7] = [
         (light, "8 5", "planned UAV centre", 2.5),
         (light, "2 4", "planned end effector", 2.0),
@@ -355,14 +372,22 @@ fn legend(y: f64, light: &str, dark: &str) -> String {
     ];
     let mut s =
         format!("<g class=\"legend\" font-size=\"11\" transform=\"translate(0 {y:.1})\">\n");
-    let mut x = 10.0;
-    for (colour, dash, label, w) in items {
+    let (mut x, mut row) = (10.0, 0.0);
+    for (colour, dash, label, w) in items.into_iter().take(if violation { 7 } else { 6 }) {
+        let item_w = 30.0 + LEGEND_CHAR_W * label.chars().count() as f64;
+        if x > 10.0 && x + item_w > width - 10.0 {
+            x = 10.0;
+            row += LEGEND_ROW_H;
+        }
         s.push_str(&format!(
-            "<line x1=\"{x:.1}\" y1=\"12\" x2=\"{:.1}\" y2=\"12\" stroke=\"{colour}\" stroke-width=\"{w}\" stroke-dasharray=\"{dash}\"/><text x=\"{:.1}\" y=\"16\">{label}</text>\n",
+            "<line x1=\"{x:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"{colour}\" stroke-width=\"{w}\" stroke-dasharray=\"{dash}\"/><text x=\"{:.1}\" y=\"{:.1}\">{label}</text>\n",
+            row + 12.0,
             x + 26.0,
-            x + 30.0
+            row + 12.0,
+            x + 30.0,
+            row + 16.0
         ));
-        x += 36.0 + 5.6 * label.len() as f64;
+        x += item_w + 14.0;
     }
     s.push_str("</g>\n");
     s
@@ -444,6 +469,34 @@ mod tests {
         assert_eq!(ticks(-2.5, 9.5, 2.0), vec![-2.0, 0.0, 2.0, 4.0, 6.0, 8.0]);
         assert_eq!(num(-0.0), "0");
         assert_eq!(num(2.5), "2.5");
+    }
+
+    #[test]
+    fn legend_rows_fit_and_list_a_violation_only_when_there_is_one() {
+        for violation in [false, true] {
+            let svg = legend(0.0, 962.0, "#aaa", "#333", violation);
+            assert_eq!(svg.contains("first violation"), violation);
+            // (x, y, label) of each entry's text: on one row, each starts
+            // after the previous one's end, and none passes the width.
+            let mut prev: Option<(f64, f64, usize)> = None;
+            for part in svg.split("<text ").skip(1) {
+                let attr = |k: &str| -> f64 {
+                    let a = part.find(k).unwrap() + k.len();
+                    part[a..a + part[a..].find('"').unwrap()].parse().unwrap()
+                };
+                let (x, y) = (attr("x=\""), attr("y=\""));
+                let len = part[part.find('>').unwrap() + 1..part.find('<').unwrap()]
+                    .chars()
+                    .count();
+                assert!(x + LEGEND_CHAR_W * len as f64 <= 962.0 - 10.0);
+                if let Some((px, py, plen)) = prev {
+                    if py == y {
+                        assert!(x - 30.0 >= px + LEGEND_CHAR_W * plen as f64, "{part}");
+                    }
+                }
+                prev = Some((x, y, len));
+            }
+        }
     }
 
     #[test]
