@@ -6,13 +6,9 @@
 //! temporaries in memory: at W = 8 the RK4 step was bound by loads and
 //! stores, not by arithmetic. Here every temporary is a [`V`]: `R`
 //! `__m256d` of four lanes each (`R = 1`; `fly_lanes`' eight lanes are two
-//! `V` stepped one after the other). With `R = 2`, two registers whose
-//! chains the processor could overlap, MP-ARM-RADA planned no faster
-//! (bridge seed 1, one thread, alternated on 2026-12-18: 18.4-20.0 s against
-//! 18.5-20.5 s); on the EPYC, stepping two live registers as one
-//! two-register value made four ensembles in lanes slower (2.85-2.88 ms,
-//! best of 300, against 2.76-2.79 ms without it, 2026-12-18): twice the
-//! live values spill out of the sixteen `ymm` registers. `trig::sin_cos4`
+//! `V` stepped one after the other). `R = 1` because two live registers
+//! per value spill out of the sixteen `ymm` registers (the measurements
+//! are in the commit history). `trig::sin_cos4`
 //! fills one register. Every operation is the scalar
 //! code's operation in the scalar code's order (never fused: `_mm256_mul_pd`
 //! and `_mm256_add_pd` round as `*` and `+` do), so each lane stays
@@ -23,8 +19,8 @@
 //! Only compiled for x86-64. Every function here is compiled for AVX2
 //! (`#[target_feature]`), so it can only be called from code that is too,
 //! after [`avx2`] (which checks the CPU). (Plain `#[inline(always)]`
-//! helpers calling the intrinsics were inlined in the benchmarks but left as
-//! calls in the CLI's build, 1.4x slower than no lanes at all.)
+//! helpers calling the intrinsics can be left as calls in a build that
+//! does not inline them, which costs more than the lanes save.)
 
 use std::arch::x86_64::*;
 

@@ -19,11 +19,7 @@
 //! the closed-loop validators fly the flights of different samples side by
 //! side in lanes (`plan::batch`; MP-ARM-RADA in the same member order),
 //! with the same parents, states and hovers as one check after another.
-//! `plan bridge.toml`, EPYC, 2 threads, 2026-12-18, against one edge at a
-//! time with nothing kept: MP-ARM-RADA 3.55-3.66 s against 4.45-4.64 s
-//! (with its members' noise and wind kept, `uncertainty::drawn`),
-//! MP-ARM-ADA 0.60-0.67 s against 0.70-0.73 s, MP-ARM-DA 0.49-0.54 s
-//! against 0.61-0.72 s.
+//! (How much this saves is measured in the commit history and CHANGELOG.md.)
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's
