@@ -39,9 +39,14 @@
 //! obstacle names, the start pose (inside the limits and collision-free), the
 //! goal (tolerance, and some collision-free pitch-0 pose reaching it) and the
 //! controller period (a whole number of simulation steps).
+//!
+//! Every key, with its unit, default and range: `docs/scenario-format.md`
+//! (kept equal to the code by the test in `format_doc.rs`).
 
 use crate::math;
 mod checks;
+#[cfg(test)]
+mod format_doc;
 mod raw;
 mod source;
 #[cfg(test)]
