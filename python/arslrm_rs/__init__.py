@@ -13,7 +13,8 @@ CLI, with numpy columns) and :func:`fly` a :class:`Flight`; both also allow
 dict-style access (``r["planning"]["solved"]``, ``f["q1"]``).
 
 Plotting helpers live in :mod:`arslrm_rs.plot` (needs matplotlib);
-:func:`campaign` runs the paper's validation, locally or on a Dask cluster
+:func:`campaign` runs the paper's validation in this process, on an executor
+or on a Dask cluster, with a checkpoint to resume from
 (:mod:`arslrm_rs.campaign`).
 """
 
@@ -43,7 +44,7 @@ from ._core import (
     tau_ground,
     wrap_angle,
 )
-from .campaign import Campaign, campaign
+from .campaign import Campaign, CheckpointError, campaign
 
 __all__ = [
     "PLANNER_COLOURS",
@@ -51,6 +52,7 @@ __all__ = [
     "TRACE_COLUMNS",
     "ArslrmError",
     "Campaign",
+    "CheckpointError",
     "DocumentError",
     "Flight",
     "Model",

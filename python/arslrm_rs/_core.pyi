@@ -443,8 +443,14 @@ _CampaignSpec = Tuple[List[str], int, int, int]
 
 def _campaign_jobs(scenario: Scenario, spec: _CampaignSpec) -> List[Tuple[str, int]]: ...
 def _campaign_batch(
-    scenario: Scenario, spec: _CampaignSpec, jobs: List[Tuple[str, int]], threads: Optional[int] = None
-) -> str: ...
+    scenario: Scenario,
+    spec: _CampaignSpec,
+    jobs: List[Tuple[str, int]],
+    threads: Optional[int] = None,
+    stop: Optional[Any] = None,
+) -> str:
+    """Some (planner, seed) runs without the GIL, their rows as a JSON array; stop: an object
+    with is_set() (a threading.Event) that cancels the batch when set."""
 def _campaign_report(
     scenario: Scenario, spec: _CampaignSpec, batches: List[str], started_unix_s: float, total_time_s: float
 ) -> Dict[str, str]: ...

@@ -17,7 +17,7 @@ use arslrm::{Campaign, CampaignHooks, CampaignRequest, PlannerKind, RunSummary};
 
 use crate::convert::int_arg;
 use crate::errors::{core_error, ArslrmError};
-use crate::interrupt::interruptible;
+use crate::interrupt::{interruptible, interruptible_until};
 use crate::scenario::PyScenario;
 
 /// `arslrm_rs.campaign`'s arguments that fix the runs: `(planners, runs, seed, perturb)`.
@@ -84,15 +84,18 @@ pub(crate) fn _campaign_jobs(
 }
 
 /// Plans and flies some jobs of a campaign, one after the other, without the
-/// GIL; their summaries as a JSON array (what a Dask task returns).
+/// GIL; their summaries as a JSON array (what a Dask task returns). `stop`:
+/// an object with `is_set()` (a `threading.Event`) that cancels the batch
+/// when set, for a batch on a thread that gets no Ctrl-C.
 #[pyfunction]
-#[pyo3(signature = (scenario, spec, jobs, threads=None))]
+#[pyo3(signature = (scenario, spec, jobs, threads=None, stop=None))]
 pub(crate) fn _campaign_batch(
     py: Python<'_>,
     scenario: &Bound<'_, PyScenario>,
     spec: Spec<'_>,
     jobs: Vec<(String, u64)>,
     threads: Option<&Bound<'_, PyAny>>,
+    stop: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<String> {
     let req = request(py, scenario, spec, threads)?;
     let jobs = jobs
@@ -103,7 +106,8 @@ pub(crate) fn _campaign_batch(
                 .map_err(|e| PyValueError::new_err(format!("jobs: {e}")))
         })
         .collect::<PyResult<Vec<_>>>()?;
-    let done = interruptible(py, |cancel| req.run_batch(&jobs, Some(cancel)))?;
+    let stop = stop.filter(|s| !s.is_none());
+    let done = interruptible_until(py, stop, |cancel| req.run_batch(&jobs, Some(cancel)))?;
     serde_json::to_string(&done).map_err(json_error)
 }
 

@@ -25,6 +25,17 @@ pub(crate) fn interruptible<T: Send>(
     py: Python<'_>,
     work: impl FnOnce(&AtomicBool) -> Result<T, arslrm::Error> + Send,
 ) -> PyResult<T> {
+    interruptible_until(py, None, work)
+}
+
+/// [`interruptible`], also cancelled when `stop.is_set()` becomes true (a
+/// `threading.Event`: how a thread other than the main one, which gets no
+/// signals, is stopped), checked every [`SIGNAL_POLL`].
+pub(crate) fn interruptible_until<T: Send>(
+    py: Python<'_>,
+    stop: Option<&Bound<'_, PyAny>>,
+    work: impl FnOnce(&AtomicBool) -> Result<T, arslrm::Error> + Send,
+) -> PyResult<T> {
     let cancel = AtomicBool::new(false);
     let cancel = &cancel;
     let (joined, interrupted) = std::thread::scope(|s| {
@@ -53,6 +64,16 @@ pub(crate) fn interruptible<T: Send>(
                         if let Err(e) = py.check_signals() {
                             cancel.store(true, Ordering::SeqCst);
                             interrupted = Some(e);
+                        }
+                    }
+                    if let Some(stop) = stop {
+                        // An error of is_set() counts as a stop.
+                        let set = stop
+                            .call_method0("is_set")
+                            .and_then(|v| v.is_truthy())
+                            .unwrap_or(true);
+                        if set {
+                            cancel.store(true, Ordering::SeqCst);
                         }
                     }
                 }

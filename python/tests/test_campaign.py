@@ -1,8 +1,16 @@
-"""arslrm_rs.campaign: on a real Dask LocalCluster (two worker processes) the
-runs equal the in-process campaign's, whatever the workers and batches; the
-work runs without the GIL; bad arguments name the argument."""
+"""arslrm_rs.campaign: on a real Dask LocalCluster (two worker processes, one,
+none that adapts up, one killed mid-campaign) and on concurrent.futures
+executors the runs equal the in-process campaign's, whatever the workers and
+batches; a checkpointed campaign resumes to the same result; the work runs
+without the GIL; bad arguments name the argument."""
 
+import concurrent.futures as cf
+import json
+import multiprocessing
+import os
 import pickle
+import signal
+import sys
 import threading
 from pathlib import Path
 
@@ -10,6 +18,7 @@ import pytest
 
 import arslrm_rs as ar
 from arslrm_rs import _core
+from arslrm_rs.campaign import CheckpointError
 
 distributed = pytest.importorskip("distributed")
 
@@ -22,6 +31,17 @@ def _without_clock(items):
     return [{k: v for k, v in d.items() if k not in CLOCK} for d in items]
 
 
+def _document(c):
+    """A campaign's document but for the wall-clock fields."""
+    d = {k: v for k, v in c.document.items() if k not in CLOCK}
+    d["runs"] = _without_clock(d["runs"])
+    d["aggregates"] = _without_clock(d["aggregates"])
+    return d
+
+
+ARGS = dict(runs=3, planners=["mp-arm", "da"], seed=2, perturb=3)
+
+
 @pytest.fixture(scope="module")
 def small() -> ar.Scenario:
     return ar.Scenario.load(SMALL)
@@ -29,7 +49,7 @@ def small() -> ar.Scenario:
 
 @pytest.fixture(scope="module")
 def local(small):
-    return ar.campaign(small, runs=3, planners=["mp-arm", "da"], seed=2, perturb=3, client=False)
+    return ar.campaign(small, **ARGS, client=False)
 
 
 @pytest.fixture(scope="module")
@@ -78,10 +98,219 @@ def test_a_dask_campaign_equals_the_local_one(small, local, cluster, workers, ba
     assert got.to_ompl_log().count("\n3 runs\n") == 4
 
 
-def test_client_none_starts_and_stops_its_own_cluster(small, local):
+def test_client_none_runs_here_and_starts_no_cluster(small, local, monkeypatch):
+    def no_cluster(*a, **k):
+        raise AssertionError("a LocalCluster was started")
+
+    monkeypatch.setattr(distributed, "LocalCluster", no_cluster)
+    monkeypatch.setattr(distributed, "Client", no_cluster)
+    assert _document(ar.campaign(small, **ARGS)) == _document(local)
     got = ar.campaign(small, runs=3, planners="mp-arm", seed=2, perturb=3)
     want = [r for r in local.runs if r["planner"] == "mp-arm"]
     assert _without_clock(got.runs) == _without_clock(want)
+    # In this process but batch by batch (as with a checkpoint or progress).
+    seen = []
+    got = ar.campaign(small, **ARGS, progress=lambda done, total: seen.append((done, total)),
+                      batch_size=2, threads=2)
+    assert _document(got) == _document(local)
+    assert seen == [(2, 6), (4, 6), (6, 6)]
+
+
+def test_every_option_is_keyword_only(small):
+    with pytest.raises(TypeError):
+        ar.campaign(small, 3)
+
+
+def test_an_adaptive_cluster_that_starts_with_no_worker(small, local):
+    # Nothing goes to the workers at call time and the batches do not depend
+    # on the workers present: the cluster adapts up from nothing.
+    with distributed.LocalCluster(n_workers=0, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster:
+        cluster.adapt(minimum=0, maximum=2, interval="200ms")
+        with distributed.Client(cluster) as client:
+            assert client.nthreads() == {}
+            got = ar.campaign(small, **ARGS, client=client)
+    assert _document(got) == _document(local)
+
+
+def test_a_worker_killed_mid_campaign_costs_only_its_batch(small, local):
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0") as cluster, \
+            distributed.Client(cluster) as client:
+        client.wait_for_workers(2)
+        before = set(client.run(os.getpid).values())
+        killed = []
+
+        def kill_a_busy_worker(done, total):
+            # After the first batch: SIGKILL the process of a worker running one.
+            if killed:
+                return
+            busy = {w for w, keys in client.processing().items() if keys}
+            for nanny in cluster.workers.values():
+                if nanny.worker_address in busy:
+                    os.kill(nanny.pid, signal.SIGKILL)
+                    killed.append(nanny.pid)
+                    return
+
+        got = ar.campaign(small, **ARGS, client=client, batch_size=1,
+                          progress=kill_a_busy_worker)
+        assert killed, "a worker was busy after the first batch"
+        client.wait_for_workers(2, timeout=60)
+        after = set(client.run(os.getpid).values())
+    assert killed[0] in before and killed[0] not in after, "its nanny started another"
+    assert _document(got) == _document(local)
+
+
+@pytest.mark.parametrize("kind", ["processes", "threads"])
+def test_a_concurrent_futures_executor(small, local, kind):
+    if kind == "processes":
+        ex = cf.ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"))
+    else:
+        ex = cf.ThreadPoolExecutor(max_workers=2)
+    with ex:
+        got = ar.campaign(small, **ARGS, client=ex, batch_size=2)
+    assert _document(got) == _document(local)
+
+
+class Stop(Exception):
+    pass
+
+
+def _stop_after(k):
+    def progress(done, total):
+        if done >= k:
+            raise Stop(done)
+    return progress
+
+
+def _lines(path):
+    return path.read_text().splitlines()
+
+
+def test_a_checkpointed_campaign_resumes_to_the_same_result(small, local, tmp_path):
+    ck = tmp_path / "runs.jsonl"
+    with pytest.raises(Stop):
+        ar.campaign(small, **ARGS, batch_size=2, checkpoint=ck, progress=_stop_after(2))
+    header, *runs = [json.loads(x) for x in _lines(ck)]
+    assert header["scenario"] == "small" and header["seed"] == 2 and header["runs"] == 3
+    assert header["planners"] == ["mp-arm", "da"] and header["perturb"] == 3
+    assert [(r["planner"], r["seed"]) for r in runs] == [("mp-arm", 2), ("mp-arm", 3)]
+    # Each run's rows as the core gives them: both trajectories of its plan.
+    assert [row["trajectory"] for row in runs[0]["rows"]] == list(TRAJECTORIES)
+    with pytest.raises(CheckpointError, match="exists: pass resume=True"):
+        ar.campaign(small, **ARGS, checkpoint=ck)
+    seen = []
+    got = ar.campaign(small, **ARGS, batch_size=2, checkpoint=ck, resume=True,
+                      progress=lambda done, total: seen.append(done))
+    assert seen == [2, 4, 6], "the two runs of the checkpoint were not made again"
+    assert _document(got) == _document(local)
+    assert got.document["started_unix_s"] == header["started_unix_s"]
+    assert len(_lines(ck)) == 1 + 6
+    # Resuming a finished campaign makes nothing and gives the same result.
+    with cf.ThreadPoolExecutor(1) as ex:
+        again = ar.campaign(small, **ARGS, client=ex, resume=ck,
+                            progress=lambda done, total: seen.append(done))
+    assert seen[3:] == [6] and _document(again) == _document(local)
+    assert pickle.loads(pickle.dumps(got)).document == got.document
+
+
+def test_a_partial_last_line_is_made_again(small, local, tmp_path):
+    ck = tmp_path / "runs.jsonl"
+    ar.campaign(small, **ARGS, checkpoint=ck)
+    lines = ck.read_text().splitlines(keepends=True)
+    assert len(lines) == 7
+    # A crash while the fourth run was written: three runs and half a line.
+    ck.write_text("".join(lines[:4]) + lines[4][:len(lines[4]) // 2])
+    seen = []
+    got = ar.campaign(small, **ARGS, checkpoint=ck, resume=True,
+                      progress=lambda done, total: seen.append(done))
+    assert seen[0] == 3 and seen[-1] == 6
+    assert _document(got) == _document(local)
+    back = [json.loads(x) for x in _lines(ck)]
+    assert len(back) == 7
+    assert sorted((r["planner"], r["seed"]) for r in back[1:]) == sorted(
+        (p, s) for p in ("mp-arm", "da") for s in (2, 3, 4))
+
+
+def test_a_resume_of_another_campaign_is_refused(small, tmp_path):
+    ck = tmp_path / "runs.jsonl"
+    with pytest.raises(Stop):
+        ar.campaign(small, **ARGS, checkpoint=ck, progress=_stop_after(1))
+    text = ck.read_text()
+    other = small.with_values({"safety_margin": 0.2})
+    with pytest.raises(CheckpointError, match=r"another campaign \(scenario 'small' \(sha256 "
+                       r"[0-9a-f]{12}\) there, 'small' \(sha256 [0-9a-f]{12}\) here\)"):
+        ar.campaign(other, **ARGS, checkpoint=ck, resume=True)
+    with pytest.raises(CheckpointError, match="seed 2 there, 5 here"):
+        ar.campaign(small, **dict(ARGS, seed=5), checkpoint=ck, resume=True)
+    with pytest.raises(CheckpointError, match=r"planners \['mp-arm', 'da'\] there, \['mp-arm'\] here"):
+        ar.campaign(small, **dict(ARGS, planners="mp-arm"), checkpoint=ck, resume=True)
+    with pytest.raises(CheckpointError, match="perturb 3 there, 0 here"):
+        ar.campaign(small, **dict(ARGS, perturb=0), checkpoint=ck, resume=True)
+    assert ck.read_text() == text, "a refused resume leaves the checkpoint as it was"
+    # "da" and "mp-arm-da" are one planner: that resume goes on.
+    ar.campaign(small, **dict(ARGS, planners=["mp-arm", "mp-arm-da"]), checkpoint=ck,
+                resume=True)
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text('{"x": 1}\n')
+    with pytest.raises(CheckpointError, match="not a campaign checkpoint"):
+        ar.campaign(small, **ARGS, checkpoint=bad, resume=True)
+    with pytest.raises(ValueError, match="resume=True needs checkpoint"):
+        ar.campaign(small, **ARGS, resume=True)
+
+
+class _Flaky:
+    """An executor whose batches fail their first `fails` attempts, but the
+    first batch, which the failures wait for."""
+
+    def __init__(self, fails):
+        self.pool = cf.ThreadPoolExecutor(max_workers=2)
+        self.fails = fails
+        self.attempts = {}
+        self.lock = threading.Lock()
+        self.first_done = threading.Event()
+
+    def submit(self, fn, *args):
+        first = tuple(args[3][0])
+        with self.lock:
+            n = self.attempts[first] = self.attempts.get(first, 0) + 1
+        if first != ("mp-arm", 2) and n <= self.fails:
+            def boom():
+                self.first_done.wait(30)
+                raise OSError(f"worker lost (attempt {n})")
+            return self.pool.submit(boom)
+        f = self.pool.submit(fn, *args)
+        f.add_done_callback(lambda _: self.first_done.set())
+        return f
+
+
+def test_a_failed_batch_is_retried_then_raises_keeping_the_runs_done(small, local, tmp_path):
+    flaky = _Flaky(fails=2)
+    got = ar.campaign(small, **ARGS, client=flaky, batch_size=1)
+    assert _document(got) == _document(local)
+    assert sorted(set(flaky.attempts.values())) == [1, 3]
+    ck = tmp_path / "runs.jsonl"
+    with pytest.raises(RuntimeError, match=r"failed 2 times \(OSError: worker lost.*"
+                       r"in .*runs.jsonl \(resume=True continues\)"):
+        ar.campaign(small, **ARGS, client=_Flaky(fails=5), batch_size=1, retries=1,
+                    checkpoint=ck)
+    runs = [json.loads(x) for x in _lines(ck)[1:]]
+    assert ("mp-arm", 2) in [(r["planner"], r["seed"]) for r in runs]
+    got = ar.campaign(small, **ARGS, checkpoint=ck, resume=True)
+    assert _document(got) == _document(local)
+
+
+def test_to_pandas_has_a_row_per_run(local, monkeypatch):
+    pd = pytest.importorskip("pandas")
+    df = local.to_pandas()
+    assert isinstance(df, pd.DataFrame)
+    assert len(df) == len(local.runs) == 12
+    assert list(df.columns) == local.to_csv().splitlines()[0].split(",")
+    assert list(df["planner"].unique()) == ["mp-arm", "mp-arm-da"]
+    assert list(df["seed"][:3]) == [2, 3, 4] and df["risk_flights"].max() == 3
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(ImportError, match="pip install pandas"):
+        local.to_pandas()
 
 
 def test_a_scheduler_address_is_connected_for_the_call(small, local, cluster):
@@ -124,6 +353,15 @@ def test_a_batch_runs_without_the_gil(small):
     assert spins > 10_000, spins
 
 
+def test_a_set_stop_event_cancels_a_batch(bridge):
+    # How a batch on a thread of this process (which gets no Ctrl-C) is stopped.
+    stop = threading.Event()
+    stop.set()
+    with pytest.raises(KeyboardInterrupt):
+        _core._campaign_batch(bridge, (["ada"], 4, 1, 50), [("ada", s) for s in range(1, 5)], 1,
+                              stop)
+
+
 @pytest.mark.parametrize("kwargs,needle", [
     ({"runs": 0}, "runs"),
     ({"planners": ["foo"]}, "planners"),
@@ -132,6 +370,8 @@ def test_a_batch_runs_without_the_gil(small):
     ({"perturb": 10**7}, "perturb"),
     ({"batch_size": 0}, "batch_size"),
     ({"threads": 100_000}, "threads"),
+    ({"threads": 300, "progress": print}, r"threads: must be in \[0, 256\]"),
+    ({"retries": -1}, "retries"),
 ])
 def test_bad_arguments_name_the_argument(small, kwargs, needle):
     args = {"runs": 2, "planners": ["mp-arm"], "seed": 1, "perturb": 0}
@@ -178,3 +418,23 @@ def test_the_sweep_example_runs(tmp_path, capsys):
     lines = out.read_text().splitlines()
     assert lines[0].startswith("safety_margin,k1_scale,planner,trajectory,solved")
     assert len(lines) == 5
+
+
+def test_a_campaign_whose_client_dies_resumes_from_its_checkpoint(small, local, cluster, tmp_path):
+    ck = tmp_path / "runs.jsonl"
+    client = distributed.Client(cluster)
+
+    def die(done, total):
+        if done >= 2:
+            client.close()
+
+    with pytest.raises(RuntimeError, match="client closed with [1-4] runs to make; the [2-5] runs done "
+                       r"are in .*runs.jsonl \(resume=True continues\)"):
+        ar.campaign(small, **ARGS, client=client, batch_size=1, checkpoint=ck, progress=die)
+    assert client.status == "closed"
+    kept = len(_lines(ck)) - 1
+    assert 2 <= kept < 6
+    seen = []
+    got = ar.campaign(small, **ARGS, checkpoint=ck, resume=True,
+                      progress=lambda done, total: seen.append(done))
+    assert seen[0] == kept and _document(got) == _document(local)
