@@ -45,6 +45,7 @@ from ._core import (
     wrap_angle,
 )
 from .campaign import Campaign, CheckpointError, campaign
+from .results import Execution, Risk
 
 __all__ = [
     "PLANNER_COLOURS",
@@ -54,10 +55,12 @@ __all__ = [
     "Campaign",
     "CheckpointError",
     "DocumentError",
+    "Execution",
     "Flight",
     "Model",
     "Params",
     "Plan",
+    "Risk",
     "Record",
     "PlanningError",
     "Scenario",

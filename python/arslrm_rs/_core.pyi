@@ -6,6 +6,8 @@ from typing import Any, Dict, KeysView, List, Literal, Optional, Sequence, Tuple
 import numpy as np
 import numpy.typing as npt
 
+from .results import Execution, Risk
+
 __version__: str
 
 #: Column names of a recorded flight, in CSV order (``Trace::COLUMNS`` of the core).
@@ -281,6 +283,8 @@ class Flight(Record):
     @property
     def min_clearance(self) -> Optional[float]:
         """Smallest exact clearance [m] (None without obstacles)."""
+    def to_pandas(self) -> Any:
+        """The TRACE_COLUMNS as a pandas DataFrame, one row per step (needs pandas)."""
     @property
     def verdict(self) -> str:
         """``collision-free``, ``COLLISION at t = ...`` or ``DIVERGED at t = ...``."""
@@ -367,9 +371,10 @@ class Plan(Record):
         (float64 arrays of k_end + 1 samples); segments (the path's rest-to-rest
         edges), knots (a smooth reference's, empty otherwise), dt, k_end."""
     @property
-    def execution(self) -> Optional[Dict[str, Any]]:
-        """None when not executed; else every TRACE_COLUMNS array, the measurements,
-        outcome, collided, min_clearance, first_violation and divergence."""
+    def execution(self) -> Optional[Execution]:
+        """None when not executed; else an :class:`arslrm_rs.results.Execution` (item
+        access as a dict): every TRACE_COLUMNS array, the measurements, outcome,
+        collided, min_clearance, first_violation and divergence; ``to_pandas()``."""
     @property
     def scenario_toml(self) -> str: ...
     @property
@@ -411,9 +416,11 @@ class Plan(Record):
         """The bytes of ``arslrm export --format FORMAT`` (px4: CSV, or MCAP with ``mcap``)."""
     def risk(
         self, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
-    ) -> Dict[str, Any]:
+    ) -> Risk:
         """The plan flown in ``runs`` perturbed worlds of its scenario's [uncertainty]
-        (``arslrm risk``): the risk.json document (``["risk"]``: collisions, probability,
+        (``arslrm risk``): a :class:`arslrm_rs.results.Risk` over the risk.json document
+        (``.probability``, ``.interval``, ``.flights``, ``to_pandas()``; item access:
+        ``["risk"]``: collisions, probability,
         interval (95 % Wilson), min_clearance stats, worst case, every flight).
         seed: of the worlds (default: the plan's). Ctrl-C cancels."""
 

@@ -133,6 +133,19 @@ impl PyFlight {
     fn min_clearance<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.as_super().get().require(slf.py(), "min_clearance")
     }
+    /// The recorded columns (TRACE_COLUMNS) as a pandas DataFrame, one row
+    /// per step (needs pandas: `pip install pandas`).
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        let py = slf.py();
+        let pd = py.import("pandas").map_err(|_| {
+            pyo3::exceptions::PyImportError::new_err("to_pandas() needs pandas: pip install pandas")
+        })?;
+        let cols = pyo3::types::PyDict::new(py);
+        for name in arslrm::sim::Trace::COLUMNS {
+            cols.set_item(name, slf.as_super().get().require(py, name)?)?;
+        }
+        pd.getattr("DataFrame")?.call1((cols,))
+    }
     /// The verdict in one line ("collision-free", "COLLISION at ...", "DIVERGED at ...").
     #[getter]
     fn verdict(&self) -> String {

@@ -21,6 +21,11 @@ use crate::record::PyRecord;
 use crate::scenario::PyScenario;
 use pyo3::pyclass_init::PyClassInitializer;
 
+/// A typed result class of `arslrm_rs.results` (`Risk`, `Execution`).
+fn result_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("arslrm_rs.results")?.getattr(name)
+}
+
 /// The sampled columns of the reference block, by name.
 fn reference_columns_mut(r: &mut ReferenceDoc) -> [(&'static str, &mut Vec<f64>); 11] {
     r.columns_mut()
@@ -142,11 +147,17 @@ impl PyPlan {
     fn reference<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         slf.as_super().get().require(slf.py(), "reference")
     }
-    /// The execution with aerodynamics (None when not executed): every
-    /// TRACE_COLUMNS array, the measurements, outcome, first_violation, divergence.
+    /// The execution with aerodynamics (None when not executed), an
+    /// `arslrm_rs.results.Execution`: every TRACE_COLUMNS array, the
+    /// measurements, outcome, first_violation, divergence; item access as a dict.
     #[getter]
     fn execution<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
-        slf.as_super().get().require(slf.py(), "execution")
+        let py = slf.py();
+        let block = slf.as_super().get().require(py, "execution")?;
+        if block.is_none() {
+            return Ok(block);
+        }
+        result_class(py, "Execution")?.call1((block,))
     }
     /// The planner's tree: float64 array of shape (n, 2, 3), edge i going
     /// from parent `tree[i, 0]` to child `tree[i, 1]`, both `(q1, q3, q7)`;
@@ -258,7 +269,8 @@ impl PyPlan {
     }
 
     /// The plan's risk (as `arslrm risk`): flown in `runs` perturbed worlds
-    /// of its scenario's `[uncertainty]` (default 200); the `risk.json` document as a dict.
+    /// of its scenario's `[uncertainty]` (default 200): an `arslrm_rs.results.Risk`
+    /// over the `risk.json` document (item access as a dict).
     #[pyo3(signature = (runs=None, seed=None, threads=None))]
     fn risk<'py>(
         &self,
@@ -285,7 +297,7 @@ impl PyPlan {
         let report = interruptible(py, |cancel| req.run(Some(cancel), None))?;
         let value: serde_json::Value = serde_json::from_str(&report.to_json())
             .map_err(|e| ArslrmError::new_err(e.to_string()))?;
-        json_to_py(py, &value)
+        result_class(py, "Risk")?.call1((json_to_py(py, &value)?,))
     }
 
     fn __repr__(&self) -> PyResult<String> {

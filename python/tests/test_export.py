@@ -285,3 +285,32 @@ def test_px4_mcap_carries_the_same_setpoints_in_float32(plans):
                        dtype=np.float32)
         assert np.array_equal(got, want)
         assert np.float32(m.yaw) == np.float32(float(r[13]))
+
+
+def test_typed_results_keep_item_access_pickle_and_go_to_pandas(plans):
+    import pickle
+
+    import pandas as pd
+
+    p, _ = plans["corridor"]
+    ex = p.execution
+    assert isinstance(ex, ar.Execution)
+    assert ex["collided"] is ex.collided is False and ex.outcome == "completed"
+    assert ex.min_clearance == ex["min_clearance"] and ex.duration == ex["duration"]
+    df = ex.to_pandas()
+    assert list(df.columns) == list(ar.TRACE_COLUMNS) and len(df) == len(ex["t"])
+    back = pickle.loads(pickle.dumps(ex))
+    assert isinstance(back, ar.Execution) and np.array_equal(back["q1"], ex["q1"])
+    r = p.risk(runs=8, seed=3)
+    assert isinstance(r, ar.Risk)
+    assert r["risk"]["probability"] == r.probability == r.collisions / r.runs
+    assert r.runs == 8 and len(r.flights) == 8 and r.interval[0] <= r.probability <= r.interval[1]
+    rf = r.to_pandas()
+    assert len(rf) == 8 and {"index", "collided", "min_clearance"} <= set(rf.columns)
+    back = pickle.loads(pickle.dumps(r))
+    assert isinstance(back, ar.Risk) and back.to_dict() == r.to_dict()
+    # A flight's columns as a DataFrame, and pandas' own round trip of it.
+    f = p.replay()
+    fd = f.to_pandas()
+    assert np.array_equal(fd["q3"].to_numpy(), f["q3"])
+    assert pd.read_pickle(io.BytesIO(pickle.dumps(fd))).equals(fd)
