@@ -119,7 +119,7 @@ def end_effector(q: Vector, params: Optional[Params] = None) -> Point:
 def tau_ground(z: float, r: float) -> float:
     """Eq. (8), metres: 1 / (1 - (r / 4z)**2); ValueError at z <= r/4 (non-flyable) or z, r <= 0."""
 
-def tau_ceiling(z: float, r: float, k1: float = 6.924, k2: float = 0.03782) -> float:
+def tau_ceiling(z: float, r: float, *, k1: float = 6.924, k2: float = 0.03782) -> float:
     """Eq. (9), metres: 1 / (1 - (r / (z + k2))**2 / k1); ValueError where singular (non-flyable)."""
 
 def wrap_angle(a: float) -> float:
@@ -197,7 +197,7 @@ class Scenario:
     @property
     def planner(self) -> Dict[str, Any]: ...
     def to_toml(self) -> str: ...
-    def tau_map(self, aero: bool = True) -> TauMap:
+    def tau_map(self, *, aero: bool = True) -> TauMap:
         """tau at the map's grid nodes: x (nx,), z (nz,), tau (nz, nx), NaN where non-flyable."""
     def tau_at(self, x: float, z: float) -> TauSample:
         """Exact tau at a rotor centre."""
@@ -299,6 +299,7 @@ class Flight(Record):
 def fly(
     scenario: Scenario,
     waypoints: Sequence[Vector],
+    *,
     durations: Union[None, float, Sequence[float]] = None,
     aero: bool = True,
     hold_s: Optional[float] = None,
@@ -384,7 +385,7 @@ class Plan(Record):
         node but the root (the start). None for a Plan read from JSON (not in plan.json).
         The plan's waypoints are tree nodes, except those a shortcut made."""
     def replay(
-        self, aero: bool = True, *, scenario: Optional[Scenario] = None, dt: Optional[float] = None
+        self, *, aero: bool = True, scenario: Optional[Scenario] = None, dt: Optional[float] = None
     ) -> Flight:
         """Flies the plan again in its embedded scenario (``arslrm simulate``), or on
         purpose in ``scenario``'s world (``simulate --scenario FILE``: the same step and
@@ -415,7 +416,7 @@ class Plan(Record):
     ) -> bytes:
         """The bytes of ``arslrm export --format FORMAT`` (px4: CSV, or MCAP with ``mcap``)."""
     def risk(
-        self, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
+        self, *, runs: int = 200, seed: Optional[int] = None, threads: Optional[int] = None
     ) -> Risk:
         """The plan flown in ``runs`` perturbed worlds of its scenario's [uncertainty]
         (``arslrm risk``): a :class:`arslrm_rs.results.Risk` over the risk.json document
@@ -426,6 +427,7 @@ class Plan(Record):
 
 def plan(
     scenario: Scenario,
+    *,
     planner: PlannerName = "ada",
     seed: Optional[int] = None,
     iterations: Optional[int] = None,

@@ -267,7 +267,7 @@ def _campaign(
     total, done, t0 = len(planners) * args.runs, 0, time.monotonic()
     for planner in planners:
         for seed in range(args.seed, args.seed + args.runs):
-            plan = core.plan(scn, planner, seed=seed, iterations=args.iterations)
+            plan = core.plan(scn, planner=planner, seed=seed, iterations=args.iterations)
             if seed == args.seed:
                 first[planner] = plan
             ex = plan.execution
@@ -355,7 +355,7 @@ def _weights_figure(w: Writer, scn: core.Scenario, planner: str, args: argparse.
         s = scenario_with_weights(scn, p1, p2)
         _log(f"weights: {planner} p1 = {p1:g}, p2 = {p2:g}")
         plans[f"p1 = {p1:g}, p2 = {p2:g}"] = core.plan(
-            s, planner, seed=args.seed, iterations=args.iterations, execute=False
+            s, planner=planner, seed=args.seed, iterations=args.iterations, execute=False
         )
     fig = Figure(figsize=(12, 7.5), layout="constrained")
     plot.plot_weights(scn, plans, fig.add_subplot())

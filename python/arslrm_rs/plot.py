@@ -177,7 +177,7 @@ def tau_curve(scenario: Scenario, effect: str, ratio: Any) -> np.ndarray:
             if effect == "ground":
                 out.append(tau_ground(x * r, r))
             elif effect == "ceiling":
-                out.append(tau_ceiling(x * r, r, aero["k1"], _k2_metres(aero)))
+                out.append(tau_ceiling(x * r, r, k1=aero["k1"], k2=_k2_metres(aero)))
             else:
                 raise ValueError(f"effect: 'ground' or 'ceiling', not {effect!r}")
         except ValueError:

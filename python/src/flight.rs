@@ -254,7 +254,7 @@ fn durations_arg(obj: Option<&Bound<'_, PyAny>>, moves: usize) -> PyResult<Optio
 /// Flies waypoints (q1, q3, q7) with the closed loop of the scenario, from
 /// a level hover at the first; returns the recorded flight, measured.
 #[pyfunction]
-#[pyo3(signature = (scenario, waypoints, durations=None, aero=true, hold_s=None))]
+#[pyo3(signature = (scenario, waypoints, *, durations=None, aero=true, hold_s=None))]
 pub(crate) fn fly<'py>(
     py: Python<'py>,
     scenario: &Bound<'_, PyScenario>,

@@ -195,7 +195,7 @@ pub(crate) fn tau_ground(z: f64, r: f64) -> PyResult<f64> {
 
 /// Ceiling effect, eq. (9), in metres: z = distance to the surface above, k2 in metres.
 #[pyfunction]
-#[pyo3(signature = (z, r, k1=6.924, k2=0.03782))]
+#[pyo3(signature = (z, r, *, k1=6.924, k2=0.03782))]
 pub(crate) fn tau_ceiling(z: f64, r: f64, k1: f64, k2: f64) -> PyResult<f64> {
     let z = positive(z, "z")?;
     let r = positive(r, "r")?;

@@ -182,7 +182,7 @@ impl PyPlan {
     /// --scenario FILE`: the same step and start pose); `dt` flies it at a
     /// finer integration step (the plan's divided by a whole number, as
     /// `simulate --dt`), for checking the integration's accuracy.
-    #[pyo3(signature = (aero=true, *, scenario=None, dt=None))]
+    #[pyo3(signature = (*, aero=true, scenario=None, dt=None))]
     fn replay<'py>(
         &self,
         py: Python<'py>,
@@ -271,7 +271,7 @@ impl PyPlan {
     /// The plan's risk (as `arslrm risk`): flown in `runs` perturbed worlds
     /// of its scenario's `[uncertainty]` (default 200): an `arslrm_rs.results.Risk`
     /// over the `risk.json` document (item access as a dict).
-    #[pyo3(signature = (runs=None, seed=None, threads=None))]
+    #[pyo3(signature = (*, runs=None, seed=None, threads=None))]
     fn risk<'py>(
         &self,
         py: Python<'py>,
@@ -344,7 +344,7 @@ impl PyPlan {
 /// Plans the scenario with MP-ARM, -DA, -ADA or -RADA and (by default)
 /// executes the plan in the world with aerodynamics.
 #[pyfunction]
-#[pyo3(signature = (scenario, planner="ada", seed=None, iterations=None, time_limit=None, threads=None, execute=true, ensemble=None))]
+#[pyo3(signature = (scenario, *, planner="ada", seed=None, iterations=None, time_limit=None, threads=None, execute=true, ensemble=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn plan<'py>(
     py: Python<'py>,

@@ -203,7 +203,7 @@ impl PyScenario {
     }
 
     /// The tau-map over the limits: {"x": (nx,), "z": (nz,), "tau": (nz, nx)}, NaN where non-flyable.
-    #[pyo3(signature = (aero=true))]
+    #[pyo3(signature = (*, aero=true))]
     fn tau_map<'py>(&self, py: Python<'py>, aero: bool) -> PyResult<Bound<'py, PyDict>> {
         let world = self.world(py)?;
         let (xs, zs, tau) = guarded(|| {

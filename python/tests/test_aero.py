@@ -35,8 +35,7 @@ def test_tau_against_independent_formulas():
         k2 = rng.uniform(0.0, 0.1)
         zc = max(r / np.sqrt(k1) - k2, 0.0)
         z = rng.uniform(zc + 1e-3, 5.0)
-        assert ar.tau_ceiling(z, r, k1, k2) == pytest.approx(ref_ceiling(z, r, k1, k2), rel=1e-9)
-        assert ar.tau_ceiling(z, r, k1=k1, k2=k2) == ar.tau_ceiling(z, r, k1, k2)
+        assert ar.tau_ceiling(z, r, k1=k1, k2=k2) == pytest.approx(ref_ceiling(z, r, k1, k2), rel=1e-9)
 
 
 def test_far_from_surfaces_tau_is_one():

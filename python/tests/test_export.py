@@ -47,7 +47,7 @@ def plans():
             text += frame_toml(30.0, "-x", (100.0, -50.0, 2.0), (37.41, -6.0, 30.0))
         scn = ar.Scenario.from_toml(text, name)
         for seed in range(1, 6):
-            p = ar.plan(scn, "ada", seed=seed)
+            p = ar.plan(scn, planner="ada", seed=seed)
             if p.solved and p.execution is not None and not p.execution["collided"]:
                 out[name] = (p, text)
                 break
@@ -185,9 +185,15 @@ def test_refusals_and_bad_options(plans, bridge):
         p.export("kml")
     with pytest.raises(TypeError):
         p.trajectory(50.0)  # keyword-only
+    with pytest.raises(TypeError):
+        p.risk(10)
+    with pytest.raises(TypeError):
+        ar.plan(bridge, "ada")
+    with pytest.raises(TypeError):
+        ar.tau_ceiling(0.3, 0.19, 6.9, 0.04)
     # A plan whose flight collided is refused, unless asked.
     for seed in range(1, 30):
-        q = ar.plan(bridge, "mp-arm", seed=seed)
+        q = ar.plan(bridge, planner="mp-arm", seed=seed)
         if q.execution is not None and q.execution["collided"]:
             break
     else:

@@ -70,7 +70,7 @@ def test_tau_curve_is_the_model(bridge, effect):
     for i in range(0, len(x), 37):
         # x is the distance from the surface over the rotor radius.
         try:
-            want = ar.tau_ground(x[i] * r, r) if effect == "ground" else ar.tau_ceiling(x[i] * r, r, aero["k1"], k2)
+            want = ar.tau_ground(x[i] * r, r) if effect == "ground" else ar.tau_ceiling(x[i] * r, r, k1=aero["k1"], k2=k2)
         except ValueError:
             assert math.isnan(tau[i]), "non-flyable: a gap in the curve"
             continue
@@ -210,7 +210,7 @@ def test_tree_over_the_scene(bridge, mp_plan):
 
 
 def test_weights_figure(bridge):
-    plans = {"a": ar.plan(bridge, "mp-arm", seed=1, iterations=1000, execute=False)}
+    plans = {"a": ar.plan(bridge, planner="mp-arm", seed=1, iterations=1000, execute=False)}
     ax = ax2d()
     art = plot.plot_weights(bridge, plans, ax)
     np.testing.assert_array_equal(art["uav"]["a"].get_data()[0], plans["a"].reference["q1"])
