@@ -14,6 +14,7 @@
 //! an ENU yaw), `φ` the facing angle; its yaw setpoint is `α + φ` in ENU and
 //! `ψ - φ` in NED (clockwise from north).
 
+use crate::angles::wrap_angle;
 use crate::geometry::P2;
 use crate::math;
 use crate::params::FrameConfig;
@@ -60,11 +61,6 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
     }
 }
 
-/// `a` wrapped into `(-π, π]`.
-fn wrap(a: f64) -> f64 {
-    crate::angles::wrap_angle(a)
-}
-
 impl WorldFrame {
     /// The mapping of a (validated) `[frame]` table.
     pub fn new(config: &FrameConfig) -> Self {
@@ -77,8 +73,8 @@ impl WorldFrame {
             x_enu: [s, c, 0.0],
             y_enu: [-c, s, 0.0],
             origin_enu: config.origin_enu_m,
-            yaw_enu: wrap(alpha + phi),
-            yaw_ned: wrap(psi - phi),
+            yaw_enu: wrap_angle(alpha + phi),
+            yaw_ned: wrap_angle(psi - phi),
         }
     }
 
@@ -341,10 +337,18 @@ mod tests {
                 &[f.yaw_enu.cos(), f.yaw_enu.sin(), 0.0],
                 1e-15
             ));
-            if facing == Facing::PlusX {
-                let fwd = quat_rotate(q, [1.0, 0.0, 0.0]);
-                assert!(close(&fwd, &f.vector_enu([c, -s]), 1e-15));
-            }
+            // The nose at q5: ±a1 facing along x, ±y (which the pitch turns
+            // about) facing the normal.
+            let a1 = f.vector_enu([c, -s]);
+            let y = f.y_enu;
+            let nose = match facing {
+                Facing::PlusX => a1,
+                Facing::MinusX => a1.map(|v| -v),
+                Facing::PlusY => y,
+                Facing::MinusY => y.map(|v| -v),
+            };
+            let fwd = quat_rotate(q, [1.0, 0.0, 0.0]);
+            assert!(close(&fwd, &nose, 1e-15), "{facing:?}");
         }
     }
 

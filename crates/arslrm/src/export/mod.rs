@@ -126,16 +126,8 @@ impl Export {
 
     /// Reads a `plan.json` file and prepares it ([`Export::new`]).
     pub fn load(path: &std::path::Path, unsafe_ok: bool) -> Result<Self, Error> {
-        let origin = path.display().to_string();
-        let text =
-            crate::error::read_text(path, crate::pipeline::MAX_PLAN_JSON_BYTES).map_err(|e| {
-                Error::Io {
-                    path: origin.clone(),
-                    message: format!("cannot read: {e}"),
-                }
-            })?;
-        let doc = PlanDocument::from_json(&text, &origin)?;
-        Self::new(doc, &origin, unsafe_ok)
+        let doc = crate::pipeline::read_plan(path)?;
+        Self::new(doc, &path.display().to_string(), unsafe_ok)
     }
 
     /// Length of the exported trajectory \[s\] (motion and inspection hover).

@@ -98,7 +98,8 @@ fn line(out: &mut String, cells: impl IntoIterator<Item = f64>) {
 /// NED, WGS84 and the validated flight's prediction.
 pub fn csv(ex: &Export, rows: &[Row]) -> String {
     let geo = ex.frame.config.geodetic_origin.is_some();
-    let n = if geo { 46 } else { 43 };
+    // The last three columns (lat, lon, alt) only with a geodetic origin.
+    let n = CSV_COLUMNS.len() - if geo { 0 } else { 3 };
     let mut out = CSV_COLUMNS[..n].join(",");
     out.push('\n');
     for r in rows {

@@ -41,14 +41,21 @@ pub struct ReplayRequest {
     pub refine: u64,
 }
 
+/// Reads and checks a `plan.json` file (at most [`MAX_PLAN_JSON_BYTES`]);
+/// errors name the path.
+pub fn read_plan(path: &Path) -> Result<PlanDocument, Error> {
+    let origin = path.display().to_string();
+    let text = crate::error::read_text(path, MAX_PLAN_JSON_BYTES).map_err(|e| Error::Io {
+        path: origin.clone(),
+        message: format!("cannot read: {e}"),
+    })?;
+    Ok(PlanDocument::from_json(&text, &origin)?)
+}
+
 impl ReplayRequest {
     /// Reads a `plan.json` file and its embedded scenario.
     pub fn load(path: &Path, aero: bool) -> Result<Self, Error> {
-        let text = crate::error::read_text(path, MAX_PLAN_JSON_BYTES).map_err(|e| Error::Io {
-            path: path.display().to_string(),
-            message: format!("cannot read: {e}"),
-        })?;
-        Self::from_json(&text, &path.display().to_string(), aero)
+        Self::new(read_plan(path)?, &path.display().to_string(), aero)
     }
 
     /// Reads a `plan.json` text; `origin` names it in errors.

@@ -19,7 +19,7 @@ mod risk;
 pub use campaign::{
     Aggregate, Campaign, CampaignHooks, CampaignRequest, OnRun, RunSummary, Stats, MAX_RUNS,
 };
-pub use flight::{FlightRequest, ReplayRequest, MAX_FLIGHT_S, MAX_PLAN_JSON_BYTES};
+pub use flight::{read_plan, FlightRequest, ReplayRequest, MAX_FLIGHT_S, MAX_PLAN_JSON_BYTES};
 pub use ompl_log::Host;
 pub use output::OutputSet;
 pub use risk::{

@@ -476,25 +476,29 @@ mod tests {
         for violation in [false, true] {
             let svg = legend(0.0, 962.0, "#aaa", "#333", violation);
             assert_eq!(svg.contains("first violation"), violation);
-            // (x, y, label) of each entry's text: on one row, each starts
-            // after the previous one's end, and none passes the width.
-            let mut prev: Option<(f64, f64, usize)> = None;
-            for part in svg.split("<text ").skip(1) {
-                let attr = |k: &str| -> f64 {
-                    let a = part.find(k).unwrap() + k.len();
-                    part[a..a + part[a..].find('"').unwrap()].parse().unwrap()
-                };
-                let (x, y) = (attr("x=\""), attr("y=\""));
-                let len = part[part.find('>').unwrap() + 1..part.find('<').unwrap()]
-                    .chars()
-                    .count();
+            // (x, y, label length) of each entry's text: none passes the
+            // width, and on one row each starts after the previous one's end.
+            let entries: Vec<(f64, f64, usize)> = svg
+                .split("<text ")
+                .skip(1)
+                .map(|part| {
+                    let attr = |k: &str| -> f64 {
+                        let a = part.find(k).unwrap() + k.len();
+                        part[a..a + part[a..].find('"').unwrap()].parse().unwrap()
+                    };
+                    let label = &part[part.find('>').unwrap() + 1..part.find('<').unwrap()];
+                    (attr("x=\""), attr("y=\""), label.chars().count())
+                })
+                .collect();
+            assert_eq!(entries.len(), if violation { 7 } else { 6 });
+            for &(x, _, len) in &entries {
                 assert!(x + LEGEND_CHAR_W * len as f64 <= 962.0 - 10.0);
-                if let Some((px, py, plen)) = prev {
-                    if py == y {
-                        assert!(x - 30.0 >= px + LEGEND_CHAR_W * plen as f64, "{part}");
-                    }
-                }
-                prev = Some((x, y, len));
+            }
+            let same_row: Vec<_> = entries.windows(2).filter(|w| w[0].1 == w[1].1).collect();
+            assert!(same_row.len() >= 4, "{entries:?}");
+            for w in same_row {
+                let ((px, _, plen), (x, _, _)) = (w[0], w[1]);
+                assert!(x - 30.0 >= px + LEGEND_CHAR_W * plen as f64, "{w:?}");
             }
         }
     }
