@@ -13,10 +13,38 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn tmp(name: &str) -> PathBuf {
+/// A scratch directory for one test, removed when the test ends (passed or failed).
+struct TmpDir(PathBuf);
+
+impl Drop for TmpDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+impl std::ops::Deref for TmpDir {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for TmpDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TmpDir {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+fn tmp(name: &str) -> TmpDir {
     let d = std::env::temp_dir().join(format!("arslrm-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
-    d
+    TmpDir(d)
 }
 
 /// Starts `arslrm ARGS --out OUT` with stdout and stderr piped.
@@ -214,7 +242,6 @@ fn plan_writes_the_outputs_and_simulate_replays_them() {
         err.contains("dt: must be the plan's step 0.005 s divided by a whole number"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -230,7 +257,6 @@ fn simulate_rejects_a_bad_plan_file() {
         err.contains("plan.json") && err.contains("missing field"),
         "{err}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -306,7 +332,6 @@ fn an_output_path_that_is_a_file_fails_before_planning() {
         String::from_utf8_lossy(&r.stdout).is_empty(),
         "no planning happened"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -357,7 +382,6 @@ fn campaign_runs_every_planner_and_writes_a_summary() {
     assert!(log.contains("\nMP-ARM-ADA-SMOOTH\n"), "{log}");
     assert_eq!(log.matches("\n2 runs\n").count(), 6, "{log}");
     assert!(stdout.contains("bench.log"), "{stdout}");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -383,7 +407,6 @@ fn a_closed_stdout_loses_no_result_and_a_full_one_is_an_error() {
     for f in ["plan.json", "plan.svg"] {
         assert!(dir.join(f).is_file(), "{f} written before printing");
     }
-    let _ = std::fs::remove_dir_all(&dir);
     // A full device (Linux's /dev/full): a clean error, exit 1.
     let full = std::fs::OpenOptions::new()
         .write(true)
@@ -433,7 +456,6 @@ fn risk_reports_a_saved_plan_and_writes_its_files() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("runs"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -533,7 +555,6 @@ fn a_disk_that_fills_during_the_write_leaves_the_old_set_whole() {
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(read_set(), old, "the old set is untouched");
     assert_eq!(leftovers(&dir), Vec::<String>::new());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Every key path of a JSON value: `a.b`, `a.list[].c` for lists of objects
@@ -661,7 +682,6 @@ fn the_output_files_are_documented_field_by_field() {
             "{file}: documented but never written: {stale:?}"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[cfg(unix)]
@@ -702,12 +722,13 @@ fn sigterm_stops_a_job_like_ctrl_c_and_leaves_nothing_behind() {
 
 #[test]
 fn messages_say_what_to_do_and_stay_short() {
+    let time_limit = tmp("time-limit");
     // A time-limit stop suggests more time, not more iterations.
     let out = bin()
         .args(["plan", data("minimal.toml").to_str().unwrap()])
         .args(["--planner", "mp-arm", "--time-limit", "0.000001", "--quiet"])
         .arg("--out")
-        .arg(tmp("time-limit"))
+        .arg(&time_limit)
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
@@ -715,7 +736,7 @@ fn messages_say_what_to_do_and_stay_short() {
     assert!(text.contains("within the time limit"), "{text}");
     assert!(text.contains("try a longer --time-limit"), "{text}");
     assert!(!text.contains("--iterations"), "{text}");
-    assert!(!tmp("time-limit").exists(), "nothing written");
+    assert!(!time_limit.exists(), "nothing written");
     // Huge numbers in scientific notation, not hundreds of digits.
     let dir = tmp("huge");
     std::fs::create_dir_all(&dir).unwrap();
@@ -733,6 +754,7 @@ fn messages_say_what_to_do_and_stay_short() {
         assert!(err.contains(needle) && err.len() < 400, "{to}: {err}");
     }
     // A campaign takes every seed a plan takes: its last run at 2^63 - 1.
+    let seeds = tmp("seeds");
     let last = i64::MAX.to_string();
     for (first, runs, ok) in [
         (i64::MAX, "1", true),
@@ -744,7 +766,7 @@ fn messages_say_what_to_do_and_stay_short() {
             .args(["--planners", "mp-arm", "--runs", runs, "--quiet"])
             .args(["--first-seed", &first.to_string()])
             .arg("--out")
-            .arg(tmp("seeds"))
+            .arg(&seeds)
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
@@ -756,11 +778,12 @@ fn messages_say_what_to_do_and_stay_short() {
             "{err}"
         );
     }
+    let seed_max = tmp("seed-max");
     let out = bin()
         .args(["plan", data("minimal.toml").to_str().unwrap()])
         .args(["--planner", "mp-arm", "--quiet", "--seed", &last])
         .arg("--out")
-        .arg(tmp("seed-max"))
+        .arg(&seed_max)
         .output()
         .unwrap();
     assert!(
@@ -844,7 +867,6 @@ fn export_writes_each_format_the_same_bytes_twice_and_refuses_bad_options() {
         .output()
         .unwrap();
     assert_eq!(r.status.code(), Some(1));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -922,5 +944,4 @@ fn fit_tau_prints_and_writes_a_snippet_that_the_bridge_scenario_takes() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("bad.csv: line 3: thrust: must be"), "{err}");
     assert!(!not_written.exists());
-    let _ = std::fs::remove_dir_all(&dir);
 }
