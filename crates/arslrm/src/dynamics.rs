@@ -4,6 +4,15 @@
 //! The structure of `A` gives a closed-form solve: rows 3 and 4 differ only in
 //! `I22a u̇5`, so `u̇5 = (B3 - B4) / I22a`; the rest is a 3×3 system in
 //! `(u̇1, u̇3, ω̇)` with `ω = u5 + u7`, eliminated by hand. No LU, no heap.
+//!
+//! Eq. (3) is written once for `f64` ([`eq3`]): the one-flight step and the
+//! portable lanes (`rk4_lanes` without AVX2) call it, lane by lane. The AVX2
+//! lanes (`x4.rs`) write it a second time with intrinsics: an intrinsic is
+//! only inlined into a function compiled for AVX2, and a shared generic
+//! kernel would reach it through a trait method that is not (`x4.rs` says
+//! why that costs more than the lanes save). The test
+//! `lanes_step_like_one_flight_bit_for_bit_in_both_builds` holds the two to
+//! the same bits.
 
 use crate::params::VehicleParams;
 use crate::trig::{sin_cos, sin_cos_lanes};
@@ -147,20 +156,15 @@ impl Model {
         u: &[f64; 4],
         inp: &Inputs,
     ) -> [f64; 4] {
-        let w = u[2] + u[3];
-        let w2 = w * w;
-        let ks = self.k1 * s57;
-        let kc = self.k1 * c57;
-        let b1 = inp.f3 * s5 + kc * w2 + inp.fx;
-        let b2 = inp.f3 * c5 - self.m * self.g - ks * w2 + inp.fz;
-        let b4 = inp.t7 + kc * self.g;
-        // Row 3 - row 4: I22a u̇5 = B3 - B4 = T2 - T7.
-        let u5d = (inp.t2 - inp.t7) * self.inv_ia;
-        // A13 = A14 = -ks, A23 = A24 = -kc; eliminate u̇1, u̇3 from row 4.
-        let wd = (b4 + (ks * b1 + kc * b2) * self.inv_m) * self.inv_schur;
-        let u1d = (b1 + ks * wd) * self.inv_m;
-        let u3d = (b2 + kc * wd) * self.inv_m;
-        [u1d, u3d, u5d, wd - u5d]
+        let c = Eq3Consts {
+            m: self.m,
+            k1: self.k1,
+            g: self.g,
+            inv_m: self.inv_m,
+            inv_ia: self.inv_ia,
+            inv_schur: self.inv_schur,
+        };
+        eq3(&c, inp, (s5, c5), (s57, c57), u[2] + u[3])
     }
 
     /// Kinetic energy `½ uᵀ A u` \[J\].
@@ -311,6 +315,43 @@ pub(crate) fn speed_bound(u: &[f64; 4], body_radius: f64, l_b: f64) -> f64 {
     (u[0] * u[0] + u[1] * u[1]).sqrt() + u[2].abs() * body_radius + (u[2] + u[3]).abs() * l_b
 }
 
+/// The model's constants that eq. (3) reads.
+#[derive(Clone, Copy)]
+struct Eq3Consts {
+    m: f64,
+    k1: f64,
+    g: f64,
+    inv_m: f64,
+    inv_ia: f64,
+    inv_schur: f64,
+}
+
+/// Eq. (3) solved in closed form: `u̇` from the inputs, `sin_cos(q5)`,
+/// `sin_cos(q5 + q7)` and the arm's absolute rate `w = u5 + u7`. The only
+/// `f64` copy of the equations of motion (module doc).
+#[inline(always)]
+fn eq3(
+    c: &Eq3Consts,
+    inp: &Inputs,
+    (s5, c5): (f64, f64),
+    (s57, c57): (f64, f64),
+    w: f64,
+) -> [f64; 4] {
+    let w2 = w * w;
+    let ks = c.k1 * s57;
+    let kc = c.k1 * c57;
+    let b1 = inp.f3 * s5 + kc * w2 + inp.fx;
+    let b2 = inp.f3 * c5 - c.m * c.g - ks * w2 + inp.fz;
+    let b4 = inp.t7 + kc * c.g;
+    // Row 3 - row 4: I22a u̇5 = B3 - B4 = T2 - T7.
+    let u5d = (inp.t2 - inp.t7) * c.inv_ia;
+    // A13 = A14 = -ks, A23 = A24 = -kc; eliminate u̇1, u̇3 from row 4.
+    let wd = (b4 + (ks * b1 + kc * b2) * c.inv_m) * c.inv_schur;
+    let u1d = (b1 + ks * wd) * c.inv_m;
+    let u3d = (b2 + kc * wd) * c.inv_m;
+    [u1d, u3d, u5d, wd - u5d]
+}
+
 /// `W` lanes of `f64`, one per flight.
 type Lane<const W: usize> = [f64; W];
 
@@ -324,8 +365,8 @@ struct LaneInputs<const W: usize> {
     fz: Lane<W>,
 }
 
-/// Eq. (3) in `W` lanes: the same operations in the same order as
-/// `Model::accelerations_trig`, so each lane is bit-identical to it.
+/// Eq. (3) in `W` lanes: [`eq3`] in every lane, so each lane is
+/// bit-identical to `Model::accelerations_trig`.
 #[inline(always)]
 fn accelerations_lanes<const W: usize>(
     p: &LaneModels<W>,
@@ -336,19 +377,25 @@ fn accelerations_lanes<const W: usize>(
 ) -> [Lane<W>; 4] {
     let mut out = [[0.0; W]; 4];
     for l in 0..W {
-        let w = u[2][l] + u[3][l];
-        let w2 = w * w;
-        let ks = p.k1[l] * s57[l];
-        let kc = p.k1[l] * c57[l];
-        let b1 = inp.f3[l] * s5[l] + kc * w2 + inp.fx[l];
-        let b2 = inp.f3[l] * c5[l] - p.m[l] * p.g[l] - ks * w2 + inp.fz[l];
-        let b4 = inp.t7[l] + kc * p.g[l];
-        let u5d = (inp.t2[l] - inp.t7[l]) * p.inv_ia[l];
-        let wd = (b4 + (ks * b1 + kc * b2) * p.inv_m[l]) * p.inv_schur[l];
-        out[0][l] = (b1 + ks * wd) * p.inv_m[l];
-        out[1][l] = (b2 + kc * wd) * p.inv_m[l];
-        out[2][l] = u5d;
-        out[3][l] = wd - u5d;
+        let c = Eq3Consts {
+            m: p.m[l],
+            k1: p.k1[l],
+            g: p.g[l],
+            inv_m: p.inv_m[l],
+            inv_ia: p.inv_ia[l],
+            inv_schur: p.inv_schur[l],
+        };
+        let i = Inputs {
+            f3: inp.f3[l],
+            t2: inp.t2[l],
+            t7: inp.t7[l],
+            fx: inp.fx[l],
+            fz: inp.fz[l],
+        };
+        let a = eq3(&c, &i, (s5[l], c5[l]), (s57[l], c57[l]), u[2][l] + u[3][l]);
+        for (o, a) in out.iter_mut().zip(a) {
+            o[l] = a;
+        }
     }
     out
 }
@@ -364,16 +411,8 @@ fn shifted_lanes<const W: usize>(
     let (mut so, mut co) = ([0.0; W], [0.0; W]);
     let mut far = false;
     for l in 0..W {
-        let d = d[l];
-        let d2 = d * d;
-        let sd =
-            d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-        let cd = 1.0
-            - d2 * 0.5
-                * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
-        so[l] = s[l] * cd + c[l] * sd;
-        co[l] = c[l] * cd - s[l] * sd;
-        far |= d.abs() > 0.02;
+        (so[l], co[l]) = series_shift((s[l], c[l]), d[l]);
+        far |= d[l].abs() > 0.02;
     }
     if far {
         for l in 0..W {
