@@ -1,9 +1,7 @@
 import _thread
 import json
-import os
 import copy as cp
 import pickle
-import shutil
 import subprocess
 import threading
 from pathlib import Path
@@ -199,32 +197,20 @@ def comparable(text):
     return doc
 
 
-def cli_binary():
-    exe = REPO / "target" / "release" / ("arslrm.exe" if os.name == "nt" else "arslrm")
-    if not exe.exists():
-        cargo = shutil.which("cargo")
-        if cargo is None:
-            pytest.skip("no release binary and no cargo to build it")
-        subprocess.run(
-            [cargo, "build", "--release", "-p", "arslrm-cli"], cwd=REPO, check=True
-        )
-    return exe
-
-
-def test_to_json_is_the_cli_plan_json(solved, tmp_path):
+def test_to_json_is_the_cli_plan_json(solved, tmp_path, cli_exe):
     # mp-arm, 1000 iterations, seed 1 solves the bridge (the CLI writes no
     # plan.json for an unsolved run).
     out = tmp_path / "cli"
+    exe = cli_exe
     subprocess.run(
-        [str(cli_binary()), "plan", str(BRIDGE), "--planner", "mp-arm", "--iterations", "1000",
+        [str(exe), "plan", str(BRIDGE), "--planner", "mp-arm", "--iterations", "1000",
          "--seed", "1", "--quiet", "--out", str(out)],
         check=True, capture_output=True,
     )
     cli = (out / "plan.json").read_text()
     mine = solved.to_json()
     assert comparable(mine) == comparable(cli), (
-        "Plan.to_json() differs from the CLI's plan.json (is target/release/arslrm stale? "
-        "cargo build --release -p arslrm-cli)"
+        f"Plan.to_json() differs from the plan.json of {exe}"
     )
 
 
@@ -300,7 +286,7 @@ def test_from_json_names_the_schema_version(solved):
         ar.Plan.from_json(json.dumps(doc), origin="old.json")
 
 
-def test_risk_is_the_cli_risk_and_reproducible(solved, tmp_path):
+def test_risk_is_the_cli_risk_and_reproducible(solved, tmp_path, cli_exe):
     r1 = solved.risk(runs=12, threads=1)
     r2 = solved.risk(runs=12, threads=2)
     assert r1 == r2, "same seed, same risk at any thread count"
@@ -315,7 +301,7 @@ def test_risk_is_the_cli_risk_and_reproducible(solved, tmp_path):
     plan_json = tmp_path / "plan.json"
     plan_json.write_text(solved.to_json())
     subprocess.run(
-        [str(cli_binary()), "risk", str(plan_json), "--runs", "12", "--quiet"],
+        [str(cli_exe), "risk", str(plan_json), "--runs", "12", "--quiet"],
         check=True, capture_output=True,
     )
     assert json.loads((tmp_path / "risk.json").read_text()) == r1

@@ -28,8 +28,8 @@ def test_every_python_snippet_runs(tmp_path, monkeypatch):
     assert (tmp_path / "plan.json").is_file()
 
 
-def test_the_cli_snippets_name_real_commands_and_options():
-    exe = REPO / "target" / "release" / "arslrm"
+def test_the_cli_snippets_name_real_commands_and_options(cli_exe):
+    exe = cli_exe
     lines = [
         l.split("#")[0].strip()
         for b in blocks("sh")
