@@ -69,10 +69,21 @@ pub(crate) struct BatchJob<'a, D> {
     pub(crate) hold: bool,
 }
 
-/// A sample's result: the first valid candidate (its index and the child's
-/// data), the data at the end of its hover when that was checked and held,
-/// and when its last check ended \[s since the search started\].
-pub(crate) type BatchResult<D> = Option<(usize, D, Option<D>, f64)>;
+/// What a sample's checks found: its first valid candidate.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Found<D> {
+    /// Index of the candidate in the sample's list.
+    pub(crate) cand: usize,
+    /// The child's data.
+    pub(crate) data: D,
+    /// The data at the end of its hover, when that was checked and held.
+    pub(crate) hold: Option<D>,
+    /// When its last check ended \[s since the search started\].
+    pub(crate) t_done: f64,
+}
+
+/// A sample's result: what it found, or `None` when no candidate is valid.
+pub(crate) type BatchResult<D> = Option<Found<D>>;
 
 /// The plain way: each sample's candidates in order (later ones checked
 /// speculatively by idle threads), samples in parallel. Same results as
@@ -101,7 +112,12 @@ pub(crate) fn add_batch_plain<V: EdgeValidator>(
             } else {
                 None
             };
-            Some((i, d, hold, t0.elapsed().as_secs_f64()))
+            Some(Found {
+                cand: i,
+                data: d,
+                hold,
+                t_done: t0.elapsed().as_secs_f64(),
+            })
         })
         .collect()
 }
@@ -235,8 +251,20 @@ enum Choice {
     Check(usize),
 }
 
-/// A flight to start: `(slot, member, serial, state, segment, k_end)`.
-type Start = (usize, usize, usize, SimState, Segment, u64);
+/// A flight to start.
+struct FlightStart {
+    /// The sample's slot.
+    slot: usize,
+    /// The member flown.
+    member: usize,
+    /// The check's serial.
+    serial: usize,
+    /// Where it starts.
+    state: SimState,
+    /// The segment it follows and the step it ends at.
+    seg: Segment,
+    k_end: u64,
+}
 
 impl<V: LaneChecks> Shared<'_, '_, V> {
     /// What to start next, if anything (see [`Shared::take`]).
@@ -270,13 +298,20 @@ impl<V: LaneChecks> Shared<'_, '_, V> {
     /// hover, or its next candidate); then, into lanes that would otherwise
     /// idle (speculation), a later candidate of a sample still waiting for
     /// an earlier one's verdict.
-    fn take(&self, b: &mut Board<V::Data>) -> Option<Start> {
+    fn take(&self, b: &mut Board<V::Data>) -> Option<FlightStart> {
         match self.choose(b)? {
             Choice::Next(i, j) => {
                 let r = &mut b.slots[i].runs[j];
                 let m = self.plan.order[r.started];
                 r.started += 1;
-                Some((i, m, r.serial, r.states[m], r.seg, r.k_end))
+                Some(FlightStart {
+                    slot: i,
+                    member: m,
+                    serial: r.serial,
+                    state: r.states[m],
+                    seg: r.seg,
+                    k_end: r.k_end,
+                })
             }
             Choice::Check(i) => Some(self.new_check(b, i)),
         }
@@ -284,7 +319,7 @@ impl<V: LaneChecks> Shared<'_, '_, V> {
 
     /// Starts slot `i`'s next check (its hover once its edge is found, else
     /// its next candidate) with the first member's flight.
-    fn new_check(&self, b: &mut Board<V::Data>, i: usize) -> Start {
+    fn new_check(&self, b: &mut Board<V::Data>, i: usize) -> FlightStart {
         let s = &mut b.slots[i];
         let job = &self.jobs[i];
         let (what, serial, from, seg, k_end) = match &s.found {
@@ -315,7 +350,14 @@ impl<V: LaneChecks> Shared<'_, '_, V> {
             started: 1,
             completed: vec![false; self.plan.order.len()],
         });
-        (i, m, serial, st, seg, k_end)
+        FlightStart {
+            slot: i,
+            member: m,
+            serial,
+            state: st,
+            seg,
+            k_end,
+        }
     }
 
     /// True when some flight could start now (under the lock).
@@ -388,16 +430,16 @@ impl<'s, V: LaneChecks> LaneFeed<V::Sim<'s>, SegmentRef> for Feed<'s, '_, '_, V>
     fn next(&mut self) -> Option<LaneFlight<V::Sim<'s>, SegmentRef>> {
         let sh = self.shared;
         let mut b = sh.board.lock().expect("board lock");
-        let (i, m, serial, state, seg, k_end) = sh.take(&mut b)?;
+        let f = sh.take(&mut b)?;
         Some(LaneFlight {
-            sim: sh.v.sim(m),
-            state,
+            sim: sh.v.sim(f.member),
+            state: f.state,
             reference: SegmentRef {
-                seg,
+                seg: f.seg,
                 dt: sh.v.step(),
             },
-            k_end,
-            tag: tag(i, m, serial),
+            k_end: f.k_end,
+            tag: tag(f.slot, f.member, f.serial),
         })
     }
 
@@ -499,8 +541,13 @@ pub(crate) fn add_batch_in_lanes<V: LaneChecks>(
         .slots
         .into_iter()
         .map(|s| {
-            let (c, d) = s.found?;
-            Some((c, d, s.held, s.done.unwrap_or(f64::NAN)))
+            let (cand, data) = s.found?;
+            Some(Found {
+                cand,
+                data,
+                hold: s.held,
+                t_done: s.done.unwrap_or(f64::NAN),
+            })
         })
         .collect()
 }
@@ -522,8 +569,15 @@ mod tests {
         World::new(&scn).unwrap()
     }
 
-    /// Parents' data, candidates `(parent, edge)`, samples (lists of candidates).
-    type Fixture<D> = (Vec<D>, Vec<(usize, Segment)>, Vec<Vec<usize>>);
+    /// A batch to check.
+    struct Fixture<D> {
+        /// The parents' data.
+        parents: Vec<D>,
+        /// Candidates `(parent, edge)`.
+        cands: Vec<(usize, Segment)>,
+        /// Samples: lists of candidates.
+        samples: Vec<Vec<usize>>,
+    }
 
     /// Parents: the start and states reached from it by short edges; and a
     /// batch of samples whose candidates run from clear edges to edges into
@@ -582,14 +636,22 @@ mod tests {
             vec![2],
             vec![3, 30, 1],
         ];
-        (parents.into_iter().map(|p| p.0).collect(), cands, groups)
+        Fixture {
+            parents: parents.into_iter().map(|p| p.0).collect(),
+            cands,
+            samples: groups,
+        }
     }
 
     fn same_in_lanes_and_plain<V: EdgeValidator + LaneChecks>(v: &V, world: &World, root: V::Data)
     where
         V::Data: PartialEq,
     {
-        let (parents, cands, groups) = batch_of(v, world, root);
+        let Fixture {
+            parents,
+            cands,
+            samples: groups,
+        } = batch_of(v, world, root);
         let jobs: Vec<BatchJob<'_, V::Data>> = groups
             .iter()
             .enumerate()
@@ -605,7 +667,7 @@ mod tests {
         let n = AtomicU64::new(0);
         let strip = |r: Vec<BatchResult<V::Data>>| -> Vec<_> {
             r.into_iter()
-                .map(|x| x.map(|(i, d, h, _)| (i, d, h)))
+                .map(|x| x.map(|f| (f.cand, f.data, f.hold)))
                 .collect()
         };
         let want = strip(add_batch_plain(v, &jobs, 700, t0, &n));

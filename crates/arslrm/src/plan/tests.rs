@@ -4,7 +4,7 @@
 
 use super::cost::CostModel;
 use super::edge::ClosedLoop;
-use super::rrt_star::{search, Cands, Hooks, Node, Rng, SearchSpace};
+use super::rrt_star::{search, Hooks, Node, ParentCands, Rng, SearchSpace};
 use crate::aero::NoAero;
 use crate::scenario::Scenario;
 use crate::trajectory::{PathReference, Segment};
@@ -236,8 +236,8 @@ fn lazy_candidates_come_in_the_order_of_pricing_them_all() {
             .collect();
         let to = q(&mut unit);
         let near: Vec<usize> = (0..nodes.len()).rev().collect();
-        let expected = Cands::new(&space, &nodes, &near, &to).all(&space, &nodes);
-        let mut lazy = Cands::new(&space, &nodes, &near, &to);
+        let expected = ParentCands::new(&space, &nodes, &near, &to).all(&space, &nodes);
+        let mut lazy = ParentCands::new(&space, &nodes, &near, &to);
         let mut got = Vec::new();
         while let Some(c) = lazy.next(&space, &nodes) {
             if got.is_empty() {
@@ -249,8 +249,8 @@ fn lazy_candidates_come_in_the_order_of_pricing_them_all() {
         assert_eq!(got.len(), expected.len(), "trial {trial}");
         for (a, b) in got.iter().zip(&expected) {
             assert_eq!(
-                (a.0.to_bits(), a.1, a.3.total.to_bits()),
-                (b.0.to_bits(), b.1, b.3.total.to_bits()),
+                (a.cost.to_bits(), a.parent, a.edge.total.to_bits()),
+                (b.cost.to_bits(), b.parent, b.edge.total.to_bits()),
                 "trial {trial}"
             );
         }

@@ -53,7 +53,7 @@ mod rewire;
 
 pub(crate) use index::Rng;
 use index::{sample, state_valid, steer, Index};
-use rewire::{Fresh, Prechecked};
+use rewire::{Fresh, Inserted, Prechecked, PrecheckedRewire};
 
 const NO_PARENT: usize = usize::MAX;
 
@@ -188,7 +188,7 @@ struct Job {
     sample: usize,
     q: [f64; 3],
     near: Vec<usize>,
-    cands: Cands,
+    parents: ParentCands,
 }
 
 /// The planner's order of `(cost or distance, node)` pairs: by value, ties
@@ -198,39 +198,68 @@ pub(super) fn rank(a: (f64, usize), b: (f64, usize)) -> std::cmp::Ordering {
     a.0.total_cmp(&b.0).then(a.1.cmp(&b.1))
 }
 
-/// A candidate parent: `(cost through it, parent, edge, edge price)`.
-pub(super) type Cand = (f64, usize, Segment, EdgeCost);
+/// A candidate parent of a sample, priced.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ParentCand {
+    /// Cost from the root through `parent` and the edge.
+    pub(super) cost: f64,
+    /// The candidate parent node.
+    pub(super) parent: usize,
+    /// The edge from the parent to the sample.
+    pub(super) seg: Segment,
+    /// Its price.
+    pub(super) edge: EdgeCost,
+}
+
+impl ParentCand {
+    /// Its place in the planner's order ([`rank`]).
+    fn key(&self) -> (f64, usize) {
+        (self.cost, self.parent)
+    }
+}
+
+/// A candidate parent not priced yet.
+#[derive(Clone, Copy, Debug)]
+struct Bound {
+    /// Lower bound of the cost through the parent ([`CostModel::lower_bound`]).
+    lower: f64,
+    parent: usize,
+    seg: Segment,
+}
 
 /// A sample's candidate parents, handed out in the order of the cost
 /// through them (ties by index) and priced lazily: an edge is priced only
 /// when the lower bound of the cost through it ([`CostModel::lower_bound`],
 /// never above the price) no longer rules it out of being the next one.
 /// Most samples take their cheapest candidate, so most edges are never priced.
-pub(super) struct Cands {
-    /// `(lower bound of the cost through, parent, edge)`, by bound; those
-    /// from `unpriced` on are not priced yet.
-    bounds: Vec<(f64, usize, Segment)>,
+pub(super) struct ParentCands {
+    /// Every candidate by its bound; those from `unpriced` on are not priced yet.
+    bounds: Vec<Bound>,
     pub(super) unpriced: usize,
     /// Priced, not yet handed out.
-    priced: Vec<Cand>,
+    priced: Vec<ParentCand>,
 }
 
-impl Cands {
+impl ParentCands {
     pub(super) fn new<D>(
         space: &SearchSpace<'_>,
         nodes: &[Node<D>],
         near: &[usize],
         q: &[f64; 3],
     ) -> Self {
-        let mut bounds: Vec<(f64, usize, Segment)> = near
+        let mut bounds: Vec<Bound> = near
             .iter()
             .map(|&p| {
                 let seg = timed_segment(space, &nodes[p].q, nodes[p].arrival(), q);
                 let lb = space.cost.lower_bound(&seg.delta, seg.n);
-                (nodes[p].cost + lb, p, seg)
+                Bound {
+                    lower: nodes[p].cost + lb,
+                    parent: p,
+                    seg,
+                }
             })
             .collect();
-        bounds.sort_by(|a, b| rank((a.0, a.1), (b.0, b.1)));
+        bounds.sort_by(|a, b| rank((a.lower, a.parent), (b.lower, b.parent)));
         Self {
             bounds,
             unpriced: 0,
@@ -238,25 +267,28 @@ impl Cands {
         }
     }
 
-    fn price<D>(
-        space: &SearchSpace<'_>,
-        nodes: &[Node<D>],
-        (_, p, seg): (f64, usize, Segment),
-    ) -> Cand {
-        let ec = price_segment(space, &seg);
-        (nodes[p].cost + ec.total, p, seg, ec)
+    fn price<D>(space: &SearchSpace<'_>, nodes: &[Node<D>], b: Bound) -> ParentCand {
+        let edge = price_segment(space, &b.seg);
+        ParentCand {
+            cost: nodes[b.parent].cost + edge.total,
+            parent: b.parent,
+            seg: b.seg,
+            edge,
+        }
     }
 
     /// The next candidate in `(cost, parent)` order: the cheapest priced
     /// one, once every unpriced bound lies above its cost.
-    pub(super) fn next<D>(&mut self, space: &SearchSpace<'_>, nodes: &[Node<D>]) -> Option<Cand> {
+    pub(super) fn next<D>(
+        &mut self,
+        space: &SearchSpace<'_>,
+        nodes: &[Node<D>],
+    ) -> Option<ParentCand> {
         loop {
-            let best = (0..self.priced.len()).min_by(|&i, &j| {
-                let (a, b) = (&self.priced[i], &self.priced[j]);
-                rank((a.0, a.1), (b.0, b.1))
-            });
+            let best = (0..self.priced.len())
+                .min_by(|&i, &j| rank(self.priced[i].key(), self.priced[j].key()));
             match (best, self.bounds.get(self.unpriced)) {
-                (Some(i), Some(&(lb, ..))) if lb > self.priced[i].0 => {
+                (Some(i), Some(b)) if b.lower > self.priced[i].cost => {
                     return Some(self.priced.swap_remove(i))
                 }
                 (_, Some(&b)) => {
@@ -270,7 +302,7 @@ impl Cands {
     }
 
     /// Every candidate not yet handed out, priced, in `(cost, parent)` order.
-    pub(super) fn all<D>(&mut self, space: &SearchSpace<'_>, nodes: &[Node<D>]) -> Vec<Cand> {
+    pub(super) fn all<D>(&mut self, space: &SearchSpace<'_>, nodes: &[Node<D>]) -> Vec<ParentCand> {
         let mut all = std::mem::take(&mut self.priced);
         all.extend(
             self.bounds[self.unpriced..]
@@ -278,20 +310,60 @@ impl Cands {
                 .map(|&b| Self::price(space, nodes, b)),
         );
         self.unpriced = self.bounds.len();
-        all.sort_by(|a, b| rank((a.0, a.1), (b.0, b.1)));
+        all.sort_by(|a, b| rank(a.key(), b.key()));
         all
     }
 }
 
-/// A sample's chosen parent: `(parent, edge, price, data, goal hover, time
-/// the validations ended [s])`.
-type Added<D> = (usize, Segment, EdgeCost, D, Option<D>, f64);
+/// A sample's chosen parent and what its validation gave.
+struct Added<D> {
+    parent: usize,
+    /// The edge from the parent.
+    seg: Segment,
+    /// Its price.
+    edge: EdgeCost,
+    /// Validator data at the sample.
+    data: D,
+    /// Validator data at the end of its goal hover (a sample in the goal
+    /// region whose hover held).
+    hold: Option<D>,
+    /// When its validations ended \[s since the search started\].
+    t_done: f64,
+}
 
 /// A sample of a batch after ADD: its job, its parent if it got one, and
 /// (path-independent validators) its rewire candidates, checked.
-type Done<D> = (Job, Option<Added<D>>, Prechecked);
+struct Done<D> {
+    job: Job,
+    added: Option<Added<D>>,
+    prechecked: Prechecked,
+}
 
-/// Runs RRT* from `root` with validator `v`.
+/// The search between rounds of Algorithm 1's loop: the tree and its
+/// bookkeeping.
+struct Search<'s, 'a, V: EdgeValidator> {
+    space: &'s SearchSpace<'a>,
+    cfg: &'s PlannerConfig,
+    v: &'s V,
+    t0: Instant,
+    rng: Rng,
+    nodes: Vec<Node<V::Data>>,
+    index: Index,
+    validations: AtomicU64,
+    /// Nodes whose goal hover held.
+    goals: Vec<usize>,
+    best: Option<usize>,
+    history: Vec<CostSample>,
+    rewires: u64,
+    refused: u64,
+    /// Rounds drawn so far: round r draws min(2^r, batch) samples.
+    round: u32,
+    /// Samples drawn so far.
+    it: usize,
+}
+
+/// Runs RRT* from `root` with validator `v`: Algorithm 1's loop, a batch
+/// of samples per round.
 pub(crate) fn search<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     cfg: &PlannerConfig,
@@ -300,250 +372,391 @@ pub(crate) fn search<V: EdgeValidator>(
     root_data: V::Data,
     hooks: &Hooks<'_>,
 ) -> Tree<V::Data> {
-    let t0 = Instant::now();
-    let mut rng = Rng(ChaCha8Rng::seed_from_u64(cfg.seed));
-    let root_q = [root[0], root[1], wrap_angle(root[2])];
-    let mut nodes = vec![Node {
-        q: root_q,
-        parent: NO_PARENT,
-        seg: Segment {
-            k0: 0,
-            n: 0,
-            from: root_q,
-            delta: [0.0; 3],
-        },
-        edge: EdgeCost::default(),
-        cost: 0.0,
-        data: root_data,
-        children: Vec::new(),
-        goal_hold: None,
-    }];
-    let mut index = Index::new(&space.scene.limits, cfg.arm_metric_weight);
-    index.insert(&root_q, 0);
-    let validations = AtomicU64::new(0);
-    let mut goals: Vec<usize> = Vec::new();
-    let mut best: Option<usize> = None;
-    let mut history = Vec::new();
-    let mut rewires = 0u64;
-    let mut refused = 0u64;
-    let full_batch = cfg.batch.max(1);
-    // Rounds drawn so far: round r draws min(2^r, batch) samples.
-    let mut round = 0u32;
-    let mut stop = StopReason::Iterations;
-    let mut it = 0;
+    let mut s = Search::new(space, cfg, v, root, root_data);
     // The root itself may already be a solution.
-    try_goal(space, v, &mut nodes, 0, &validations, &mut goals);
-
-    // The budget: `iterations`, or up to `max_iterations` while unsolved.
-    let budget = |solved: bool| {
-        if solved {
-            cfg.iterations
-        } else {
-            cfg.iterations.max(cfg.max_iterations)
-        }
-    };
-    while it < budget(best.is_some()) {
-        if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            stop = StopReason::Cancelled;
+    s.try_goal(0);
+    let mut stop = StopReason::Iterations;
+    while s.it < s.budget() {
+        if let Some(why) = s.terminated(hooks) {
+            stop = why;
             break;
         }
-        if cfg.time_limit_s > 0.0 && t0.elapsed().as_secs_f64() > cfg.time_limit_s {
-            stop = StopReason::TimeLimit;
-            break;
-        }
-        // SAMPLE a batch, in RNG order.
-        let left = budget(best.is_some()) - it;
-        let batch = full_batch.min(1usize << round.min(20));
-        round += 1;
-        let draws: Vec<[f64; 3]> = (0..batch.min(left))
-            .map(|_| sample(space, cfg, &mut rng))
-            .collect();
-        let it0 = it;
-        it += draws.len();
-        // NEAREST, STEER and NEAR (against the tree as it was before the batch).
-        let prepare = |sample: usize, q_rand: &[f64; 3]| -> Option<Job> {
-            let nearest = index.k_nearest(q_rand, 1)[0];
-            let q_new = steer(&nodes[nearest].q, q_rand, cfg);
-            if !state_valid(space, &q_new) {
-                return None;
-            }
-            let n = nodes.len() as f64;
-            let k = ((cfg.k_rrt * math::ln(n + 1.0)).ceil() as usize).clamp(1, nodes.len());
-            let mut near = index.k_nearest(&q_new, k);
-            if !near.contains(&nearest) {
-                near.push(nearest);
-            }
-            let cands = Cands::new(space, &nodes, &near, &q_new);
-            Some(Job {
-                sample,
-                q: q_new,
-                near,
-                cands,
-            })
-        };
-        // ADD: each sample takes the cheapest valid parent (candidates
-        // validated in cost order), and a sample in the goal region also
-        // gets its inspection hover validated.
-        let done: Vec<Done<V::Data>> = if V::PRICE_ALL {
-            // Every candidate priced, in parallel over the batch; then the
-            // validator checks the whole batch (closed-loop flights of
-            // different samples side by side).
-            let (jobs, cands): (Vec<Job>, Vec<Vec<Cand>>) = draws
-                .par_iter()
-                .enumerate()
-                .filter_map(|(sample, q_rand)| {
-                    let mut job = prepare(sample, q_rand)?;
-                    let cands = job.cands.all(space, &nodes);
-                    Some((job, cands))
-                })
-                .unzip();
-            let batch: Vec<BatchJob<'_, V::Data>> = jobs
-                .iter()
-                .zip(&cands)
-                .map(|(job, cs)| BatchJob {
-                    cands: cs.iter().map(|c| (&nodes[c.1].data, c.2)).collect(),
-                    hold: ee_in_goal(space, &job.q),
-                })
-                .collect();
-            let added = v.add_batch(&batch, space.hold_steps, t0, &validations);
-            jobs.into_iter()
-                .zip(added.into_iter().zip(&cands).map(|(r, cs)| {
-                    r.map(|(i, d, hold, t)| {
-                        let (_, p, seg, ec) = cs[i];
-                        (p, seg, ec, d, hold, t)
-                    })
-                }))
-                .map(|(job, a)| (job, a, Vec::new()))
-                .collect()
-        } else {
-            // Candidates priced lazily, checked in cost order.
-            let add = |job: &mut Job| -> Option<Added<V::Data>> {
-                let (p, seg, ec, d) = std::iter::from_fn(|| job.cands.next(space, &nodes))
-                    .find_map(|(_, p, seg, ec)| {
-                        validations.fetch_add(1, Ordering::Relaxed);
-                        v.check_edge(&nodes[p].data, &seg).map(|d| (p, seg, ec, d))
-                    })?;
-                let hold = if ee_in_goal(space, &job.q) {
-                    validations.fetch_add(1, Ordering::Relaxed);
-                    v.check_hold(&d, &seg, space.hold_steps)
-                } else {
-                    None
-                };
-                Some((p, seg, ec, d, hold, t0.elapsed().as_secs_f64()))
-            };
-            // A path-independent validator checks only the new edge of a
-            // rewire, and the candidates do not change with the insertion
-            // (`Fresh`): they are found and checked here too.
-            let precheck = |job: &Job, a: &Added<V::Data>| -> Prechecked {
-                if V::PATH_DEPENDENT {
-                    return Vec::new();
-                }
-                let &(parent, seg, ec, ref d, ..) = a;
-                let new = Fresh {
-                    q: job.q,
-                    cost: nodes[parent].cost + ec.total,
-                    arrival: seg.k_end(),
-                    parent,
-                };
-                rewire::candidates(space, &nodes, new, &job.near)
-                    .map(|(p, seg, ec)| {
-                        validations.fetch_add(1, Ordering::Relaxed);
-                        (p, seg, ec, v.check_edge(d, &seg).is_some())
-                    })
-                    .collect()
-            };
-            // One task per sample.
-            draws
-                .par_iter()
-                .enumerate()
-                .filter_map(|(sample, q_rand)| {
-                    let mut job = prepare(sample, q_rand)?;
-                    let added = add(&mut job);
-                    let checked = added.as_ref().map_or_else(Vec::new, |a| precheck(&job, a));
-                    Some((job, added, checked))
-                })
-                .collect()
-        };
+        let (it0, draws) = s.sample_batch();
+        let done = s.choose_parents(&draws);
         if let Some(p) = hooks.progress {
-            p(&Progress {
-                iteration: it,
-                iterations: budget(best.is_some()),
-                nodes: nodes.len(),
-                best_cost: best.map_or(f64::INFINITY, |b| nodes[b].cost),
-            });
+            p(&s.progress());
         }
-        // Insert in sample order.
-        let mut fresh: Vec<(usize, Vec<usize>, Prechecked)> = Vec::new();
-        for (job, a, checked) in done {
-            let Some((parent, seg, ec, data, hold, t_done)) = a else {
+        let fresh = s.insert(it0, done);
+        s.rewire(&fresh);
+        s.update_best();
+    }
+    s.into_tree(stop)
+}
+
+impl<'s, 'a, V: EdgeValidator> Search<'s, 'a, V> {
+    /// The tree holding only the root (Algorithm 1's initialisation).
+    fn new(
+        space: &'s SearchSpace<'a>,
+        cfg: &'s PlannerConfig,
+        v: &'s V,
+        root: [f64; 3],
+        root_data: V::Data,
+    ) -> Self {
+        let t0 = Instant::now();
+        let root_q = [root[0], root[1], wrap_angle(root[2])];
+        let nodes = vec![Node {
+            q: root_q,
+            parent: NO_PARENT,
+            seg: Segment {
+                k0: 0,
+                n: 0,
+                from: root_q,
+                delta: [0.0; 3],
+            },
+            edge: EdgeCost::default(),
+            cost: 0.0,
+            data: root_data,
+            children: Vec::new(),
+            goal_hold: None,
+        }];
+        let mut index = Index::new(&space.scene.limits, cfg.arm_metric_weight);
+        index.insert(&root_q, 0);
+        Self {
+            space,
+            cfg,
+            v,
+            t0,
+            rng: Rng(ChaCha8Rng::seed_from_u64(cfg.seed)),
+            nodes,
+            index,
+            validations: AtomicU64::new(0),
+            goals: Vec::new(),
+            best: None,
+            history: Vec::new(),
+            rewires: 0,
+            refused: 0,
+            round: 0,
+            it: 0,
+        }
+    }
+
+    /// The iteration budget: `iterations`, or up to `max_iterations` while unsolved.
+    fn budget(&self) -> usize {
+        if self.best.is_some() {
+            self.cfg.iterations
+        } else {
+            self.cfg.iterations.max(self.cfg.max_iterations)
+        }
+    }
+
+    /// The loop's termination besides the budget: cancelled, or out of time.
+    fn terminated(&self, hooks: &Hooks<'_>) -> Option<StopReason> {
+        if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Some(StopReason::Cancelled);
+        }
+        if self.cfg.time_limit_s > 0.0 && self.t0.elapsed().as_secs_f64() > self.cfg.time_limit_s {
+            return Some(StopReason::TimeLimit);
+        }
+        None
+    }
+
+    /// SAMPLE (Algorithm 1): a batch of samples in RNG order; returns the
+    /// iterations done before it, and the samples.
+    fn sample_batch(&mut self) -> (usize, Vec<[f64; 3]>) {
+        let left = self.budget() - self.it;
+        let batch = self.cfg.batch.max(1).min(1usize << self.round.min(20));
+        self.round += 1;
+        let draws: Vec<[f64; 3]> = (0..batch.min(left))
+            .map(|_| sample(self.space, self.cfg, &mut self.rng))
+            .collect();
+        let it0 = self.it;
+        self.it += draws.len();
+        (it0, draws)
+    }
+
+    /// NEAREST, STEER and NEAR (Algorithm 1), against the tree as it was
+    /// before the batch: the steered sample if it is a valid state, its near
+    /// nodes and its candidate parents.
+    fn near(&self, sample: usize, q_rand: &[f64; 3]) -> Option<Job> {
+        let (space, cfg, nodes) = (self.space, self.cfg, &self.nodes);
+        let nearest = self.index.k_nearest(q_rand, 1)[0];
+        let q_new = steer(&nodes[nearest].q, q_rand, cfg);
+        if !state_valid(space, &q_new) {
+            return None;
+        }
+        let n = nodes.len() as f64;
+        let k = ((cfg.k_rrt * math::ln(n + 1.0)).ceil() as usize).clamp(1, nodes.len());
+        let mut near = self.index.k_nearest(&q_new, k);
+        if !near.contains(&nearest) {
+            near.push(nearest);
+        }
+        let parents = ParentCands::new(space, nodes, &near, &q_new);
+        Some(Job {
+            sample,
+            q: q_new,
+            near,
+            parents,
+        })
+    }
+
+    /// ADD's choice of parent (Algorithm 1, CHOOSEPARENT): each sample takes
+    /// the cheapest valid parent (candidates validated in cost order), and a
+    /// sample in the goal region also gets its inspection hover validated.
+    fn choose_parents(&self, draws: &[[f64; 3]]) -> Vec<Done<V::Data>> {
+        if V::PRICE_ALL {
+            self.choose_parents_in_batch(draws)
+        } else {
+            self.choose_parents_lazily(draws)
+        }
+    }
+
+    /// CHOOSEPARENT with every candidate priced, in parallel over the batch;
+    /// then the validator checks the whole batch (closed-loop flights of
+    /// different samples side by side).
+    fn choose_parents_in_batch(&self, draws: &[[f64; 3]]) -> Vec<Done<V::Data>> {
+        let (jobs, cands): (Vec<Job>, Vec<Vec<ParentCand>>) = draws
+            .par_iter()
+            .enumerate()
+            .filter_map(|(sample, q_rand)| {
+                let mut job = self.near(sample, q_rand)?;
+                let cands = job.parents.all(self.space, &self.nodes);
+                Some((job, cands))
+            })
+            .unzip();
+        let batch: Vec<BatchJob<'_, V::Data>> = jobs
+            .iter()
+            .zip(&cands)
+            .map(|(job, cs)| BatchJob {
+                cands: cs
+                    .iter()
+                    .map(|c| (&self.nodes[c.parent].data, c.seg))
+                    .collect(),
+                hold: ee_in_goal(self.space, &job.q),
+            })
+            .collect();
+        let found = self
+            .v
+            .add_batch(&batch, self.space.hold_steps, self.t0, &self.validations);
+        jobs.into_iter()
+            .zip(found)
+            .zip(&cands)
+            .map(|((job, found), cs)| Done {
+                job,
+                added: found.map(|f| {
+                    let c = cs[f.cand];
+                    Added {
+                        parent: c.parent,
+                        seg: c.seg,
+                        edge: c.edge,
+                        data: f.data,
+                        hold: f.hold,
+                        t_done: f.t_done,
+                    }
+                }),
+                prechecked: Vec::new(),
+            })
+            .collect()
+    }
+
+    /// CHOOSEPARENT with candidates priced lazily and checked in cost order,
+    /// one task per sample.
+    fn choose_parents_lazily(&self, draws: &[[f64; 3]]) -> Vec<Done<V::Data>> {
+        draws
+            .par_iter()
+            .enumerate()
+            .filter_map(|(sample, q_rand)| {
+                let mut job = self.near(sample, q_rand)?;
+                let added = self.choose_parent(&mut job);
+                let prechecked = added
+                    .as_ref()
+                    .map_or_else(Vec::new, |a| self.precheck_rewires(&job, a));
+                Some(Done {
+                    job,
+                    added,
+                    prechecked,
+                })
+            })
+            .collect()
+    }
+
+    /// CHOOSEPARENT for one sample: the first valid candidate in cost order,
+    /// then its goal hover.
+    fn choose_parent(&self, job: &mut Job) -> Option<Added<V::Data>> {
+        let (c, data) =
+            std::iter::from_fn(|| job.parents.next(self.space, &self.nodes)).find_map(|c| {
+                self.validations.fetch_add(1, Ordering::Relaxed);
+                self.v
+                    .check_edge(&self.nodes[c.parent].data, &c.seg)
+                    .map(|d| (c, d))
+            })?;
+        let hold = self.goal_hover(&job.q, &data, &c.seg);
+        Some(Added {
+            parent: c.parent,
+            seg: c.seg,
+            edge: c.edge,
+            data,
+            hold,
+            t_done: self.t0.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// The goal hover (Algorithm 1's goal test, with the inspection hover
+    /// `sim.hold_s` validated): the data at its end, for a sample in the
+    /// goal region whose hover holds.
+    fn goal_hover(&self, q: &[f64; 3], data: &V::Data, seg: &Segment) -> Option<V::Data> {
+        if !ee_in_goal(self.space, q) {
+            return None;
+        }
+        self.validations.fetch_add(1, Ordering::Relaxed);
+        self.v.check_hold(data, seg, self.space.hold_steps)
+    }
+
+    /// REWIRE's candidates of a sample, found and checked during ADD: a
+    /// path-independent validator checks only the new edge of a rewire, and
+    /// the candidates do not change with the insertion (`Fresh`).
+    fn precheck_rewires(&self, job: &Job, a: &Added<V::Data>) -> Prechecked {
+        if V::PATH_DEPENDENT {
+            return Vec::new();
+        }
+        let new = Fresh {
+            q: job.q,
+            cost: self.nodes[a.parent].cost + a.edge.total,
+            arrival: a.seg.k_end(),
+            parent: a.parent,
+        };
+        rewire::candidates(self.space, &self.nodes, new, &job.near)
+            .map(|rewire| {
+                self.validations.fetch_add(1, Ordering::Relaxed);
+                let valid = self.v.check_edge(&a.data, &rewire.seg).is_some();
+                PrecheckedRewire { rewire, valid }
+            })
+            .collect()
+    }
+
+    /// The search's progress now.
+    fn progress(&self) -> Progress {
+        Progress {
+            iteration: self.it,
+            iterations: self.budget(),
+            nodes: self.nodes.len(),
+            best_cost: self.best.map_or(f64::INFINITY, |b| self.nodes[b].cost),
+        }
+    }
+
+    /// ADD's insertion (Algorithm 1, ADDNODE and ADDEDGE), in sample order;
+    /// the first solution is recorded at the sample that found it. Returns
+    /// the new nodes with their near sets, for REWIRE.
+    fn insert(&mut self, it0: usize, done: Vec<Done<V::Data>>) -> Vec<Inserted> {
+        let mut fresh = Vec::new();
+        for Done {
+            job,
+            added,
+            prechecked,
+        } in done
+        {
+            let Some(a) = added else {
                 continue;
             };
-            let new = nodes.len();
-            let is_goal = hold.is_some();
-            nodes.push(Node {
+            let new = self.nodes.len();
+            let is_goal = a.hold.is_some();
+            let cost = self.nodes[a.parent].cost + a.edge.total;
+            self.nodes.push(Node {
                 q: job.q,
-                parent,
-                seg,
-                edge: ec,
-                cost: nodes[parent].cost + ec.total,
-                data,
+                parent: a.parent,
+                seg: a.seg,
+                edge: a.edge,
+                cost,
+                data: a.data,
                 children: Vec::new(),
-                goal_hold: hold,
+                goal_hold: a.hold,
             });
-            nodes[parent].children.push(new);
-            index.insert(&job.q, new);
+            self.nodes[a.parent].children.push(new);
+            self.index.insert(&job.q, new);
             if is_goal {
-                goals.push(new);
-                if history.is_empty() {
+                self.goals.push(new);
+                if self.history.is_empty() {
                     // The first solution, at the sample that found it.
-                    history.push(CostSample {
+                    self.history.push(CostSample {
                         iteration: it0 + job.sample + 1,
-                        time_s: t_done,
-                        cost: nodes[new].cost,
+                        time_s: a.t_done,
+                        cost,
                     });
                 }
             }
-            fresh.push((new, job.near, checked));
+            fresh.push(Inserted {
+                node: new,
+                near: job.near,
+                prechecked,
+            });
         }
-        // REWIRE: candidates of every new node, validated in parallel on the
-        // tree after the insertions, applied in a fixed order.
-        let (applied, refusals) =
-            rewire::rewire_batch(space, cfg, v, &mut nodes, &fresh, &validations);
-        rewires += applied;
-        refused += refusals;
-        // Best goal (costs may have changed through rewires).
-        let b = goals
+        fresh
+    }
+
+    /// REWIRE (Algorithm 1): candidates of every new node, validated in
+    /// parallel on the tree after the insertions, applied in a fixed order.
+    fn rewire(&mut self, fresh: &[Inserted]) {
+        let (applied, refusals) = rewire::rewire_batch(
+            self.space,
+            self.cfg,
+            self.v,
+            &mut self.nodes,
+            fresh,
+            &self.validations,
+        );
+        self.rewires += applied;
+        self.refused += refusals;
+    }
+
+    /// Bookkeeping at the end of a round: the best goal (costs may have
+    /// changed through rewires) and the best cost over time.
+    fn update_best(&mut self) {
+        let nodes = &self.nodes;
+        let b = self
+            .goals
             .iter()
             .copied()
             .min_by(|&a, &b| rank((nodes[a].cost, a), (nodes[b].cost, b)));
         if let Some(b) = b {
             let cost = nodes[b].cost;
-            if history
+            if self
+                .history
                 .last()
                 .is_none_or(|h: &CostSample| cost < h.cost - 1e-12)
             {
-                history.push(CostSample {
-                    iteration: it,
-                    time_s: t0.elapsed().as_secs_f64(),
+                self.history.push(CostSample {
+                    iteration: self.it,
+                    time_s: self.t0.elapsed().as_secs_f64(),
                     cost,
                 });
             }
-            best = Some(b);
+            self.best = Some(b);
         }
     }
-    // The root may be the goal without any iteration.
-    if best.is_none() {
-        best = goals.first().copied();
+
+    /// Node `i` becomes a goal if its end effector is in the goal region
+    /// and its hover holds (the root, before the loop).
+    fn try_goal(&mut self, i: usize) {
+        let hold_seg = hold_segment(&self.nodes[i]);
+        if let Some(h) = self.goal_hover(&self.nodes[i].q, &self.nodes[i].data, &hold_seg) {
+            self.nodes[i].goal_hold = Some(h);
+            self.goals.push(i);
+        }
     }
-    Tree {
-        nodes,
-        best,
-        iterations: it,
-        history,
-        stop,
-        validations: validations.load(Ordering::Relaxed),
-        rewires,
-        rewires_refused: refused,
+
+    /// The finished tree (TRAJECTORY: its best goal node).
+    fn into_tree(self, stop: StopReason) -> Tree<V::Data> {
+        // The root may be the goal without any iteration.
+        let best = self.best.or_else(|| self.goals.first().copied());
+        Tree {
+            nodes: self.nodes,
+            best,
+            iterations: self.it,
+            history: self.history,
+            stop,
+            validations: self.validations.load(Ordering::Relaxed),
+            rewires: self.rewires,
+            rewires_refused: self.refused,
+        }
     }
 }
 
@@ -583,25 +796,6 @@ fn ee_in_goal(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
     space
         .goal
         .reached_by(end_effector(space.params, &[q[0], q[1], 0.0, q[2]]))
-}
-
-fn try_goal<V: EdgeValidator>(
-    space: &SearchSpace<'_>,
-    v: &V,
-    nodes: &mut [Node<V::Data>],
-    i: usize,
-    validations: &AtomicU64,
-    goals: &mut Vec<usize>,
-) {
-    if !ee_in_goal(space, &nodes[i].q) {
-        return;
-    }
-    validations.fetch_add(1, Ordering::Relaxed);
-    let hold_seg = hold_segment(&nodes[i]);
-    if let Some(h) = v.check_hold(&nodes[i].data, &hold_seg, space.hold_steps) {
-        nodes[i].goal_hold = Some(h);
-        goals.push(i);
-    }
 }
 
 /// The reference a goal hover follows: the node's own edge, held at its end

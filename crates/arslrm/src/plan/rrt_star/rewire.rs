@@ -17,8 +17,16 @@ use rayon::prelude::*;
 use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
-/// `(node, new seg, new data, new goal hold)` for one re-validated node.
-type NodeUpdate<D> = (usize, Segment, D, Option<D>);
+/// One re-validated node of a rewired subtree.
+struct NodeUpdate<D> {
+    node: usize,
+    /// Its edge, re-timed.
+    seg: Segment,
+    /// Its new validator data at arrival.
+    data: D,
+    /// Its new goal hover's data (goal nodes).
+    hold: Option<D>,
+}
 
 /// Indices of the ancestors of `i`, parent first.
 pub(super) fn ancestors_of<D>(nodes: &[Node<D>], i: usize) -> Vec<usize> {
@@ -31,8 +39,21 @@ pub(super) fn ancestors_of<D>(nodes: &[Node<D>], i: usize) -> Vec<usize> {
     a
 }
 
-/// A candidate rewire: `(new node, near node p, p's new edge, its price)`.
-type Cand = (usize, usize, Segment, EdgeCost);
+/// A near node that would get cheaper through a new node: the node, its
+/// new edge (from the new node) and that edge's price.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RewireEdge {
+    pub(super) node: usize,
+    pub(super) seg: Segment,
+    pub(super) edge: EdgeCost,
+}
+
+/// A candidate rewire: a new node and a near node's new edge from it.
+#[derive(Clone, Copy, Debug)]
+struct RewireCand {
+    new: usize,
+    rewire: RewireEdge,
+}
 
 /// What the rewire candidates of a new node depend on: its configuration,
 /// cost and arrival, and its parent (its ancestors are the parent's chain).
@@ -58,14 +79,14 @@ impl Fresh {
     }
 }
 
-/// The rewire candidates `(p, p's new edge, its price)` of a new node
-/// `new` with near nodes `near`: those that would get cheaper through it.
+/// The rewire candidates of a new node `new` with near nodes `near`: those
+/// that would get cheaper through it.
 pub(super) fn candidates<'a, D>(
     space: &'a SearchSpace<'_>,
     ro: &'a [Node<D>],
     new: Fresh,
     near: &'a [usize],
-) -> impl Iterator<Item = (usize, Segment, EdgeCost)> + 'a {
+) -> impl Iterator<Item = RewireEdge> + 'a {
     let mut ancestors = ancestors_of(ro, new.parent);
     ancestors.push(new.parent);
     near.iter().filter_map(move |&p| {
@@ -79,47 +100,64 @@ pub(super) fn candidates<'a, D>(
         if new.cost + lb >= ro[p].cost - 1e-9 {
             return None;
         }
-        let ec = price_segment(space, &seg);
-        (new.cost + ec.total < ro[p].cost - 1e-9).then_some((p, seg, ec))
+        let edge = price_segment(space, &seg);
+        (new.cost + edge.total < ro[p].cost - 1e-9).then_some(RewireEdge { node: p, seg, edge })
     })
 }
 
-/// The rewire candidates of a new node, each with whether its edge is
-/// valid: what a path-independent validator needs, found and checked in
-/// ADD's parallel pass (`(p, edge, price, valid)`).
-pub(super) type Prechecked = Vec<(usize, Segment, EdgeCost, bool)>;
+/// A rewire candidate of a new node with whether its edge is valid: what a
+/// path-independent validator needs, found and checked in ADD's parallel pass.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PrecheckedRewire {
+    pub(super) rewire: RewireEdge,
+    pub(super) valid: bool,
+}
+
+/// A new node's rewire candidates, checked during ADD (empty for a
+/// path-dependent validator).
+pub(super) type Prechecked = Vec<PrecheckedRewire>;
+
+/// A node inserted this round: what REWIRE needs of it.
+pub(super) struct Inserted {
+    /// The new node.
+    pub(super) node: usize,
+    /// Its near nodes.
+    pub(super) near: Vec<usize>,
+    /// Its rewire candidates, checked (path-independent validators).
+    pub(super) prechecked: Prechecked,
+}
 
 /// A candidate's validation: its plan, or `None` when refused.
 type Checked<D> = Option<RewirePlan<D>>;
 
 /// A candidate rewire, validated: new edge and re-simulated subtree.
 struct RewirePlan<D> {
-    node: usize,
-    seg: Segment,
-    edge: EdgeCost,
-    /// `(node, new seg, new data, new goal hold)` for every node of the subtree, parents first.
+    /// The near node and its new edge.
+    rewire: RewireEdge,
+    /// Every node of the subtree, re-validated, parents first.
     updates: Vec<NodeUpdate<D>>,
 }
 
-/// Rewires around the nodes inserted in this batch (`fresh`: each new node
-/// with its near set and, for a path-independent validator, its candidates
-/// already checked); returns `(applied, refused)`.
+/// Rewires around the nodes inserted in this batch (`fresh`); returns
+/// `(applied, refused)`.
 pub(super) fn rewire_batch<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     cfg: &PlannerConfig,
     v: &V,
     nodes: &mut [Node<V::Data>],
-    fresh: &[(usize, Vec<usize>, Prechecked)],
+    fresh: &[Inserted],
     validations: &AtomicU64,
 ) -> (u64, u64) {
     let (mut rewires, mut refused) = (0u64, 0u64);
     let ro: &[Node<V::Data>] = nodes;
-    let (rewire_cands, plans): (Vec<Cand>, Vec<Checked<V::Data>>) = if V::PATH_DEPENDENT {
-        let rewire_cands: Vec<Cand> = fresh
+    let (rewire_cands, plans): (Vec<RewireCand>, Vec<Checked<V::Data>>) = if V::PATH_DEPENDENT {
+        let rewire_cands: Vec<RewireCand> = fresh
             .par_iter()
-            .flat_map_iter(|(new, near, _)| {
-                candidates(space, ro, Fresh::of(ro, *new), near)
-                    .map(|(p, seg, ec)| (*new, p, seg, ec))
+            .flat_map_iter(|f| {
+                candidates(space, ro, Fresh::of(ro, f.node), &f.near).map(|rewire| RewireCand {
+                    new: f.node,
+                    rewire,
+                })
             })
             .collect();
         let plans = resimulate_all(space, cfg, v, ro, &rewire_cands, validations);
@@ -128,31 +166,36 @@ pub(super) fn rewire_batch<V: EdgeValidator>(
         // Only the new edge needs a check: ADD has made it.
         fresh
             .iter()
-            .flat_map(|(new, _, checked)| {
-                checked.iter().map(|&(p, seg, ec, valid)| {
-                    let plan = valid.then(|| RewirePlan {
-                        node: p,
-                        seg,
-                        edge: ec,
+            .flat_map(|f| {
+                f.prechecked.iter().map(|c| {
+                    let plan = c.valid.then(|| RewirePlan {
+                        rewire: c.rewire,
                         updates: Vec::new(),
                     });
-                    ((*new, p, seg, ec), plan)
+                    (
+                        RewireCand {
+                            new: f.node,
+                            rewire: c.rewire,
+                        },
+                        plan,
+                    )
                 })
             })
             .unzip()
     };
     let mut touched: Vec<usize> = Vec::new();
-    for ((new, ..), plan) in rewire_cands.iter().zip(plans) {
+    for (cand, plan) in rewire_cands.iter().zip(plans) {
         let Some(plan) = plan else {
             refused += 1;
             continue;
         };
-        let new = *new;
+        let new = cand.new;
         let stale = V::PATH_DEPENDENT
-            && (touched.contains(&new) || plan.updates.iter().any(|u| touched.contains(&u.0)));
+            && (touched.contains(&new) || plan.updates.iter().any(|u| touched.contains(&u.node)));
+        let p = plan.rewire.node;
         if stale
-            || nodes[new].cost + plan.edge.total >= nodes[plan.node].cost - 1e-9
-            || ancestors_of(nodes, new).contains(&plan.node)
+            || nodes[new].cost + plan.rewire.edge.total >= nodes[p].cost - 1e-9
+            || ancestors_of(nodes, new).contains(&p)
         {
             refused += 1;
             continue;
@@ -178,13 +221,22 @@ fn subtree(nodes: &[Node<impl Sized>], root: usize, cap: usize) -> Option<Vec<us
     Some(out)
 }
 
-/// A flight of [`resimulate_all`]'s level: `(candidate, node, its new
-/// edge, where its start comes from)`: `None` for the candidate's new node,
-/// `Some(j)` for the node of the candidate's `j`-th update.
-type Pending = (usize, usize, Segment, Option<usize>);
+/// A flight of [`resimulate_all`]'s level.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    /// Index of the candidate whose subtree it re-simulates.
+    cand: usize,
+    /// The node flown to.
+    node: usize,
+    /// Its new edge.
+    seg: Segment,
+    /// Where its start comes from: `None` for the candidate's new node,
+    /// `Some(j)` for the node of the candidate's `j`-th update.
+    from: Option<usize>,
+}
 
-/// Re-simulates each candidate `(new, p, seg, price)`: `p` on its new edge
-/// `seg` from `new`'s data, then every node below `p` from its parent's new
+/// Re-simulates each candidate: its near node `p` on its new edge from the
+/// new node's data, then every node below `p` from its parent's new
 /// data, with goal hovers. Level by level: the flights of one depth, of
 /// every candidate, are one batch of [`EdgeValidator::add_batch`] (one
 /// candidate edge each). `None` for a candidate whose subtree is larger
@@ -195,67 +247,79 @@ fn resimulate_all<V: EdgeValidator>(
     cfg: &PlannerConfig,
     v: &V,
     nodes: &[Node<V::Data>],
-    cands: &[Cand],
+    cands: &[RewireCand],
     validations: &AtomicU64,
 ) -> Vec<Checked<V::Data>> {
     let cap = cfg.rewire_subtree_max.max(1);
     let mut updates: Vec<Option<Vec<NodeUpdate<V::Data>>>> = cands
         .iter()
-        .map(|&(_, p, ..)| subtree(nodes, p, cap).map(|_| Vec::new()))
+        .map(|c| subtree(nodes, c.rewire.node, cap).map(|_| Vec::new()))
         .collect();
     let mut level: Vec<Pending> = cands
         .iter()
         .enumerate()
         .filter(|(r, _)| updates[*r].is_some())
-        .map(|(r, &(_, p, seg, _))| (r, p, seg, None))
+        .map(|(r, c)| Pending {
+            cand: r,
+            node: c.rewire.node,
+            seg: c.rewire.seg,
+            from: None,
+        })
         .collect();
     let t0 = Instant::now();
     while !level.is_empty() {
         let jobs: Vec<BatchJob<'_, V::Data>> = level
             .iter()
-            .map(|&(r, i, seg, from)| {
-                let start = match (from, &updates[r]) {
-                    (Some(j), Some(u)) => &u[j].2,
-                    _ => &nodes[cands[r].0].data,
+            .map(|f| {
+                let start = match (f.from, &updates[f.cand]) {
+                    (Some(j), Some(u)) => &u[j].data,
+                    _ => &nodes[cands[f.cand].new].data,
                 };
                 BatchJob {
-                    cands: vec![(start, seg)],
-                    hold: nodes[i].goal_hold.is_some(),
+                    cands: vec![(start, f.seg)],
+                    hold: nodes[f.node].goal_hold.is_some(),
                 }
             })
             .collect();
         let results = v.add_batch(&jobs, space.hold_steps, t0, validations);
         drop(jobs);
         let mut next = Vec::new();
-        for ((r, i, seg, _), res) in level.into_iter().zip(results) {
-            let Some(u) = &mut updates[r] else { continue };
+        for (f, res) in level.into_iter().zip(results) {
+            let Some(u) = &mut updates[f.cand] else {
+                continue;
+            };
             match res {
                 // A goal keeps its hover only if that still holds.
-                Some((_, d, hold, _)) if hold.is_some() == nodes[i].goal_hold.is_some() => {
+                Some(found) if found.hold.is_some() == nodes[f.node].goal_hold.is_some() => {
                     let j = u.len();
-                    u.push((i, seg, d, hold));
-                    next.extend(nodes[i].children.iter().map(|&c| {
-                        let s = Segment {
-                            k0: seg.k_end(),
+                    u.push(NodeUpdate {
+                        node: f.node,
+                        seg: f.seg,
+                        data: found.data,
+                        hold: found.hold,
+                    });
+                    next.extend(nodes[f.node].children.iter().map(|&c| Pending {
+                        cand: f.cand,
+                        node: c,
+                        seg: Segment {
+                            k0: f.seg.k_end(),
                             ..nodes[c].seg
-                        };
-                        (r, c, s, Some(j))
+                        },
+                        from: Some(j),
                     }));
                 }
-                _ => updates[r] = None,
+                _ => updates[f.cand] = None,
             }
         }
-        next.retain(|&(r, ..)| updates[r].is_some());
+        next.retain(|f| updates[f.cand].is_some());
         level = next;
     }
     updates
         .into_iter()
         .zip(cands)
-        .map(|(u, &(_, p, seg, ec))| {
+        .map(|(u, c)| {
             Some(RewirePlan {
-                node: p,
-                seg,
-                edge: ec,
+                rewire: c.rewire,
                 updates: u?,
             })
         })
@@ -268,25 +332,25 @@ fn apply_rewire<D: Clone>(
     plan: RewirePlan<D>,
     touched: &mut Vec<usize>,
 ) {
-    let p = plan.node;
+    let p = plan.rewire.node;
     let old_parent = nodes[p].parent;
     nodes[old_parent].children.retain(|&c| c != p);
     nodes[new].children.push(p);
     nodes[p].parent = new;
-    nodes[p].seg = plan.seg;
-    nodes[p].edge = plan.edge;
-    let delta = nodes[p].cost - (nodes[new].cost + plan.edge.total);
+    nodes[p].seg = plan.rewire.seg;
+    nodes[p].edge = plan.rewire.edge;
+    let delta = nodes[p].cost - (nodes[new].cost + plan.rewire.edge.total);
     // Costs of the whole subtree drop by the same amount.
     let mut stack = vec![p];
     while let Some(i) = stack.pop() {
         nodes[i].cost -= delta;
         stack.extend(nodes[i].children.iter().copied());
     }
-    for (i, seg, data, hold) in plan.updates {
-        nodes[i].seg = seg;
-        nodes[i].data = data;
-        nodes[i].goal_hold = hold;
-        touched.push(i);
+    for u in plan.updates {
+        nodes[u.node].seg = u.seg;
+        nodes[u.node].data = u.data;
+        nodes[u.node].goal_hold = u.hold;
+        touched.push(u.node);
     }
     if !touched.contains(&p) {
         touched.push(p);
