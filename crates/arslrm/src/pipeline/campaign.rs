@@ -170,7 +170,9 @@ impl RunSummary {
         let short = wrap_angle(net).abs();
         let long_way = net.abs() > std::f64::consts::PI;
         RunSummary {
-            planner: plan.planner,
+            planner: plan
+                .planner
+                .expect("a campaign plans with the built-in strengths"),
             seed: plan.seed,
             trajectory: if smooth_row {
                 TrajectoryKind::Smooth

@@ -28,7 +28,6 @@ pub use risk::{
 };
 
 use crate::error::FieldError;
-use crate::plan::execute::{attribute, execute};
 use crate::plan::{plan, Execution, Hooks, PlanError, PlanResult, PlanStatus, PlannerKind};
 use crate::report::{svg, DocumentError, PlanDocument};
 use crate::scenario::{Scenario, ScenarioError};
@@ -280,26 +279,11 @@ fn execute_plan(
         return Ok(None);
     }
     check_flight_rows(plan.k_end, world.sim.dt, "sim.dt")?;
-    let mut e = execute(
-        world,
-        &plan.reference,
-        plan.k_end,
-        scenario.goal.point,
-        true,
-        cancel,
-    )?;
-    attribute(
-        world,
-        &world.start,
-        &plan.reference,
-        plan.k_end,
-        &mut e,
-        cancel,
-    )?;
+    let e = crate::plan::execute_plan(world, plan, scenario.goal.point, cancel)?;
     if cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
         return Err(Error::Cancelled("during execution".into()));
     }
-    Ok(Some(e))
+    Ok(e)
 }
 
 /// Refuses a flight of steps `0..=k_end` of `dt` that would record more
@@ -414,10 +398,7 @@ impl PlanRun {
         };
         let mut s = format!(
             "{} · {} · seed {} · {} thread(s)\n",
-            self.scenario.name,
-            r.planner.name(),
-            r.seed,
-            self.threads
+            self.scenario.name, r.strength, r.seed, self.threads
         );
         s.push_str(&format!(
             "planning: {} · cost {} (tree {}, {} shortcuts) · {} nodes · {} iterations · {:.2} s · {} validations · rewires {}/{} refused",

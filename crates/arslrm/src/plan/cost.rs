@@ -87,24 +87,27 @@ use crate::trajectory::spline::Quintic;
 use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
 use crate::trig::sin_cos_lanes;
 
-/// Priced pieces of one edge.
+/// The price of an edge ([`Objective`](super::Objective)): the pieces a
+/// plan reports, and the total the search minimises.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct EdgeCost {
-    /// UAV energy \[J\] (of the selected `planner.energy_model`).
-    pub(crate) e_uav: f64,
-    /// Arm energy \[J\] (of the selected `planner.energy_model`).
-    pub(crate) e_arm: f64,
-    /// Arm joint travel `∫|ω| dt` \[rad\].
-    pub(crate) travel: f64,
+pub struct EdgeCost {
+    /// UAV energy \[J\] (the built-in [`CostModel`]: of the selected
+    /// `planner.energy_model`), reported as [`PlanResult::e_uav`](super::PlanResult::e_uav).
+    pub e_uav: f64,
+    /// Arm energy \[J\], reported as [`PlanResult::e_arm`](super::PlanResult::e_arm).
+    pub e_arm: f64,
+    /// Arm joint travel `∫|ω| dt` \[rad\], reported as [`PlanResult::arm_travel`](super::PlanResult::arm_travel).
+    pub travel: f64,
     /// Duration \[s\].
-    pub(crate) time: f64,
-    /// `p1 e_uav + p2 (e_arm + c_θ travel) + p_time time`.
-    pub(crate) total: f64,
+    pub time: f64,
+    /// The cost the search minimises: what the plan's cost sums (the
+    /// built-in [`CostModel`]: `p1 e_uav + p2 (e_arm + c_θ travel) + p_time time`).
+    pub total: f64,
 }
 
 impl EdgeCost {
     /// The sum of two prices.
-    pub(crate) fn plus(&self, o: &EdgeCost) -> EdgeCost {
+    pub fn plus(&self, o: &EdgeCost) -> EdgeCost {
         EdgeCost {
             e_uav: self.e_uav + o.e_uav,
             e_arm: self.e_arm + o.e_arm,
@@ -115,9 +118,11 @@ impl EdgeCost {
     }
 }
 
-/// Edge timing and pricing.
+/// Edge timing and pricing: the paper's cost `CF` (Fig. 10), the built-in
+/// [`Objective`](super::Objective), with the weights, the energy model and
+/// the speed limits of a [`PlannerConfig`].
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct CostModel {
+pub struct CostModel {
     p1: f64,
     p2: f64,
     p_time: f64,
@@ -181,6 +186,16 @@ const QUAD: usize = 32;
 const MIN_EDGE_S: f64 = 0.5;
 
 impl CostModel {
+    /// The cost model of `world`'s vehicle and timing with `cfg`'s weights:
+    /// what the built-in strengths plan with.
+    pub fn of_world(
+        world: &crate::World,
+        cfg: &PlannerConfig,
+    ) -> Result<Self, crate::sim::SimError> {
+        let ctrl_every = world.simulator(&crate::aero::NoAero)?.ctrl_every();
+        Ok(Self::new(&world.model, cfg, world.sim.dt, ctrl_every))
+    }
+
     /// Cost model for a vehicle, planner weights and simulator timing.
     pub(crate) fn new(model: &Model, cfg: &PlannerConfig, dt: f64, ctrl_every: u64) -> Self {
         let mut c = Self {

@@ -19,7 +19,8 @@
 //! the closed-loop validators fly the flights of different samples side by
 //! side in lanes (`plan::batch`; MP-ARM-RADA in the same member order),
 //! with the same parents, states and hovers as one check after another.
-//! (How much this saves is measured in the commit history and CHANGELOG.md.)
+//! A strength of one's own is a public [`MotionValidator`](super::MotionValidator),
+//! checked through the plain batch path (`ext::Motion`).
 //!
 //! Closed-loop validation is **root to candidate**: each node keeps the full
 //! simulator state at its arrival, and an edge is flown from its parent's

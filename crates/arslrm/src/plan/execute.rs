@@ -208,6 +208,26 @@ pub fn verdict(violation: Option<&ViolationReport>, divergence: Option<&Divergen
     }
 }
 
+/// Flies a solved `plan` in `world` with aerodynamics (its reference from
+/// the world's start to its last step, the goal hover included) and
+/// measures the flight against `goal_point`, a crash attributed
+/// ([`Execution::crash`]): what a planning job does with its plan. `None`
+/// for an unsolved plan.
+pub fn execute_plan(
+    world: &World,
+    plan: &super::PlanResult,
+    goal_point: [f64; 2],
+    cancel: Option<&AtomicBool>,
+) -> Result<Option<Execution>, SimError> {
+    if plan.status != super::PlanStatus::Solved {
+        return Ok(None);
+    }
+    let (r, k_end) = (&plan.reference, plan.k_end);
+    let mut e = execute(world, r, k_end, goal_point, true, cancel)?;
+    attribute(world, &world.start, r, k_end, &mut e, cancel)?;
+    Ok(Some(e))
+}
+
 /// Flies `reference` from the world's start until `k_end` (`aero`: with
 /// aerodynamic effects) and measures the flight against the goal point.
 pub(crate) fn execute<R: ReferenceSource>(

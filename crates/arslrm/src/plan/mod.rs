@@ -1,28 +1,41 @@
-//! The motion planner (section 4): one RRT* (`rrt_star.rs`, Algorithm 1)
+//! The motion planner (section 4): one RRT* (`rrt_star`, Algorithm 1)
 //! with a pluggable edge validator (`edge.rs`, after OMPL's motion
 //! validator) in four strengths ([`PlannerKind`]: the paper's three and MP-ARM-RADA), the cost model
-//! (`cost.rs`, Fig. 10), path simplification (`simplify.rs`), the smooth
+//! ([`CostModel`], Fig. 10), path simplification (`simplify.rs`), the smooth
 //! trajectory through the path (`smooth.rs`, `planner.smooth`) and the
-//! execution of a plan in the world with aerodynamics ([`Execution`]).
-//! A new strength is a new `EdgeValidator` and a [`PlannerKind`] variant.
+//! execution of a plan in the world with aerodynamics ([`Execution`],
+//! [`execute_plan`]).
 //!
 //! | planner | edges checked by |
 //! |---|---|
 //! | MP-ARM | geometric interpolation |
 //! | MP-ARM-DA | closed-loop simulation, no aerodynamics, root to candidate |
 //! | MP-ARM-ADA | closed-loop simulation with the aerodynamic block, root to candidate |
+//!
+//! A strength of one's own needs no change here (after OMPL's split): a
+//! [`StateValidity`] for the steered samples (the built-in [`LevelPose`]),
+//! a [`MotionValidator`] for the edges, goal hovers and smooth pieces, an
+//! [`Objective`] for the edges' cost (the built-in [`CostModel`]) and,
+//! optionally, a [`Termination`], bundled as a [`Strength`] and planned
+//! with [`plan_with`]: the same search as the built-ins, which [`plan`]
+//! runs with the same parts. `examples/side_wind.rs` writes one.
 
 pub(crate) mod batch;
 pub(crate) mod cost;
 pub(crate) mod edge;
 pub(crate) mod execute;
+pub(crate) mod ext;
 pub(crate) mod rrt_star;
 mod simplify;
 pub(crate) mod smooth;
 #[cfg(test)]
 mod tests;
 
-pub use execute::{verdict, Crash, CrashKind, Divergence, Execution, ViolationReport};
+pub use cost::{CostModel, EdgeCost};
+pub use execute::{
+    execute_plan, verdict, Crash, CrashKind, Divergence, Execution, ViolationReport,
+};
+pub use ext::{LevelPose, MotionValidator, Objective, StateValidity, Strength, Termination};
 pub use rrt_star::{CostSample, Hooks, Progress, StopReason};
 pub use smooth::{PeaksDoc, SmoothingReport};
 
@@ -36,6 +49,7 @@ use crate::trajectory::{PathReference, PlanReference};
 use crate::uncertainty::{ensemble_worlds, Ensemble};
 use crate::world::World;
 use edge::{ClosedLoop, EdgeValidator, Geometric};
+use ext::Motion;
 use rrt_star::{search, SearchSpace, Tree};
 
 /// MP-ARM's state check (Algorithm 1's state validity): the level footprint
@@ -212,8 +226,12 @@ pub enum PlanStatus {
 /// The result of a planning run.
 #[derive(Clone, Debug)]
 pub struct PlanResult {
-    /// Planner used.
-    pub planner: PlannerKind,
+    /// The built-in planner used; `None` for a strength of one's own
+    /// ([`plan_with`]).
+    pub planner: Option<PlannerKind>,
+    /// The strength's name: the built-in planner's ([`PlannerKind::name`]),
+    /// or that of the [`Strength`] planned with.
+    pub strength: String,
     /// Seed used.
     pub seed: u64,
     /// Solved or not.
@@ -317,27 +335,19 @@ pub fn plan(
     kind: PlannerKind,
     hooks: &Hooks<'_>,
 ) -> Result<PlanResult, PlanError> {
-    cfg.validate().map_err(|e| e.within("planner"))?;
-    let start = world.start.config();
+    let setup = Setup::new(world, cfg)?;
     let params = &world.model.params;
-    if world
-        .scene
-        .is_collision(&Footprint::new(params, &world.start.q()))
-    {
-        return Err(PlanError::InvalidStart);
-    }
-    let probe = world.simulator(&NoAero)?;
-    let dt = world.sim.dt;
-    let space = SearchSpace {
-        params,
-        scene: &world.scene,
-        cost: cost::CostModel::new(&world.model, cfg, dt, probe.ctrl_every()),
-        goal,
-        hold_steps: (world.sim.hold_s / dt).round() as u64,
+    let level = LevelPose::of_world(world);
+    let space = setup.space(world, goal, &level, &setup.cost, None);
+    let label = Label {
+        planner: Some(kind),
+        strength: kind.name().to_string(),
+        // MP-ARM-RADA's worlds keep a buffer beyond the margin: its knots keep it too.
+        buffer: match kind {
+            PlannerKind::Rada => cfg.ensemble_buffer.max(cfg.ensemble_nominal_buffer),
+            _ => 0.0,
+        },
     };
-    let lim = cfg
-        .smooth
-        .then(|| smooth::limits(&world.model, &world.controller, cfg));
     let t0 = std::time::Instant::now();
     let result = match kind {
         PlannerKind::MpArm => {
@@ -346,20 +356,22 @@ pub fn plan(
                 scene: &world.scene,
                 resolution: cfg.resolution,
             };
-            let tree = search(&space, cfg, &v, start, (), hooks);
-            finish(&space, &v, kind, cfg, lim, tree, dt, |_| None)
+            let tree = search(&space, cfg, &v, setup.start, (), hooks);
+            finish(&space, &v, label, cfg, setup.lim, tree, |_| None)
         }
         PlannerKind::Da => {
-            let v = ClosedLoop { sim: probe };
-            let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
-            finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(*d))
+            let v = ClosedLoop {
+                sim: world.simulator(&NoAero)?,
+            };
+            let tree = search(&space, cfg, &v, setup.start, world.start_state(), hooks);
+            finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(*d))
         }
         PlannerKind::Ada => {
             let v = ClosedLoop {
                 sim: world.simulator(&world.tau)?,
             };
-            let tree = search(&space, cfg, &v, start, world.start_state(), hooks);
-            finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(*d))
+            let tree = search(&space, cfg, &v, setup.start, world.start_state(), hooks);
+            finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(*d))
         }
         PlannerKind::Rada => {
             let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
@@ -368,31 +380,131 @@ pub fn plan(
             let nominal = world.simulator_in(&nominal_scene, &world.tau)?;
             let v = Ensemble::new(nominal, &worlds, &members_scene);
             let root = v.root(world);
-            let tree = search(&space, cfg, &v, start, root, hooks);
+            let tree = search(&space, cfg, &v, setup.start, root, hooks);
             // The nominal member is what the execution flies.
-            finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(d[0]))
+            finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(d[0]))
         }
     };
+    Ok(timed(t0, result))
+}
+
+/// Plans in `world` towards `goal` with `cfg` and a [`Strength`] of one's
+/// own: the same RRT* as [`plan`], with the strength's state validity,
+/// motion validator, objective and termination. The result is labelled
+/// with the strength's name ([`PlanResult::strength`]; its
+/// [`PlanResult::planner`] is `None`).
+pub fn plan_with<M: MotionValidator>(
+    world: &World,
+    goal: Goal,
+    cfg: &PlannerConfig,
+    strength: &Strength<'_, M>,
+    hooks: &Hooks<'_>,
+) -> Result<PlanResult, PlanError> {
+    let setup = Setup::new(world, cfg)?;
+    let space = setup.space(
+        world,
+        goal,
+        strength.state_validity,
+        strength.objective,
+        strength.termination,
+    );
+    let label = Label {
+        planner: None,
+        strength: strength.name.clone(),
+        buffer: 0.0,
+    };
+    let t0 = std::time::Instant::now();
+    let v = Motion(&strength.motion_validator);
+    let tree = search(&space, cfg, &v, setup.start, strength.root.clone(), hooks);
+    let result = finish(&space, &v, label, cfg, setup.lim, tree, M::flown_state);
+    Ok(timed(t0, result))
+}
+
+/// What every strength's search starts from: the configuration checked,
+/// the start valid, the timing and the smoothing limits.
+struct Setup {
+    /// The start configuration `(x, z, q7)`.
+    start: [f64; 3],
+    /// The built-in cost model (the edges' timing).
+    cost: cost::CostModel,
+    /// Steps of the inspection hover.
+    hold_steps: u64,
+    /// The smooth trajectory's limits (`planner.smooth`).
+    lim: Option<smooth::Limits>,
+}
+
+impl Setup {
+    fn new(world: &World, cfg: &PlannerConfig) -> Result<Self, PlanError> {
+        cfg.validate().map_err(|e| e.within("planner"))?;
+        if world
+            .scene
+            .is_collision(&Footprint::new(&world.model.params, &world.start.q()))
+        {
+            return Err(PlanError::InvalidStart);
+        }
+        let probe = world.simulator(&NoAero)?;
+        let dt = world.sim.dt;
+        Ok(Self {
+            start: world.start.config(),
+            cost: cost::CostModel::new(&world.model, cfg, dt, probe.ctrl_every()),
+            hold_steps: (world.sim.hold_s / dt).round() as u64,
+            lim: cfg
+                .smooth
+                .then(|| smooth::limits(&world.model, &world.controller, cfg)),
+        })
+    }
+
+    fn space<'a>(
+        &self,
+        world: &'a World,
+        goal: Goal,
+        valid: &'a dyn StateValidity,
+        objective: &'a dyn Objective,
+        termination: Option<&'a dyn Termination>,
+    ) -> SearchSpace<'a> {
+        SearchSpace {
+            params: &world.model.params,
+            scene: &world.scene,
+            cost: self.cost,
+            valid,
+            objective,
+            termination,
+            goal,
+            hold_steps: self.hold_steps,
+        }
+    }
+}
+
+/// What a plan is labelled, and what its strength's smoothing keeps.
+struct Label {
+    planner: Option<PlannerKind>,
+    strength: String,
+    /// Room the validator keeps beyond the margin (the smooth trajectory's
+    /// knots keep it too).
+    buffer: f64,
+}
+
+/// The result with its planning time, measured from `t0`.
+fn timed(t0: std::time::Instant, result: PlanResult) -> PlanResult {
     let time_s = t0.elapsed().as_secs_f64();
     let smoothing_s = result.smoothing.as_ref().map_or(0.0, |s| s.time_s);
     let mut result = PlanResult { time_s, ..result };
     if let Some(r) = &mut result.rest_to_rest {
         r.time_s = time_s - smoothing_s;
     }
-    Ok(result)
+    result
 }
 
-#[allow(clippy::too_many_arguments)] // the search's parts and its outcome
 fn finish<V: EdgeValidator>(
     space: &SearchSpace<'_>,
     v: &V,
-    kind: PlannerKind,
+    label: Label,
     cfg: &PlannerConfig,
     lim: Option<smooth::Limits>,
     tree: Tree<V::Data>,
-    dt: f64,
     end_state: impl Fn(&V::Data) -> Option<SimState>,
 ) -> PlanResult {
+    let dt = space.cost.dt();
     let tree_edges = tree
         .nodes
         .iter()
@@ -400,7 +512,8 @@ fn finish<V: EdgeValidator>(
         .map(|n| (tree.nodes[n.parent].q, n.q))
         .collect();
     let mut out = PlanResult {
-        planner: kind,
+        planner: label.planner,
+        strength: label.strength,
         seed: cfg.seed,
         status: PlanStatus::NoSolution,
         stop: tree.stop,
@@ -462,11 +575,6 @@ fn finish<V: EdgeValidator>(
     };
     // The smooth trajectory through the path, validated from the root.
     let deltas: Vec<[f64; 3]> = path.iter().skip(1).map(|n| n.seg.delta).collect();
-    // MP-ARM-RADA's worlds keep a buffer beyond the margin: its knots keep it too.
-    let buffer = match kind {
-        PlannerKind::Rada => cfg.ensemble_buffer.max(cfg.ensemble_nominal_buffer),
-        _ => 0.0,
-    };
     let (smoothed, mut report) = smooth::smooth(
         space,
         v,
@@ -474,7 +582,7 @@ fn finish<V: EdgeValidator>(
         &out.waypoints,
         &deltas,
         &lim,
-        buffer,
+        label.buffer,
     );
     match smoothed {
         Some(s) if s.cost.total < out.cost => {

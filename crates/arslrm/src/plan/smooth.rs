@@ -280,7 +280,7 @@ pub(crate) fn smooth<V: EdgeValidator>(
         match validate(space, v, root, &r) {
             Ok(end) => {
                 let cost = (0..n)
-                    .map(|i| space.cost.price_quintic(&r.piece(i)))
+                    .map(|i| space.objective.price_piece(&r.piece(i)))
                     .fold(EdgeCost::default(), |a, b| a.plus(&b));
                 break Some(Smoothed {
                     reference: r,

@@ -4,6 +4,7 @@
 
 use super::cost::CostModel;
 use super::edge::ClosedLoop;
+use super::ext::LevelPose;
 use super::rrt_star::{search, Hooks, Node, ParentCands, Rng, SearchSpace};
 use crate::aero::NoAero;
 use crate::scenario::Scenario;
@@ -26,10 +27,18 @@ fn check_closed_loop_tree(cfg: &crate::params::PlannerConfig) -> (usize, u64) {
     let world = World::new(&scn).unwrap();
     let sim = world.simulator(&NoAero).unwrap();
     let v = ClosedLoop { sim };
+    let cost = CostModel::new(&world.model, cfg, world.sim.dt, sim.ctrl_every());
+    let level = LevelPose {
+        params: &world.model.params,
+        scene: &world.scene,
+    };
     let space = SearchSpace {
         params: &world.model.params,
         scene: &world.scene,
-        cost: CostModel::new(&world.model, cfg, world.sim.dt, sim.ctrl_every()),
+        cost,
+        valid: &level,
+        objective: &cost,
+        termination: None,
         goal: scn.goal,
         hold_steps: 200,
     };
@@ -117,10 +126,18 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
         &worlds,
         &members_scene,
     );
+    let cost = CostModel::new(&world.model, &cfg, world.sim.dt, 5);
+    let level = LevelPose {
+        params: &world.model.params,
+        scene: &world.scene,
+    };
     let space = SearchSpace {
         params: &world.model.params,
         scene: &world.scene,
-        cost: CostModel::new(&world.model, &cfg, world.sim.dt, 5),
+        cost,
+        valid: &level,
+        objective: &cost,
+        termination: None,
         goal: scn.goal,
         hold_steps: 200,
     };
@@ -203,10 +220,18 @@ fn lazy_candidates_come_in_the_order_of_pricing_them_all() {
     let world = World::new(&scn).unwrap();
     let cfg = scn.planner;
     let sim = world.simulator(&NoAero).unwrap();
+    let cost = CostModel::new(&world.model, &cfg, world.sim.dt, sim.ctrl_every());
+    let level = LevelPose {
+        params: &world.model.params,
+        scene: &world.scene,
+    };
     let space = SearchSpace {
         params: &world.model.params,
         scene: &world.scene,
-        cost: CostModel::new(&world.model, &cfg, world.sim.dt, sim.ctrl_every()),
+        cost,
+        valid: &level,
+        objective: &cost,
+        termination: None,
         goal: scn.goal,
         hold_steps: 200,
     };

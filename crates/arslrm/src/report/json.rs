@@ -470,6 +470,11 @@ fn finite(x: f64) -> Option<f64> {
 
 impl PlanDocument {
     /// The document of a plan of `scn` and (when executed) its execution.
+    ///
+    /// # Panics
+    ///
+    /// For a plan of a strength of one's own ([`crate::plan::plan_with`]):
+    /// `plan.json` records one of the built-in planners.
     pub fn new(scn: &Scenario, plan: &PlanResult, exec: Option<&Execution>) -> Self {
         let reference = ReferenceDoc::new(&plan.reference, &plan.edges, plan.k_end);
         let scenario_toml = scn.to_toml_string();
@@ -481,7 +486,9 @@ impl PlanDocument {
             schema_version: SCHEMA_VERSION,
             arslrm_version: env!("CARGO_PKG_VERSION").to_string(),
             scenario: scn.name.clone(),
-            planner: plan.planner,
+            planner: plan
+                .planner
+                .expect("plan.json documents a plan of a built-in strength"),
             seed: plan.seed,
             planning: PlanningDoc {
                 solved: plan.status == PlanStatus::Solved,

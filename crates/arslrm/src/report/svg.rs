@@ -3,7 +3,7 @@
 
 use crate::geometry::{end_effector, rotor_positions, Footprint};
 use crate::math;
-use crate::plan::{Execution, PlanResult};
+use crate::plan::{Execution, PlanResult, PlannerKind};
 use crate::scenario::Scenario;
 use crate::trajectory::ReferenceSource;
 use crate::world::World;
@@ -72,7 +72,10 @@ pub fn render_svg(
         "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.1}\" fill=\"red\" fill-opacity=\"0.5\" stroke=\"red\"><title>viewing point</title></circle>\n",
         px(scn.goal.point[0]), pz(scn.goal.point[1]), (scn.goal.tolerance * scale).max(3.0)
     ));
-    let (light, dark) = plan.planner.colours();
+    // A strength of one's own in greys.
+    let (light, dark) = plan
+        .planner
+        .map_or(("#c8c8c8", "#505050"), PlannerKind::colours);
     let poly = |pts: &[[f64; 2]], colour: &str, dash: &str, w: f64| {
         let d: String = pts
             .iter()
@@ -154,7 +157,7 @@ pub fn render_svg(
     let head = format!(
         "{}: {} seed {} — {} — cost {:.1}",
         scn.name,
-        plan.planner.name(),
+        plan.strength,
         plan.seed,
         match plan.reference.kind() {
             crate::trajectory::TrajectoryKind::Smooth => "smooth trajectory",

@@ -258,9 +258,9 @@ impl Rng {
     }
 }
 
-/// A valid state: the level footprint at `q` is clear of the scene.
+/// A valid state, by the strength's [`StateValidity`](crate::plan::StateValidity).
 pub(super) fn state_valid(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {
-    crate::plan::edge::level_pose_valid(space.params, space.scene, q)
+    space.valid.is_valid(q)
 }
 
 /// SAMPLE: uniform in the limits and the arm circle, or a goal pose.

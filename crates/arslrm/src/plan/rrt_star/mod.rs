@@ -35,6 +35,7 @@
 use super::batch::BatchJob;
 use super::cost::{CostModel, EdgeCost};
 use super::edge::EdgeValidator;
+use super::ext::{Objective, StateValidity, Termination};
 use crate::angles::wrap_angle;
 use crate::geometry::end_effector;
 use crate::math;
@@ -116,10 +117,16 @@ pub struct Progress {
 pub(crate) struct SearchSpace<'a> {
     /// Vehicle (geometry of the footprint and the arm).
     pub(crate) params: &'a VehicleParams,
-    /// Scene (state validity).
+    /// Scene (limits of the samples).
     pub(crate) scene: &'a Scene,
-    /// Edge timing and pricing.
+    /// Edge timing (and the built-in prices).
     pub(crate) cost: CostModel,
+    /// What the steered samples must be.
+    pub(crate) valid: &'a dyn StateValidity,
+    /// The price of an edge.
+    pub(crate) objective: &'a dyn Objective,
+    /// An extra stop, asked before every round.
+    pub(crate) termination: Option<&'a dyn Termination>,
     /// Goal region.
     pub(crate) goal: Goal,
     /// Steps of the inspection hover validated at a goal.
@@ -145,6 +152,8 @@ pub enum StopReason {
     TimeLimit,
     /// Cancelled from outside.
     Cancelled,
+    /// The strength's [`Termination`] asked to stop.
+    Terminated,
 }
 
 /// The finished tree.
@@ -221,7 +230,7 @@ impl ParentCand {
 /// A candidate parent not priced yet.
 #[derive(Clone, Copy, Debug)]
 struct Bound {
-    /// Lower bound of the cost through the parent ([`CostModel::lower_bound`]).
+    /// Lower bound of the cost through the parent ([`Objective::price_lower_bound`]).
     lower: f64,
     parent: usize,
     seg: Segment,
@@ -229,7 +238,7 @@ struct Bound {
 
 /// A sample's candidate parents, handed out in the order of the cost
 /// through them (ties by index) and priced lazily: an edge is priced only
-/// when the lower bound of the cost through it ([`CostModel::lower_bound`],
+/// when the lower bound of the cost through it ([`Objective::price_lower_bound`],
 /// never above the price) no longer rules it out of being the next one.
 /// Most samples take their cheapest candidate, so most edges are never priced.
 pub(super) struct ParentCands {
@@ -251,7 +260,7 @@ impl ParentCands {
             .iter()
             .map(|&p| {
                 let seg = timed_segment(space, &nodes[p].q, nodes[p].arrival(), q);
-                let lb = space.cost.lower_bound(&seg.delta, seg.n);
+                let lb = space.objective.price_lower_bound(&seg);
                 Bound {
                     lower: nodes[p].cost + lb,
                     parent: p,
@@ -449,13 +458,19 @@ impl<'s, 'a, V: EdgeValidator> Search<'s, 'a, V> {
         }
     }
 
-    /// The loop's termination besides the budget: cancelled, or out of time.
+    /// The loop's termination besides the budget: cancelled, out of time,
+    /// or the strength's own stop.
     fn terminated(&self, hooks: &Hooks<'_>) -> Option<StopReason> {
         if hooks.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             return Some(StopReason::Cancelled);
         }
         if self.cfg.time_limit_s > 0.0 && self.t0.elapsed().as_secs_f64() > self.cfg.time_limit_s {
             return Some(StopReason::TimeLimit);
+        }
+        if let Some(t) = self.space.termination {
+            if t.should_stop(&self.progress()) {
+                return Some(StopReason::Terminated);
+            }
         }
         None
     }
@@ -789,7 +804,7 @@ pub(super) fn timed_segment(
 
 /// The price of a timed edge.
 pub(super) fn price_segment(space: &SearchSpace<'_>, seg: &Segment) -> EdgeCost {
-    space.cost.price(seg.from[2], &seg.delta, seg.n)
+    space.objective.price_edge(seg)
 }
 
 fn ee_in_goal(space: &SearchSpace<'_>, q: &[f64; 3]) -> bool {

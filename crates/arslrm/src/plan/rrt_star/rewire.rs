@@ -96,7 +96,7 @@ pub(super) fn candidates<'a, D>(
         // An edge whose lower bound already cannot improve `p` is not
         // priced (the bound never exceeds the price).
         let seg = timed_segment(space, &new.q, new.arrival, &ro[p].q);
-        let lb = space.cost.lower_bound(&seg.delta, seg.n);
+        let lb = space.objective.price_lower_bound(&seg);
         if new.cost + lb >= ro[p].cost - 1e-9 {
             return None;
         }
