@@ -76,7 +76,7 @@ fn cases() -> Vec<(String, String)> {
             req.ensemble = Some(4);
             req.threads = Some(2);
             let run = req.run(&Default::default()).unwrap();
-            let text = canonical(&run.document().to_json());
+            let text = canonical(&run.document().unwrap().to_json());
             out.push((format!("{name} {}", kind.name()), digest(&text)));
             if name == "bridge" && kind == PlannerKind::Ada {
                 // The perturbed worlds: noise, wind, gusts, masses, τ.

@@ -10,6 +10,8 @@ mod control_poles;
 mod cost_weights;
 #[path = "crash_attribution.rs"]
 mod crash_attribution;
+#[path = "extension.rs"]
+mod extension;
 #[path = "footprint_fast.rs"]
 mod footprint_fast;
 #[path = "fuzz_corpus.rs"]

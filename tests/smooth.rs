@@ -185,7 +185,7 @@ fn smoothing_off_flies_the_rest_to_rest_edges() {
 fn a_smooth_plan_survives_plan_json_and_replays_the_same_flight() {
     let scn = small();
     let run = plan(&scn, PlannerKind::Ada, true);
-    let text = run.document().to_json();
+    let text = run.document().unwrap().to_json();
     let doc = PlanDocument::from_json(&text, "plan.json").unwrap();
     assert_eq!(doc.reference.kind, TrajectoryKind::Smooth);
     assert_eq!(doc.reference.reference(), run.plan.reference);
@@ -232,7 +232,7 @@ fn a_smooth_plan_survives_plan_json_and_replays_the_same_flight() {
 #[test]
 fn plan_json_refuses_knots_that_do_not_make_a_reference() {
     let run = plan(&small(), PlannerKind::MpArm, false);
-    let text = run.document().to_json();
+    let text = run.document().unwrap().to_json();
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     type Edit = fn(&mut serde_json::Value);
     let cases: [(&str, Edit); 5] = [

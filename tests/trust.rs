@@ -137,7 +137,7 @@ fn plan_json_of(smooth: bool) -> (String, serde_json::Value) {
     let run = arslrm::PlanRequest::new(scn, PlannerKind::MpArm)
         .run(&Default::default())
         .unwrap();
-    let text = run.document().to_json();
+    let text = run.document().unwrap().to_json();
     let v = serde_json::from_str(&text).unwrap();
     (text, v)
 }
@@ -285,7 +285,7 @@ fn a_plan_replayed_at_a_finer_step_differs_by_the_integration_error_only() {
             .run(&Default::default())
             .unwrap();
         let exec = run.execution.as_ref().unwrap();
-        let json = run.document().to_json();
+        let json = run.document().unwrap().to_json();
         let load = || arslrm::ReplayRequest::from_json(&json, "plan.json", true).unwrap();
         let dt = run.scenario.sim.dt;
         let same = load().at_step(dt).unwrap().run(None).unwrap();

@@ -374,7 +374,7 @@ pub(crate) fn plan<'py>(
         };
         let run = req.run(&hooks)?;
         let tree = run.plan.tree_edges.iter().map(|&(a, b)| [a, b]).collect();
-        Ok((run.document(), tree))
+        Ok((run.document()?, tree))
     })?;
     PyPlan::new(py, doc.0, Some(doc.1))
 }

@@ -473,7 +473,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 say("\n")?;
                 return Ok(ExitCode::from(EXIT_NO_SOLUTION));
             }
-            let wrote = write(&planned.files(), &out)?;
+            let wrote = write(&planned.files()?, &out)?;
             say(format_args!("{}\n{wrote}", planned.summary()))?;
             Ok(ExitCode::SUCCESS)
         }

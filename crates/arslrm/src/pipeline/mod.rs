@@ -115,7 +115,7 @@ pub(crate) fn with_threads<R: Send>(
 /// req.seed = Some(7);
 /// let run = req.run(&Hooks::default())?;
 /// println!("{}", run.summary());
-/// std::fs::write("plan.json", run.document().to_json())?;
+/// std::fs::write("plan.json", run.document()?.to_json())?;
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 #[derive(Clone, Debug)]
@@ -352,8 +352,9 @@ impl PlanRun {
         self.plan.status == PlanStatus::Solved
     }
 
-    /// The `plan.json` document.
-    pub fn document(&self) -> PlanDocument {
+    /// The `plan.json` document ([`DocumentError::NotBuiltIn`] when the
+    /// run's plan is of a strength of one's own).
+    pub fn document(&self) -> Result<PlanDocument, DocumentError> {
         PlanDocument::new(&self.scenario, &self.plan, self.execution.as_ref())
     }
 
@@ -373,16 +374,16 @@ impl PlanRun {
     /// replays `simulate` wrote (`flight-replay*.csv`, `flight-no-aero*.csv`)
     /// and a `flight.csv` of earlier versions (which repeated the columns;
     /// `simulate` writes them as CSV, bit for bit).
-    pub fn files(&self) -> OutputSet {
+    pub fn files(&self) -> Result<OutputSet, DocumentError> {
         let mut out = OutputSet::default();
-        out.add("plan.json", self.document().to_json());
+        out.add("plan.json", self.document()?.to_json());
         out.replaces("flight.csv", "");
         out.add("plan.svg", self.svg());
         out.replaces("risk.json", "");
         out.replaces("risk.csv", "");
         out.replaces("flight-replay", ".csv");
         out.replaces("flight-no-aero", ".csv");
-        out
+        Ok(out)
     }
 
     /// The printed summary: a header, the planning line and, when executed,

@@ -36,6 +36,16 @@ pub enum DocumentError {
     /// The embedded scenario does not load.
     #[error(transparent)]
     Scenario(#[from] crate::scenario::ScenarioError),
+    /// `plan.json` records plans of the built-in planners
+    /// ([`PlannerKind`]); a strength of one's own
+    /// ([`crate::plan::plan_with`]) has no document.
+    #[error(
+        "plan.json records plans of the built-in planners; `{strength}` is a strength of one's own"
+    )]
+    NotBuiltIn {
+        /// The plan's strength ([`PlanResult::strength`]).
+        strength: String,
+    },
 }
 
 /// The `plan.json` document.
@@ -469,26 +479,30 @@ fn finite(x: f64) -> Option<f64> {
 }
 
 impl PlanDocument {
-    /// The document of a plan of `scn` and (when executed) its execution.
-    ///
-    /// # Panics
-    ///
-    /// For a plan of a strength of one's own ([`crate::plan::plan_with`]):
-    /// `plan.json` records one of the built-in planners.
-    pub fn new(scn: &Scenario, plan: &PlanResult, exec: Option<&Execution>) -> Self {
+    /// The document of a plan of `scn` and (when executed) its execution;
+    /// [`DocumentError::NotBuiltIn`] for a plan of a strength of one's own
+    /// ([`crate::plan::plan_with`]).
+    pub fn new(
+        scn: &Scenario,
+        plan: &PlanResult,
+        exec: Option<&Execution>,
+    ) -> Result<Self, DocumentError> {
+        let Some(planner) = plan.planner else {
+            return Err(DocumentError::NotBuiltIn {
+                strength: plan.strength.clone(),
+            });
+        };
         let reference = ReferenceDoc::new(&plan.reference, &plan.edges, plan.k_end);
         let scenario_toml = scn.to_toml_string();
         let digests = Digests {
             scenario: text_digest(&scenario_toml),
             reference: reference.digest(),
         };
-        Self {
+        Ok(Self {
             schema_version: SCHEMA_VERSION,
             arslrm_version: env!("CARGO_PKG_VERSION").to_string(),
             scenario: scn.name.clone(),
-            planner: plan
-                .planner
-                .expect("plan.json documents a plan of a built-in strength"),
+            planner,
             seed: plan.seed,
             planning: PlanningDoc {
                 solved: plan.status == PlanStatus::Solved,
@@ -521,7 +535,7 @@ impl PlanDocument {
             execution: exec.map(ExecutionDoc::new),
             scenario_toml,
             digests,
-        }
+        })
     }
 
     /// The document as JSON text (what `plan.json` holds).
