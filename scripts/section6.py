@@ -36,7 +36,7 @@ VARIANTS: list[tuple[str, str, dict[str, dict[str, object]]]] = [
     ("defaults", "rotor-power energy, 2000 iterations, shortcuts, z poles {0.8, 1.0, 1.2}, "
      "arm travel priced", {}),
     ("mechanical work", "energy_model = mechanical_work, p_time = 5 J/s (the earlier model)",
-     {"planner": {"energy_model": "mechanical_work", "p_time": 5.0}}),
+     {"objective": {"energy_model": "mechanical_work", "p_time": 5.0}}),
     ("8000 iterations", "iterations = max_iterations = 8000",
      {"planner": {"iterations": 8000, "max_iterations": 8000}}),
     ("no shortcuts", "shortcut_attempts = 0", {"planner": {"shortcut_attempts": 0}}),
@@ -45,7 +45,7 @@ VARIANTS: list[tuple[str, str, dict[str, dict[str, object]]]] = [
     ("z poles x2", "poles_z = {1.6, 2.0, 2.4}: a stiffer height loop, a shallower ceiling band",
      {"controller": {"poles_z": [1.6, 2.0, 2.4]}}),
     ("energy-only arm", "arm_travel_weight = 0: the arm priced by its motor's energy alone",
-     {"planner": {"arm_travel_weight": 0.0}}),
+     {"objective": {"arm_travel_weight": 0.0}}),
 ]
 
 #: Fig. 10's three weightings, MP-ARM-ADA only.
@@ -151,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     for p1, p2 in WEIGHTS:
         slug = f"weights-{p1:g}-{p2:g}"
         toml = args.out / f"{slug}.toml"
-        toml.write_text(variant_text(base, {"planner": {"p1": p1, "p2": p2}}))
+        toml.write_text(variant_text(base, {"objective": {"p1": p1, "p2": p2}}))
         print(f"== p1 = {p1:g}, p2 = {p2:g}", file=sys.stderr, flush=True)
         weights[(p1, p2)] = campaign(exe, toml, args.out / slug, args.runs, "ada")
 

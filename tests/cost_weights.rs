@@ -5,7 +5,7 @@
 //! With the rotor-power energy model the UAV's energy is mostly hover power
 //! (≈ 650 W electrical, so ≈ 2 kJ for this few-second motion) while the arm's
 //! motor energy is a few joules; the arm's travel is priced at the hover
-//! energy of its time at `w_max` (`planner.arm_travel_weight`, 816 J/rad), so
+//! energy of its time at `w_max` (`objective.arm_travel_weight`, 816 J/rad), so
 //! the two subsystems weigh comparable amounts and weights of 10 : 1 each way
 //! show Fig. 10's trade-off (10^4 : 1 was needed before the travel price).
 
@@ -29,13 +29,14 @@ hold_s = 0.0
 [planner]
 iterations = 2500
 seed = 3
+[objective]
 p_time = 0.5
 "#;
 
 fn run(p1: f64, p2: f64) -> (f64, f64) {
     let mut scn = Scenario::from_toml_str(SCENE, "open").unwrap();
-    scn.planner.p1 = p1;
-    scn.planner.p2 = p2;
+    scn.planner.objective.p1 = p1;
+    scn.planner.objective.p2 = p2;
     let mut req = PlanRequest::new(scn, PlannerKind::MpArm);
     req.execute = false;
     let r = req.run(&Hooks::default()).unwrap().plan;

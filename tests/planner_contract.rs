@@ -248,12 +248,12 @@ fn an_unsolved_search_goes_on_to_its_first_solution_up_to_max_iterations() {
 #[test]
 fn rada_keeps_its_nominal_buffer_in_the_executed_flight() {
     // The nominal member is what the execution flies, step for step: with
-    // `ensemble_nominal_buffer = b`, the executed flight keeps margin + b.
+    // `ensemble.nominal_buffer = b`, the executed flight keeps margin + b.
     let scn = small();
     let run = |nominal_buffer: f64| {
         let mut s = scn.clone();
-        s.planner.ensemble_nominal_buffer = nominal_buffer;
-        s.planner.ensemble = 2;
+        s.planner.ensemble.nominal_buffer = nominal_buffer;
+        s.planner.ensemble.members = 2;
         let req = PlanRequest::new(s, PlannerKind::Rada);
         let r = req.run(&Hooks::default()).unwrap();
         assert_eq!(r.plan.status, PlanStatus::Solved);

@@ -72,6 +72,21 @@ fn full_file_loads_and_round_trips() {
     assert_eq!(s.controller.rate_hz, 100.0);
     assert_eq!(s.sim.dt, 0.0005);
     assert_eq!((s.planner.seed, s.planner.iterations), (42, 300));
+    assert_eq!(s.vehicle.drivetrain.rho, 1.1);
+    assert_eq!(s.vehicle.drivetrain.figure_of_merit, 0.7);
+    assert_eq!(
+        s.vehicle.drivetrain.rotor_disks, 4,
+        "unset drivetrain fields keep their default"
+    );
+    assert_eq!(s.planner.objective.p_time, 2.0);
+    assert_eq!(
+        s.planner.objective.energy_model,
+        arslrm::params::EnergyModel::MechanicalWork
+    );
+    assert_eq!(
+        (s.planner.ensemble.members, s.planner.ensemble.buffer),
+        (4, 0.03)
+    );
     assert_round_trip(&s);
 }
 
@@ -368,13 +383,13 @@ fn the_corpus_of_bad_scenarios() {
         ),
         (
             "bad_ensemble_zero.toml",
-            "planner.ensemble",
+            "ensemble.members",
             23,
             "must be in [1, 64]",
         ),
         (
             "bad_ensemble_buffer.toml",
-            "planner.ensemble_buffer",
+            "ensemble.buffer",
             23,
             "must be in [0, 1] m, got -0.01",
         ),
@@ -386,17 +401,36 @@ fn the_corpus_of_bad_scenarios() {
         ),
         (
             "bad_ensemble_nominal_buffer.toml",
-            "planner.ensemble_nominal_buffer",
+            "ensemble.nominal_buffer",
             23,
             "must be in [0, 1] m, got 1.5",
         ),
         (
             "bad_ensemble_corners.toml",
-            "planner.ensemble_corners",
+            "ensemble.corners",
             23,
             "must be in [0, 64], got 65",
         ),
         ("bad_dt_tiny.toml", "sim.dt", 23, "got 1e-9"),
+        // Keys of the earlier [planner] table: refused with their new place.
+        (
+            "bad_moved_rho.toml",
+            "planner.rho",
+            24,
+            "moved to vehicle.drivetrain.rho",
+        ),
+        (
+            "bad_moved_p1.toml",
+            "planner.p1",
+            23,
+            "moved to objective.p1",
+        ),
+        (
+            "bad_moved_ensemble_buffer.toml",
+            "planner.ensemble_buffer",
+            23,
+            "moved to ensemble.buffer",
+        ),
         ("bad_name_absolute.toml", "name", 2, "\"/abs/path\""),
         (
             "bad_goal_huge_tolerance.toml",

@@ -75,8 +75,8 @@ class CostModel:
 
     def __init__(self, scn):
         v = scn.vehicle
-        c = scn.planner
-        self.p1, self.p2, self.p_time = c["p1"], c["p2"], c["p_time"]
+        c, o, d = scn.planner, scn.objective, v.drivetrain
+        self.p1, self.p2, self.p_time = o["p1"], o["p2"], o["p_time"]
         self.v_max, self.w_max = c["v_max"], c["w_max"]
         self.m = v.total_mass()
         self.g = v.g
@@ -84,14 +84,14 @@ class CostModel:
         self.j77 = v.i_b + v.l_b * v.l_b * v.xi2()
         self.dt = scn.sim["dt"]
         self.ctrl_every = max(1, round(1.0 / (scn.controller["rate_hz"] * self.dt)))
-        self.rotor = c["energy_model"] == "rotor_power"
-        self.two_rho_a = 2.0 * c["rho"] * c["rotor_disks"] * math.pi * v.r * v.r
-        self.inv_eff = 1.0 / (c["figure_of_merit"] * c["motor_efficiency"])
-        self.inv_eta_arm = 1.0 / c["arm_efficiency"]
-        self.copper = c["arm_copper_loss"]
+        self.rotor = o["energy_model"] == "rotor_power"
+        self.two_rho_a = 2.0 * d["rho"] * d["rotor_disks"] * math.pi * v.r * v.r
+        self.inv_eff = 1.0 / (d["figure_of_merit"] * d["motor_efficiency"])
+        self.inv_eta_arm = 1.0 / d["arm_efficiency"]
+        self.copper = d["arm_copper_loss"]
         self.table = [min_jerk((i + 0.5) / QUAD) for i in range(QUAD)]
         hover = self.rotor_power(self.m * self.g, 0.0) if self.rotor else 0.0
-        self.travel_cost = c["arm_travel_weight"] * (hover + self.p_time) / self.w_max
+        self.travel_cost = o["arm_travel_weight"] * (hover + self.p_time) / self.w_max
 
     def steps(self, d) -> int:
         t = max(

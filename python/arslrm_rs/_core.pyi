@@ -55,7 +55,11 @@ class Params:
     an unknown keyword is a TypeError, an invalid value (NaN, out of range) a
     ValueError naming the field. Setting an attribute validates the same way.
     The fields are the core's ``VehicleParams`` (``to_dict()`` lists them; a
-    test keeps this stub's list equal to it).
+    test keeps this stub's list equal to it). The drivetrain constants of the
+    energy model (``[vehicle.drivetrain]``: rho, rotor_disks, figure_of_merit,
+    motor_efficiency, arm_efficiency, arm_copper_loss) are the dict
+    ``drivetrain``, set with ``Params(drivetrain={...})`` and kept by every
+    other change.
     """
 
     m_a: float
@@ -71,8 +75,11 @@ class Params:
     r: float
     l_b: float
     g: float
-    def __init__(self, **fields: float) -> None:
+    def __init__(self, *, drivetrain: Optional[Dict[str, float]] = None, **fields: float) -> None:
         """Table 1 with the given fields replaced (any of the fields above)."""
+    @property
+    def drivetrain(self) -> Dict[str, Any]:
+        """The [vehicle.drivetrain] table as a dict (a copy)."""
     def total_mass(self) -> float:
         """m_a + m_b + m_e [kg]."""
     def xi1(self) -> float:
@@ -195,7 +202,14 @@ class Scenario:
     @property
     def sim(self) -> Dict[str, Any]: ...
     @property
-    def planner(self) -> Dict[str, Any]: ...
+    def planner(self) -> Dict[str, Any]:
+        """The [planner] table: the search settings."""
+    @property
+    def objective(self) -> Dict[str, Any]:
+        """The [objective] table: the cost weights and the energy model."""
+    @property
+    def ensemble(self) -> Dict[str, Any]:
+        """The [ensemble] table: MP-ARM-RADA's perturbed worlds."""
     def to_toml(self) -> str: ...
     def tau_map(self, *, aero: bool = True) -> TauMap:
         """tau at the map's grid nodes: x (nx,), z (nz,), tau (nz, nx), NaN where non-flyable."""
@@ -443,7 +457,7 @@ def plan(
     iterations is a hard budget: planner.max_iterations does not extend it); threads:
     worker threads (0: all cores, None: the global pool; the plan does not
     depend on it); ensemble: MP-ARM-RADA's perturbed worlds per edge
-    (planner.ensemble). Ctrl-C cancels (KeyboardInterrupt).
+    (ensemble.members). Ctrl-C cancels (KeyboardInterrupt).
     """
 
 def _scenario_from_toml(text: str, origin: str) -> Scenario: ...

@@ -72,14 +72,14 @@ def default_scenario() -> Optional[Path]:
     return None
 
 
-def with_planner_values(text: str, values: Dict[str, float]) -> str:
-    """The scenario TOML ``text`` with ``values`` set in its ``[planner]`` table
+def with_table_values(text: str, table: str, values: Dict[str, float]) -> str:
+    """The scenario TOML ``text`` with ``values`` set in its ``[table]`` table
     (existing keys replaced, the table added when missing). The text is the
     form ``Scenario.to_toml()`` writes: one ``key = value`` a line."""
     lines = text.splitlines()
-    start = next((i for i, l in enumerate(lines) if l.strip() == "[planner]"), None)
+    start = next((i for i, l in enumerate(lines) if l.strip() == f"[{table}]"), None)
     if start is None:
-        lines += ["", "[planner]"]
+        lines += ["", f"[{table}]"]
         start = len(lines) - 1
     end = next(
         (i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")), len(lines)
@@ -92,12 +92,12 @@ def with_planner_values(text: str, values: Dict[str, float]) -> str:
 
 
 def scenario_with_weights(scenario: core.Scenario, p1: float, p2: float) -> core.Scenario:
-    """The scenario with cost weights p1, p2 (``[planner] p1``/``p2``), validated."""
+    """The scenario with cost weights p1, p2 (``[objective] p1``/``p2``), validated."""
     s = core.Scenario.from_toml(
-        with_planner_values(scenario.to_toml(), {"p1": p1, "p2": p2}),
+        with_table_values(scenario.to_toml(), "objective", {"p1": p1, "p2": p2}),
         origin=f"{scenario.origin} (p1 = {p1:g}, p2 = {p2:g})",
     )
-    if (s.planner["p1"], s.planner["p2"]) != (p1, p2):  # pragma: no cover - a broken rewrite
+    if (s.objective["p1"], s.objective["p2"]) != (p1, p2):  # pragma: no cover - a broken rewrite
         raise RuntimeError("could not set p1, p2 in the scenario")
     return s
 

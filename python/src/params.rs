@@ -3,7 +3,10 @@
 //! No field is named here: the fields, their order and their defaults are
 //! those `serde` sees on [`VehicleParams`] (`Default` is Table 1, unknown
 //! names are refused by `deny_unknown_fields`), and every change is checked
-//! by [`VehicleParams::validate`].
+//! by [`VehicleParams::validate`]. The numbers are the fields; the one table
+//! inside, `drivetrain` (`[vehicle.drivetrain]`), is carried along unchanged
+//! by every change and read as a dict (`Params.drivetrain`); the keyword
+//! `drivetrain={...}` sets it.
 
 use pyo3::exceptions::{PyAttributeError, PyTypeError};
 use pyo3::prelude::*;
@@ -11,7 +14,7 @@ use pyo3::types::PyDict;
 use serde::de::value::{Error as DeError, MapDeserializer};
 use serde::Deserialize;
 
-use arslrm::params::VehicleParams;
+use arslrm::params::{DrivetrainParams, VehicleParams};
 
 use crate::errors::{field_error, guarded, ArslrmError};
 
@@ -27,9 +30,18 @@ impl<'de> Deserialize<'de> for Fields {
                 f.write_str("a map of numbers")
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(self, mut m: A) -> Result<Fields, A::Error> {
+                /// A number, or a table (skipped: the drivetrain).
+                #[derive(Deserialize)]
+                #[serde(untagged)]
+                enum Entry {
+                    Number(f64),
+                    Table(serde::de::IgnoredAny),
+                }
                 let mut v = Vec::new();
-                while let Some(entry) = m.next_entry::<String, f64>()? {
-                    v.push(entry);
+                while let Some((k, e)) = m.next_entry::<String, Entry>()? {
+                    if let Entry::Number(x) = e {
+                        v.push((k, x));
+                    }
                 }
                 Ok(Fields(v))
             }
@@ -46,8 +58,9 @@ fn fields(p: &VehicleParams) -> PyResult<Vec<(String, f64)>> {
         .map_err(|e| ArslrmError::new_err(format!("internal error: {e}")))
 }
 
-/// `base` with the fields in `changes` replaced, validated. An unknown name
-/// is a `TypeError` naming it, a bad value a `ValueError` naming the field.
+/// `base` with the fields in `changes` replaced, validated (its drivetrain
+/// kept). An unknown name is a `TypeError` naming it, a bad value a
+/// `ValueError` naming the field.
 fn with_changes(base: &VehicleParams, changes: Vec<(String, f64)>) -> PyResult<VehicleParams> {
     let mut all = fields(base)?;
     for (name, v) in changes {
@@ -57,10 +70,30 @@ fn with_changes(base: &VehicleParams, changes: Vec<(String, f64)>) -> PyResult<V
             None => all.push((name, v)),
         }
     }
-    let p = VehicleParams::deserialize(MapDeserializer::<_, DeError>::new(all.into_iter()))
+    let mut p = VehicleParams::deserialize(MapDeserializer::<_, DeError>::new(all.into_iter()))
         .map_err(|e| PyTypeError::new_err(format!("Params: {e}")))?;
+    p.drivetrain = base.drivetrain;
     p.validate().map_err(|e| field_error(&e))?;
     Ok(p)
+}
+
+/// `Params(drivetrain={...})`: the keys of `[vehicle.drivetrain]`, the
+/// others at their defaults (checked with the rest of the parameters).
+fn drivetrain(v: &Bound<'_, PyAny>) -> PyResult<DrivetrainParams> {
+    let d = v
+        .downcast::<PyDict>()
+        .map_err(|_| PyTypeError::new_err("Params: drivetrain must be a dict of its fields"))?;
+    let mut map = serde_json::Map::new();
+    for (k, x) in d.iter() {
+        let name: String = k.extract()?;
+        let value = match x.extract::<i64>() {
+            Ok(i) if !x.is_instance_of::<pyo3::types::PyBool>() => serde_json::Value::from(i),
+            _ => serde_json::Value::from(number(&x, &format!("drivetrain.{name}"))?),
+        };
+        map.insert(name, value);
+    }
+    serde_json::from_value(serde_json::Value::Object(map))
+        .map_err(|e| PyTypeError::new_err(format!("Params: drivetrain: {e}")))
 }
 
 /// A Python number as `f64`, or `TypeError` naming the field.
@@ -101,17 +134,29 @@ impl PyParams {
     #[pyo3(signature = (**kwargs))]
     fn new(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
         let mut changes = Vec::new();
+        let mut base = VehicleParams::default();
         if let Some(kw) = kwargs {
             for (k, v) in kw.iter() {
                 let name: String = k.extract()?;
+                if name == "drivetrain" {
+                    base.drivetrain = drivetrain(&v)?;
+                    continue;
+                }
                 changes.push((name.clone(), number(&v, &name)?));
             }
         }
         guarded(|| {
             Ok(Self {
-                p: with_changes(&VehicleParams::default(), changes)?,
+                p: with_changes(&base, changes)?,
             })
         })
+    }
+
+    /// The drivetrain constants of the energy model (`[vehicle.drivetrain]`)
+    /// as a dict (a copy; set them with `Params(drivetrain={...})`).
+    #[getter]
+    fn drivetrain<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        crate::convert::to_py(py, &self.p.drivetrain)
     }
 
     fn __getattr__(&self, name: &str) -> PyResult<f64> {
@@ -174,10 +219,25 @@ impl PyParams {
         Ok(d)
     }
     pub(crate) fn __repr__(&self) -> PyResult<String> {
-        let body: Vec<String> = fields(&self.p)?
+        let mut body: Vec<String> = fields(&self.p)?
             .into_iter()
             .map(|(k, v)| format!("{k}={v:?}"))
             .collect();
+        // The drivetrain when it is not the default, as a dict `eval` reads.
+        if self.p.drivetrain != DrivetrainParams::default() {
+            let v = serde_json::to_value(self.p.drivetrain)
+                .map_err(|e| ArslrmError::new_err(format!("internal error: {e}")))?;
+            let items: Vec<String> = v
+                .as_object()
+                .into_iter()
+                .flatten()
+                .map(|(k, v)| match v.as_u64() {
+                    Some(n) => format!("'{k}': {n}"),
+                    None => format!("'{k}': {:?}", v.as_f64().unwrap_or(f64::NAN)),
+                })
+                .collect();
+            body.push(format!("drivetrain={{{}}}", items.join(", ")));
+        }
         Ok(format!("Params({})", body.join(", ")))
     }
     /// Pickling (every protocol) and `copy`: the fields as a dict, rebuilt
@@ -187,7 +247,9 @@ impl PyParams {
         py: Python<'py>,
     ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
         let ctor = slf.get_type().getattr("_from_dict")?;
-        Ok((ctor, (slf.borrow().to_dict(py)?,)))
+        let d = slf.borrow().to_dict(py)?;
+        d.set_item("drivetrain", slf.borrow().drivetrain(py)?)?;
+        Ok((ctor, (d,)))
     }
 
     /// Parameters from a dict of fields (what `__reduce__` gave).

@@ -364,7 +364,7 @@ pub(crate) fn plan<'py>(
     req.time_limit_s = time_limit;
     req.threads = int_arg(threads, "threads", 0..=MAX_THREADS as u64)?;
     req.execute = execute;
-    req.ensemble = int_arg(ensemble, "planner.ensemble", 1..=MAX_ENSEMBLE as u64)?;
+    req.ensemble = int_arg(ensemble, "ensemble.members", 1..=MAX_ENSEMBLE as u64)?;
     // Refuse bad overrides before starting a thread.
     req.resolved().map_err(|e| core_error(py, &e))?;
     let doc = interruptible(py, |cancel| {

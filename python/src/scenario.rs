@@ -191,10 +191,20 @@ impl PyScenario {
     fn sim<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.scn.sim)
     }
-    /// The [planner] table as a dict.
+    /// The [planner] table (the search settings) as a dict.
     #[getter]
     fn planner<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.scn.planner)
+    }
+    /// The [objective] table (the cost weights) as a dict.
+    #[getter]
+    fn objective<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.scn.planner.objective)
+    }
+    /// The [ensemble] table (MP-ARM-RADA's perturbed worlds) as a dict.
+    #[getter]
+    fn ensemble<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.scn.planner.ensemble)
     }
 
     /// The resolved scenario as TOML (every default written out).

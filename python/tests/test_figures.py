@@ -85,14 +85,17 @@ def test_ctrl_c_stops_cleanly(tmp_path, monkeypatch, capsys):
     assert "fig08-tau-curves.png" in names and "CAPTIONS.md" not in names
 
 
-def test_planner_values_are_set_in_the_planner_table(bridge):
+def test_weights_are_set_in_the_objective_table(bridge):
     s = figures.scenario_with_weights(bridge, 3.5, 0.25)
-    assert (s.planner["p1"], s.planner["p2"]) == (3.5, 0.25)
-    assert s.planner["iterations"] == bridge.planner["iterations"], "the other keys kept"
+    assert (s.objective["p1"], s.objective["p2"]) == (3.5, 0.25)
+    assert s.objective["p_time"] == bridge.objective["p_time"], "the other keys kept"
+    assert s.planner == bridge.planner
     assert s.obstacles == bridge.obstacles
     # Twice: the keys are replaced, not duplicated (TOML refuses duplicates).
-    t = figures.with_planner_values(s.to_toml(), {"p1": 7.0})
-    assert ar.Scenario.from_toml(t).planner["p1"] == 7.0
-    # No [planner] table yet: it is added.
+    t = figures.with_table_values(s.to_toml(), "objective", {"p1": 7.0})
+    assert ar.Scenario.from_toml(t).objective["p1"] == 7.0
+    # No [objective] table yet: it is added.
     text = "name = \"x\"\n[goal]\npoint = [1.0, 2.0]\n"
-    assert figures.with_planner_values(text, {"p2": 2.0}).endswith("[planner]\np2 = 2.0\n")
+    assert figures.with_table_values(text, "objective", {"p2": 2.0}).endswith(
+        "[objective]\np2 = 2.0\n"
+    )

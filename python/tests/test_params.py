@@ -88,6 +88,30 @@ def test_pickle_copy_repr_round_trip():
     assert p != ar.Params()
 
 
+def test_the_drivetrain_is_a_dict_kept_by_every_change():
+    d = ar.Params().drivetrain
+    assert d == {"rho": 1.225, "rotor_disks": 4, "figure_of_merit": 0.65,
+                 "motor_efficiency": 0.85, "arm_efficiency": 0.8, "arm_copper_loss": 0.9}
+    p = ar.Params(m_a=4.5, drivetrain={"rho": 1.1, "rotor_disks": 6})
+    assert p.drivetrain["rho"] == 1.1 and p.drivetrain["rotor_disks"] == 6
+    assert p.drivetrain["figure_of_merit"] == 0.65, "the others keep their defaults"
+    assert "drivetrain" not in p.to_dict()
+    p.m_a = 4.0
+    assert p.drivetrain["rho"] == 1.1, "a change keeps the drivetrain"
+    for proto in range(0, pickle.HIGHEST_PROTOCOL + 1):
+        assert pickle.loads(pickle.dumps(p, protocol=proto)) == p
+    assert eval(repr(p), {"Params": ar.Params}) == p
+    assert p != ar.Params(m_a=4.0)
+    with pytest.raises(ValueError, match="drivetrain.rho"):
+        ar.Params(drivetrain={"rho": -1.0})
+    with pytest.raises(TypeError, match="rotor_disk"):
+        ar.Params(drivetrain={"rotor_disk": 4})
+    with pytest.raises(TypeError, match="drivetrain"):
+        ar.Params(drivetrain=1.0)
+    with pytest.raises(AttributeError):
+        p.drivetrain = {}
+
+
 def test_model_keeps_its_params():
     p = ar.Params(m_a=3.0)
     m = ar.Model(p)

@@ -139,7 +139,7 @@ def test_planner_names_come_from_the_core():
         (dict(time_limit=float("nan")), ValueError, "planner.time_limit_s"),
         (dict(time_limit=0.0), ValueError, "planner.time_limit_s"),
         (dict(threads=257), ValueError, "threads"),
-        (dict(planner="rada", ensemble=0), ValueError, "planner.ensemble"),
+        (dict(planner="rada", ensemble=0), ValueError, "ensemble.members"),
         (dict(threads=-1), ValueError, "threads"),
         (dict(threads=1.0), TypeError, "threads"),
     ],

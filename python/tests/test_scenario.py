@@ -23,6 +23,11 @@ def test_bridge_properties(bridge):
     assert bridge.goal == {"point": (0.4, 7.6), "tolerance": 0.1}
     assert bridge.vehicle == ar.Params()
     assert bridge.planner["iterations"] == 2000
+    assert "p1" not in bridge.planner and "ensemble" not in bridge.planner
+    assert bridge.objective == {"p1": 1.0, "p2": 1.0, "arm_travel_weight": 1.0, "p_time": 0.0,
+                                "energy_model": "rotor_power"}
+    assert bridge.ensemble == {"members": 8, "buffer": 0.05, "nominal_buffer": 0.0, "corners": 0}
+    assert bridge.vehicle.drivetrain["rho"] == 1.225
     assert bridge.sim["dt"] == 0.005
     assert bridge.aero["k2_unit"] == "cm"
     assert bridge.controller["rate_hz"] == 200.0
@@ -79,6 +84,18 @@ def test_unknown_key_names_key_and_line(tmp_path, minimal_text):
     assert "q9" in msg
     assert f"{path}:{line}:" in msg
     assert e.value.line == line
+
+
+def test_a_moved_key_names_its_new_place(minimal_text):
+    text = minimal_text + "\n[planner]\nenergy_model = \"mechanical_work\"\n"
+    line = line_of(text, 'energy_model = "mechanical_work"')
+    with pytest.raises(ar.ScenarioError,
+                       match=rf"^t\.toml:{line}: planner\.energy_model: moved to objective\.energy_model"):
+        ar.Scenario.from_toml(text, origin="t.toml")
+    text = minimal_text + "\n[objective]\nenergy_model = \"mechanical_work\"\n[vehicle.drivetrain]\nrho = 1.0\n"
+    s = ar.Scenario.from_toml(text, origin="t.toml")
+    assert s.objective["energy_model"] == "mechanical_work"
+    assert s.vehicle.drivetrain["rho"] == 1.0
 
 
 def test_invalid_vehicle_value_and_syntax_error(tmp_path, minimal_text):

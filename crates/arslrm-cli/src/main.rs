@@ -95,7 +95,7 @@ enum Command {
         /// Planner strength: mp-arm, da, ada or rada.
         #[arg(long, value_parser = planner_arg, default_value = "ada")]
         planner: PlannerKind,
-        /// Perturbed worlds per edge for rada (default: the scenario's planner.ensemble, 8).
+        /// Perturbed worlds per edge for rada (default: the scenario's ensemble.members, 8).
         #[arg(long, allow_negative_numbers = true)]
         ensemble: Option<usize>,
         /// RNG seed (default: the scenario's planner.seed).

@@ -1,8 +1,10 @@
 //! Parameters and configuration: plain serde data whose `Default` is the paper.
 //!
-//! [`VehicleParams`] defaults to Table 1 of the paper (SI units). The other
+//! [`VehicleParams`] defaults to Table 1 of the paper (SI units), with the
+//! drivetrain constants of the energy model ([`DrivetrainParams`]). The other
 //! structs configure the aerodynamic model (eq. 8-9), the controller (section
-//! 2.3), the simulator and the planner (section 4). Every struct rejects
+//! 2.3), the simulator and the planner (section 4) with its objective and
+//! ensemble. Every struct rejects
 //! unknown fields when read from a scenario file, so a typo is an error.
 
 mod aero;
@@ -15,9 +17,12 @@ mod vehicle;
 pub use aero::{AeroConfig, LengthUnit};
 pub use control::{controller_steps, ControllerConfig, SimConfig};
 pub use frame::{Facing, FrameConfig};
-pub use planner::{EnergyModel, PlannerConfig, MAX_ENSEMBLE, MAX_ITERATIONS, MAX_SEED};
+pub use planner::{
+    EnergyModel, EnsembleConfig, ObjectiveConfig, PlannerConfig, MAX_ENSEMBLE, MAX_ITERATIONS,
+    MAX_SEED, MOVED_PLANNER_KEYS,
+};
 pub use uncertainty::UncertaintyConfig;
-pub use vehicle::VehicleParams;
+pub use vehicle::{DrivetrainParams, VehicleParams};
 
 #[cfg(test)]
 mod tests {

@@ -1,4 +1,16 @@
-//! The planner's configuration (Algorithm 1, the cost weights).
+//! The planner's configuration (Algorithm 1), its objective (the cost
+//! weights) and MP-ARM-RADA's ensemble.
+//!
+//! A scenario file keeps them in three tables: `[planner]` (the search and
+//! the timing of its reference: [`PlannerConfig`]'s own fields),
+//! `[objective]` ([`ObjectiveConfig`]) and `[ensemble]` ([`EnsembleConfig`]).
+//! In Rust the two are fields of the planner's configuration,
+//! `cfg.objective.p1` and `cfg.ensemble.members`, so that
+//! `plan(world, goal, cfg, kind, hooks)` keeps taking one configuration;
+//! `PlannerConfig`'s own serde form is the `[planner]` table alone (it skips
+//! the two; the scenario reader fills them from their tables). The
+//! drivetrain constants of the cost's rotor-power model belong to the
+//! vehicle: [`crate::params::DrivetrainParams`], `[vehicle.drivetrain]`.
 
 use crate::error::{in_range, FieldError};
 use serde::{Deserialize, Serialize};
@@ -7,10 +19,10 @@ use serde::{Deserialize, Serialize};
 pub const MAX_ITERATIONS: usize = 10_000_000;
 /// Largest seed: TOML integers are 64-bit signed.
 pub const MAX_SEED: u64 = i64::MAX as u64;
-/// Largest MP-ARM-RADA ensemble (perturbed worlds).
+/// Largest MP-ARM-RADA ensemble (`ensemble.members`, perturbed worlds).
 pub const MAX_ENSEMBLE: usize = 64;
 
-/// How the planner prices the energy of a motion (`planner.energy_model`);
+/// How the planner prices the energy of a motion (`objective.energy_model`);
 /// see `plan/cost.rs` for the formulas and sources.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -25,7 +37,8 @@ pub enum EnergyModel {
     MechanicalWork,
 }
 
-/// Planner configuration (section 4, Algorithm 1).
+/// Planner configuration (section 4, Algorithm 1): the `[planner]` table,
+/// with the objective and the ensemble beside it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerConfig {
@@ -54,40 +67,6 @@ pub struct PlannerConfig {
     pub v_max: f64,
     /// Cruise rate of the arm in the reference \[rad/s\]; default 0.8.
     pub w_max: f64,
-    /// Cost weight of the UAV's energy `p1` (Fig. 10); default 1.
-    pub p1: f64,
-    /// Cost weight of the arm's energy and travel `p2` (Fig. 10); default 1.
-    pub p2: f64,
-    /// Price of the arm joint's travel, in units of the time it takes at
-    /// `w_max` priced at the cost model's price of time (hover power plus
-    /// `p_time`): a radian costs `arm_travel_weight · (P_hover + p_time) / w_max`
-    /// J (816 J/rad by default, see `plan/cost.rs`); 0 prices the arm by its
-    /// motor's energy alone; default 1.
-    pub arm_travel_weight: f64,
-    /// Cost weight of time \[J/s\]; default 0 (with `energy_model = "rotor_power"`
-    /// hover power already prices time; set 5 with `"mechanical_work"` for the earlier model).
-    pub p_time: f64,
-    /// Energy model of the cost (`"rotor_power"` or `"mechanical_work"`); default `"rotor_power"`.
-    pub energy_model: EnergyModel,
-    /// Air density ρ \[kg/m³\] of the rotor-power model; default 1.225 (ISA sea level).
-    pub rho: f64,
-    /// Number of rotor disks of radius `vehicle.r` sharing the lift; default 4
-    /// (Table 1's vehicle is a quadrotor: each side of the planar model is a pair of rotors).
-    pub rotor_disks: u32,
-    /// Hover figure of merit of the rotors (ideal / actual power), in (0, 1]; default 0.65
-    /// (definition: Leishman, *Principles of Helicopter Aerodynamics*, 2nd ed., 2006, ch. 2,
-    /// where full-scale rotors reach 0.7-0.8 and small low-Reynolds rotors less; the
-    /// project's physics notes give 0.6-0.75 for small multirotor propellers).
-    pub figure_of_merit: f64,
-    /// Motor + ESC efficiency of the rotor drives (shaft / electrical power), in (0, 1];
-    /// default 0.85 (typical 0.8-0.9 of outrunner BLDC motors with their ESC near hover load).
-    pub motor_efficiency: f64,
-    /// Mechanical (gear) efficiency of the arm drive, in (0, 1]; default 0.8 (a geared servo).
-    pub arm_efficiency: f64,
-    /// Arm motor copper loss referred to the joint, `R / k_t²` \[W/(N m)²\]: the holding
-    /// power is `arm_copper_loss · T7²`; default 0.9 (the order of a 12 V geared servo of
-    /// the 8 N m class, ≈ 60 W at stall: 60 / 8² ≈ 0.9; Table 1 gives no motor).
-    pub arm_copper_loss: f64,
     /// Largest subtree a rewire may re-validate by closed-loop simulation; default 64.
     pub rewire_subtree_max: usize,
     /// Scale of MP-ARM's edge certification \[m\]; default 0.02. Every pose
@@ -121,28 +100,14 @@ pub struct PlannerConfig {
     /// round do not see each other, so a young tree grows a node per round).
     /// The tree depends on it, not on the thread count.
     pub batch: usize,
-    /// MP-ARM-RADA: perturbed worlds (from `[uncertainty]`) each edge is
-    /// flown in besides the nominal one; default 8.
-    pub ensemble: usize,
-    /// MP-ARM-RADA: clearance \[m\] each perturbed world must keep beyond
-    /// the safety margin (the nominal world keeps the margin): finitely
-    /// many sampled worlds leave worse ones unsampled, and the buffer covers
-    /// them; default 0.05 (on the bridge, seeds 1-10, 200 perturbed flights
-    /// each: 4.5 % of flights crash with 0.03, 1.8 % with 0.05).
-    pub ensemble_buffer: f64,
-    /// MP-ARM-RADA: clearance \[m\] the nominal world must keep beyond the
-    /// safety margin, with the operational limits shrunk by as much: the
-    /// response to a gust or noise at the plan's closest instant, which M
-    /// sampled worlds, each with its gusts at random times, rarely test;
-    /// default 0 (on the bridge, seeds 1-10, with `ensemble_buffer = 0.03`:
-    /// 0.02 and 0.03 lower the crashed flights from 4.5 % to 3.6 and 2.9 %,
-    /// less than 0.02 more on the members does).
-    pub ensemble_nominal_buffer: f64,
-    /// MP-ARM-RADA: how many of the `ensemble` worlds (at most all) are
-    /// corner worlds (the strongest gust straight up once per window, see
-    /// [`crate::uncertainty::Perturbation::corner`]); default 0: on the
-    /// bridge, two of eight leave 20 of 50 seeds unsolved at 2000 iterations.
-    pub ensemble_corners: usize,
+    /// The cost the search minimises (`[objective]`; not part of the
+    /// `[planner]` table, so serde skips it here).
+    #[serde(skip)]
+    pub objective: ObjectiveConfig,
+    /// MP-ARM-RADA's ensemble (`[ensemble]`; not part of the `[planner]`
+    /// table, so serde skips it here).
+    #[serde(skip)]
+    pub ensemble: EnsembleConfig,
 }
 
 impl Default for PlannerConfig {
@@ -159,17 +124,6 @@ impl Default for PlannerConfig {
             k_rrt: 6.0,
             v_max: 0.8,
             w_max: 0.8,
-            p1: 1.0,
-            p2: 1.0,
-            arm_travel_weight: 1.0,
-            p_time: 0.0,
-            energy_model: EnergyModel::RotorPower,
-            rho: 1.225,
-            rotor_disks: 4,
-            figure_of_merit: 0.65,
-            motor_efficiency: 0.85,
-            arm_efficiency: 0.8,
-            arm_copper_loss: 0.9,
             rewire_subtree_max: 64,
             resolution: 0.02,
             shortcut_attempts: 200,
@@ -178,17 +132,26 @@ impl Default for PlannerConfig {
             j_max: 3.0,
             alpha_max: 1.5,
             batch: 32,
-            ensemble: 8,
-            ensemble_buffer: 0.05,
-            ensemble_nominal_buffer: 0.0,
-            ensemble_corners: 0,
+            objective: ObjectiveConfig::default(),
+            ensemble: EnsembleConfig::default(),
         }
     }
 }
 
 impl PlannerConfig {
-    /// Checks the configuration; the error names the first bad field.
+    /// Checks the configuration; the error names the first bad field: a
+    /// search field by its name (`iterations`), the objective's and the
+    /// ensemble's by their path from here (`objective.p1`, `ensemble.members`).
     pub fn validate(&self) -> Result<(), FieldError> {
+        self.validate_search()?;
+        self.objective
+            .validate()
+            .map_err(|e| e.within("objective"))?;
+        self.ensemble.validate().map_err(|e| e.within("ensemble"))
+    }
+
+    /// Checks the search settings alone (the `[planner]` table).
+    pub fn validate_search(&self) -> Result<(), FieldError> {
         if self.iterations == 0 || self.iterations > MAX_ITERATIONS {
             return Err(FieldError::new(
                 "iterations",
@@ -225,13 +188,7 @@ impl PlannerConfig {
                 format!("must be at most 1000000, got {}", self.shortcut_attempts),
             ));
         }
-        if self.rotor_disks == 0 || self.rotor_disks > 64 {
-            return Err(FieldError::new(
-                "rotor_disks",
-                format!("must be in [1, 64], got {}", self.rotor_disks),
-            ));
-        }
-        let checks: [(&'static str, f64, f64, f64); 21] = [
+        let checks: [(&'static str, f64, f64, f64); 12] = [
             ("time_limit_s", self.time_limit_s, 0.0, 1e6),
             ("goal_bias", self.goal_bias, 0.0, 1.0),
             ("step_xz", self.step_xz, 1e-3, 100.0),
@@ -240,48 +197,63 @@ impl PlannerConfig {
             ("k_rrt", self.k_rrt, 1.0, 100.0),
             ("v_max", self.v_max, 0.05, 20.0),
             ("w_max", self.w_max, 0.05, 20.0),
-            ("p1", self.p1, 0.0, 1e6),
-            ("p2", self.p2, 0.0, 1e6),
-            ("arm_travel_weight", self.arm_travel_weight, 0.0, 1e6),
             ("a_max", self.a_max, 0.01, 50.0),
             ("j_max", self.j_max, 0.01, 1000.0),
             ("alpha_max", self.alpha_max, 0.01, 1000.0),
-            ("p_time", self.p_time, 0.0, 1e6),
             ("resolution", self.resolution, 1e-4, 1.0),
-            ("rho", self.rho, 0.01, 10.0),
-            ("figure_of_merit", self.figure_of_merit, 0.05, 1.0),
-            ("motor_efficiency", self.motor_efficiency, 0.05, 1.0),
-            ("arm_efficiency", self.arm_efficiency, 0.05, 1.0),
-            ("arm_copper_loss", self.arm_copper_loss, 0.0, 1e3),
         ];
         for (name, v, lo, hi) in checks {
             in_range(name, v, lo, hi)?;
         }
-        if self.ensemble == 0 || self.ensemble > MAX_ENSEMBLE {
-            return Err(FieldError::new(
-                "ensemble",
-                format!(
-                    "must be in [1, {MAX_ENSEMBLE}] perturbed worlds, got {}",
-                    self.ensemble
-                ),
-            ));
+        Ok(())
+    }
+}
+
+/// What the search minimises (Fig. 10): the `[objective]` table, reached as
+/// `PlannerConfig::objective`. The cost of an edge is
+/// `p1 E_uav + p2 (E_arm + c_θ |Δq7|) + p_time T` (`plan/cost.rs`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObjectiveConfig {
+    /// Cost weight of the UAV's energy `p1` (Fig. 10); default 1.
+    pub p1: f64,
+    /// Cost weight of the arm's energy and travel `p2` (Fig. 10); default 1.
+    pub p2: f64,
+    /// Price of the arm joint's travel, in units of the time it takes at
+    /// `w_max` priced at the cost model's price of time (hover power plus
+    /// `p_time`): a radian costs `arm_travel_weight · (P_hover + p_time) / w_max`
+    /// J (816 J/rad by default, see `plan/cost.rs`); 0 prices the arm by its
+    /// motor's energy alone; default 1.
+    pub arm_travel_weight: f64,
+    /// Cost weight of time \[J/s\]; default 0 (with `energy_model = "rotor_power"`
+    /// hover power already prices time; set 5 with `"mechanical_work"` for the earlier model).
+    pub p_time: f64,
+    /// Energy model of the cost (`"rotor_power"` or `"mechanical_work"`); default `"rotor_power"`.
+    pub energy_model: EnergyModel,
+}
+
+impl Default for ObjectiveConfig {
+    fn default() -> Self {
+        Self {
+            p1: 1.0,
+            p2: 1.0,
+            arm_travel_weight: 1.0,
+            p_time: 0.0,
+            energy_model: EnergyModel::RotorPower,
         }
-        for (name, b) in [
-            ("ensemble_buffer", self.ensemble_buffer),
-            ("ensemble_nominal_buffer", self.ensemble_nominal_buffer),
+    }
+}
+
+impl ObjectiveConfig {
+    /// Checks the weights; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (name, v) in [
+            ("p1", self.p1),
+            ("p2", self.p2),
+            ("arm_travel_weight", self.arm_travel_weight),
+            ("p_time", self.p_time),
         ] {
-            if !(b.is_finite() && (0.0..=1.0).contains(&b)) {
-                return Err(FieldError::new(
-                    name,
-                    format!("must be in [0, 1] m, got {}", crate::error::num(b)),
-                ));
-            }
-        }
-        if self.ensemble_corners > 64 {
-            return Err(FieldError::new(
-                "ensemble_corners",
-                format!("must be in [0, 64], got {}", self.ensemble_corners),
-            ));
+            in_range(name, v, 0.0, 1e6)?;
         }
         if self.p1 + self.p2 + self.p_time <= 0.0 {
             return Err(FieldError::new(
@@ -292,3 +264,96 @@ impl PlannerConfig {
         Ok(())
     }
 }
+
+/// MP-ARM-RADA's ensemble of perturbed worlds: the `[ensemble]` table,
+/// reached as `PlannerConfig::ensemble`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnsembleConfig {
+    /// Perturbed worlds (from `[uncertainty]`) each edge is flown in besides
+    /// the nominal one; default 8.
+    pub members: usize,
+    /// Clearance \[m\] each perturbed world must keep beyond the safety
+    /// margin (the nominal world keeps the margin): finitely many sampled
+    /// worlds leave worse ones unsampled, and the buffer covers them;
+    /// default 0.05 (on the bridge, seeds 1-10, 200 perturbed flights each:
+    /// 4.5 % of flights crash with 0.03, 1.8 % with 0.05).
+    pub buffer: f64,
+    /// Clearance \[m\] the nominal world must keep beyond the safety margin,
+    /// with the operational limits shrunk by as much: the response to a gust
+    /// or noise at the plan's closest instant, which M sampled worlds, each
+    /// with its gusts at random times, rarely test; default 0 (on the bridge,
+    /// seeds 1-10, with `buffer = 0.03`: 0.02 and 0.03 lower the crashed
+    /// flights from 4.5 % to 3.6 and 2.9 %, less than 0.02 more on the
+    /// members does).
+    pub nominal_buffer: f64,
+    /// How many of the `members` worlds (at most all) are corner worlds (the
+    /// strongest gust straight up once per window, see
+    /// [`crate::uncertainty::Perturbation::corner`]); default 0: on the
+    /// bridge, two of eight leave 20 of 50 seeds unsolved at 2000 iterations.
+    pub corners: usize,
+}
+
+impl Default for EnsembleConfig {
+    fn default() -> Self {
+        Self {
+            members: 8,
+            buffer: 0.05,
+            nominal_buffer: 0.0,
+            corners: 0,
+        }
+    }
+}
+
+impl EnsembleConfig {
+    /// Checks the ensemble; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.members == 0 || self.members > MAX_ENSEMBLE {
+            return Err(FieldError::new(
+                "members",
+                format!(
+                    "must be in [1, {MAX_ENSEMBLE}] perturbed worlds, got {}",
+                    self.members
+                ),
+            ));
+        }
+        for (name, b) in [
+            ("buffer", self.buffer),
+            ("nominal_buffer", self.nominal_buffer),
+        ] {
+            if !(b.is_finite() && (0.0..=1.0).contains(&b)) {
+                return Err(FieldError::new(
+                    name,
+                    format!("must be in [0, 1] m, got {}", crate::error::num(b)),
+                ));
+            }
+        }
+        if self.corners > 64 {
+            return Err(FieldError::new(
+                "corners",
+                format!("must be in [0, 64], got {}", self.corners),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The `[planner]` keys of earlier files that moved, each with its new
+/// dotted path; a file that still has one is refused with that path.
+pub const MOVED_PLANNER_KEYS: [(&str, &str); 15] = [
+    ("rho", "vehicle.drivetrain.rho"),
+    ("rotor_disks", "vehicle.drivetrain.rotor_disks"),
+    ("figure_of_merit", "vehicle.drivetrain.figure_of_merit"),
+    ("motor_efficiency", "vehicle.drivetrain.motor_efficiency"),
+    ("arm_efficiency", "vehicle.drivetrain.arm_efficiency"),
+    ("arm_copper_loss", "vehicle.drivetrain.arm_copper_loss"),
+    ("p1", "objective.p1"),
+    ("p2", "objective.p2"),
+    ("arm_travel_weight", "objective.arm_travel_weight"),
+    ("p_time", "objective.p_time"),
+    ("energy_model", "objective.energy_model"),
+    ("ensemble", "ensemble.members"),
+    ("ensemble_buffer", "ensemble.buffer"),
+    ("ensemble_nominal_buffer", "ensemble.nominal_buffer"),
+    ("ensemble_corners", "ensemble.corners"),
+];

@@ -1,6 +1,6 @@
 //! The vehicle: Table 1.
 
-use crate::error::{num, FieldError};
+use crate::error::{in_range, num, FieldError};
 use crate::math;
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +34,9 @@ pub struct VehicleParams {
     pub l_b: f64,
     /// Gravity acceleration `g` \[m/s²\]; default 9.81.
     pub g: f64,
+    /// The drivetrain constants of the planner's rotor-power cost model
+    /// (`[vehicle.drivetrain]`).
+    pub drivetrain: DrivetrainParams,
 }
 
 impl Default for VehicleParams {
@@ -52,6 +55,7 @@ impl Default for VehicleParams {
             r: 0.19,
             l_b: 1.0,
             g: 9.81,
+            drivetrain: DrivetrainParams::default(),
         }
     }
 }
@@ -127,6 +131,70 @@ impl VehicleParams {
                 "d1",
                 "must be > 0: the pitch torque is d1 (F_L - F_R)",
             ));
+        }
+        self.drivetrain
+            .validate()
+            .map_err(|e| e.within("drivetrain"))
+    }
+}
+
+/// The drivetrain: how the rotors and the arm motor turn electrical power
+/// into lift and torque, for the planner's `"rotor_power"` energy model
+/// (`plan/cost.rs`). The `[vehicle.drivetrain]` table, `vehicle.drivetrain`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DrivetrainParams {
+    /// Air density ρ \[kg/m³\] of the rotor-power model; default 1.225 (ISA sea level).
+    pub rho: f64,
+    /// Number of rotor disks of radius `vehicle.r` sharing the lift; default 4
+    /// (Table 1's vehicle is a quadrotor: each side of the planar model is a pair of rotors).
+    pub rotor_disks: u32,
+    /// Hover figure of merit of the rotors (ideal / actual power), in (0, 1]; default 0.65
+    /// (definition: Leishman, *Principles of Helicopter Aerodynamics*, 2nd ed., 2006, ch. 2,
+    /// where full-scale rotors reach 0.7-0.8 and small low-Reynolds rotors less; the
+    /// project's physics notes give 0.6-0.75 for small multirotor propellers).
+    pub figure_of_merit: f64,
+    /// Motor + ESC efficiency of the rotor drives (shaft / electrical power), in (0, 1];
+    /// default 0.85 (typical 0.8-0.9 of outrunner BLDC motors with their ESC near hover load).
+    pub motor_efficiency: f64,
+    /// Mechanical (gear) efficiency of the arm drive, in (0, 1]; default 0.8 (a geared servo).
+    pub arm_efficiency: f64,
+    /// Arm motor copper loss referred to the joint, `R / k_t²` \[W/(N m)²\]: the holding
+    /// power is `arm_copper_loss · T7²`; default 0.9 (the order of a 12 V geared servo of
+    /// the 8 N m class, ≈ 60 W at stall: 60 / 8² ≈ 0.9; Table 1 gives no motor).
+    pub arm_copper_loss: f64,
+}
+
+impl Default for DrivetrainParams {
+    fn default() -> Self {
+        Self {
+            rho: 1.225,
+            rotor_disks: 4,
+            figure_of_merit: 0.65,
+            motor_efficiency: 0.85,
+            arm_efficiency: 0.8,
+            arm_copper_loss: 0.9,
+        }
+    }
+}
+
+impl DrivetrainParams {
+    /// Checks the constants; the error names the first bad field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.rotor_disks == 0 || self.rotor_disks > 64 {
+            return Err(FieldError::new(
+                "rotor_disks",
+                format!("must be in [1, 64], got {}", self.rotor_disks),
+            ));
+        }
+        for (name, v, lo, hi) in [
+            ("rho", self.rho, 0.01, 10.0),
+            ("figure_of_merit", self.figure_of_merit, 0.05, 1.0),
+            ("motor_efficiency", self.motor_efficiency, 0.05, 1.0),
+            ("arm_efficiency", self.arm_efficiency, 0.05, 1.0),
+            ("arm_copper_loss", self.arm_copper_loss, 0.0, 1e3),
+        ] {
+            in_range(name, v, lo, hi)?;
         }
         Ok(())
     }

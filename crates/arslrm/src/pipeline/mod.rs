@@ -130,7 +130,7 @@ pub struct PlanRequest {
     /// Iteration budget, a hard one: it also turns `planner.max_iterations`
     /// off (default: `planner.iterations`, extended as the scenario says).
     pub iterations: Option<usize>,
-    /// MP-ARM-RADA's perturbed worlds per edge (default: `planner.ensemble`).
+    /// MP-ARM-RADA's perturbed worlds per edge (default: `ensemble.members`).
     pub ensemble: Option<usize>,
     /// Wall-clock limit \[s\] (default: `planner.time_limit_s`; a
     /// time-limited run is not reproducible).
@@ -169,7 +169,7 @@ impl PlanRequest {
             scn.planner.max_iterations = 0;
         }
         if let Some(m) = self.ensemble {
-            scn.planner.ensemble = m;
+            scn.planner.ensemble.members = m;
         }
         if let Some(t) = self.time_limit_s {
             if !(t.is_finite() && t > 0.0) {
@@ -183,9 +183,23 @@ impl PlanRequest {
             }
             scn.planner.time_limit_s = t;
         }
+        // Each part named by its table in the file (`ensemble.members`).
         scn.planner
-            .validate()
-            .map_err(|e| Error::Request(e.within("planner")))?;
+            .validate_search()
+            .map_err(|e| e.within("planner"))
+            .and_then(|()| {
+                scn.planner
+                    .ensemble
+                    .validate()
+                    .map_err(|e| e.within("ensemble"))
+            })
+            .and_then(|()| {
+                scn.planner
+                    .objective
+                    .validate()
+                    .map_err(|e| e.within("objective"))
+            })
+            .map_err(Error::Request)?;
         check_threads(self.threads)?;
         Ok(scn)
     }

@@ -209,7 +209,7 @@ impl Campaign {
                 self.scenario.scene.safety_margin.to_string(),
             ),
             ("perturbed_flights", "INTEGER", self.perturb.to_string()),
-            ("ensemble", "INTEGER", cfg.ensemble.to_string()),
+            ("ensemble", "INTEGER", cfg.ensemble.members.to_string()),
         ];
         let _ = writeln!(s, "{} experiment properties", props.len());
         for (name, kind, value) in &props {

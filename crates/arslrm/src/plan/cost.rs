@@ -3,13 +3,13 @@
 //! The paper's formula is in an earlier paper we do not have; this is our
 //! energy model, computed on the reference (so every planner prices a path
 //! the same way). `CF = p1 E_uav + p2 E_arm + p_time T`, with two models
-//! selected by `planner.energy_model`:
+//! selected by `objective.energy_model`:
 //!
 //! ## `"rotor_power"` (default): electrical energy, momentum theory
 //!
 //! * **UAV.** The lift the reference needs is `F = m |a + g n3|` (`a` from the
 //!   reference; the arm's coupling is left out, as in the controller's
-//!   inversion). It is shared by `N = planner.rotor_disks` disks of radius
+//!   inversion). It is shared by `N = vehicle.drivetrain.rotor_disks` disks of radius
 //!   `vehicle.r` (default 4: Table 1's vehicle is a quadrotor, each side of
 //!   the planar model standing for a pair of rotors), total disk area
 //!   `A = N π r²`. With the hover induced velocity `v_h = sqrt(F / (2 ρ A))`
@@ -39,7 +39,7 @@
 //!   mechanical power through a drive of efficiency `η_arm` (default 0.8;
 //!   braking is dissipated, not regenerated, hence `|·|`) plus the copper
 //!   loss `R i² = (R / k_t²) T7²` that holding a torque costs
-//!   (`c_cu = planner.arm_copper_loss`, default 0.9 W/(N m)², from a 12 V
+//!   (`c_cu = vehicle.drivetrain.arm_copper_loss`, default 0.9 W/(N m)², from a 12 V
 //!   geared servo of the 8 N m class; Table 1 gives no motor). Holding the
 //!   arm horizontal (`T7 ≈ 1.96 N m`) costs ≈ 3.5 W.
 //! * **Time** is priced by the hover power itself, so `p_time` defaults to 0.
@@ -57,7 +57,7 @@
 //!   phases of Caballero et al., IROS 2018, the paper's [11]; Suarez et al.,
 //!   IEEE RA-L 3(2), 2018, for the same practice on compliant long-reach
 //!   arms). So each radian of joint travel is priced as the time it takes
-//!   at `w_max` at the cost model's price of time: `c_θ = planner.arm_travel_weight ·
+//!   at `w_max` at the cost model's price of time: `c_θ = objective.arm_travel_weight ·
 //!   (P_hover + p_time) / w_max` per radian (`P_hover`: the model's power in
 //!   hover, 653 W here, 0 in the mechanical-work model), i.e. 816 J/rad by
 //!   default: a radian of the arm weighs as much as the 1.25 s the vehicle
@@ -90,9 +90,9 @@ use crate::trig::sin_cos_lanes;
 /// Priced pieces of one edge.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(crate) struct EdgeCost {
-    /// UAV energy \[J\] (of the selected `planner.energy_model`).
+    /// UAV energy \[J\] (of the selected `objective.energy_model`).
     pub(crate) e_uav: f64,
-    /// Arm energy \[J\] (of the selected `planner.energy_model`).
+    /// Arm energy \[J\] (of the selected `objective.energy_model`).
     pub(crate) e_arm: f64,
     /// Arm joint travel `∫|ω| dt` \[rad\].
     pub(crate) travel: f64,
@@ -183,10 +183,12 @@ const MIN_EDGE_S: f64 = 0.5;
 impl CostModel {
     /// Cost model for a vehicle, planner weights and simulator timing.
     pub(crate) fn new(model: &Model, cfg: &PlannerConfig, dt: f64, ctrl_every: u64) -> Self {
+        let obj = &cfg.objective;
+        let drive = &model.params.drivetrain;
         let mut c = Self {
-            p1: cfg.p1,
-            p2: cfg.p2,
-            p_time: cfg.p_time,
+            p1: obj.p1,
+            p2: obj.p2,
+            p_time: obj.p_time,
             travel_cost: 0.0,
             v_max: cfg.v_max,
             w_max: cfg.w_max,
@@ -197,22 +199,22 @@ impl CostModel {
             dt,
             ctrl_every,
             quad: Quadrature::new(),
-            rotor: match cfg.energy_model {
+            rotor: match obj.energy_model {
                 EnergyModel::MechanicalWork => None,
                 EnergyModel::RotorPower => Some(RotorPower {
                     two_rho_a: 2.0
-                        * cfg.rho
-                        * cfg.rotor_disks as f64
+                        * drive.rho
+                        * drive.rotor_disks as f64
                         * std::f64::consts::PI
                         * model.params.r
                         * model.params.r,
-                    inv_eff: 1.0 / (cfg.figure_of_merit * cfg.motor_efficiency),
-                    inv_eta_arm: 1.0 / cfg.arm_efficiency,
-                    copper: cfg.arm_copper_loss,
+                    inv_eff: 1.0 / (drive.figure_of_merit * drive.motor_efficiency),
+                    inv_eta_arm: 1.0 / drive.arm_efficiency,
+                    copper: drive.arm_copper_loss,
                 }),
             },
         };
-        c.travel_cost = cfg.arm_travel_weight * (c.hover_power() + cfg.p_time) / cfg.w_max;
+        c.travel_cost = obj.arm_travel_weight * (c.hover_power() + obj.p_time) / cfg.w_max;
         c
     }
 
@@ -418,13 +420,16 @@ impl CostModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::VehicleParams;
+    use crate::params::{ObjectiveConfig, VehicleParams};
 
     /// The earlier (mechanical-work) model.
     fn cm() -> CostModel {
         let m = Model::new(VehicleParams::default());
         let cfg = PlannerConfig {
-            energy_model: EnergyModel::MechanicalWork,
+            objective: ObjectiveConfig {
+                energy_model: EnergyModel::MechanicalWork,
+                ..Default::default()
+            },
             ..Default::default()
         };
         CostModel::new(&m, &cfg, 1e-3, 5)
@@ -566,7 +571,10 @@ mod tests {
         let m = Model::new(VehicleParams::default());
         for w in [0.0, 2.0] {
             let cfg = PlannerConfig {
-                arm_travel_weight: w,
+                objective: ObjectiveConfig {
+                    arm_travel_weight: w,
+                    ..Default::default()
+                },
                 ..Default::default()
             };
             let cw = CostModel::new(&m, &cfg, 1e-3, 5);
@@ -576,8 +584,11 @@ mod tests {
         let cm = CostModel::new(
             &m,
             &PlannerConfig {
-                energy_model: EnergyModel::MechanicalWork,
-                p_time: 5.0,
+                objective: ObjectiveConfig {
+                    energy_model: EnergyModel::MechanicalWork,
+                    p_time: 5.0,
+                    ..Default::default()
+                },
                 ..Default::default()
             },
             1e-3,
@@ -627,10 +638,13 @@ mod tests {
         for model in [EnergyModel::RotorPower, EnergyModel::MechanicalWork] {
             for _ in 0..3000 {
                 let cfg = PlannerConfig {
-                    energy_model: model,
-                    p1: 2.0 * next(),
-                    p2: 2.0 * next(),
-                    p_time: if next() < 0.5 { 0.0 } else { 10.0 * next() },
+                    objective: ObjectiveConfig {
+                        energy_model: model,
+                        p1: 2.0 * next(),
+                        p2: 2.0 * next(),
+                        p_time: if next() < 0.5 { 0.0 } else { 10.0 * next() },
+                        ..Default::default()
+                    },
                     ..Default::default()
                 };
                 let c = CostModel::new(&m, &cfg, 1e-3, 5);

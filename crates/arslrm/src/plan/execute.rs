@@ -138,7 +138,7 @@ pub struct Execution {
     /// Largest distance between the UAV and its reference position \[m\].
     pub tracking_max: f64,
     /// Energy of the UAV along the flight \[J\], by the planner's energy model
-    /// (`planner.energy_model`) on the lift and speeds actually flown.
+    /// (`objective.energy_model`) on the lift and speeds actually flown.
     pub energy_uav: f64,
     /// Energy of the arm along the flight \[J\], likewise.
     pub energy_arm: f64,

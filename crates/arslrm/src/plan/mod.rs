@@ -362,9 +362,10 @@ pub fn plan(
             finish(&space, &v, kind, cfg, lim, tree, dt, |d| Some(*d))
         }
         PlannerKind::Rada => {
-            let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
-            let members_scene = world.scene.tightened(cfg.ensemble_buffer);
-            let nominal_scene = world.scene.tightened(cfg.ensemble_nominal_buffer);
+            let worlds =
+                ensemble_worlds(world, cfg.seed, cfg.ensemble.members, cfg.ensemble.corners);
+            let members_scene = world.scene.tightened(cfg.ensemble.buffer);
+            let nominal_scene = world.scene.tightened(cfg.ensemble.nominal_buffer);
             let nominal = world.simulator_in(&nominal_scene, &world.tau)?;
             let v = Ensemble::new(nominal, &worlds, &members_scene);
             let root = v.root(world);
@@ -464,7 +465,7 @@ fn finish<V: EdgeValidator>(
     let deltas: Vec<[f64; 3]> = path.iter().skip(1).map(|n| n.seg.delta).collect();
     // MP-ARM-RADA's worlds keep a buffer beyond the margin: its knots keep it too.
     let buffer = match kind {
-        PlannerKind::Rada => cfg.ensemble_buffer.max(cfg.ensemble_nominal_buffer),
+        PlannerKind::Rada => cfg.ensemble.buffer.max(cfg.ensemble.nominal_buffer),
         _ => 0.0,
     };
     let (smoothed, mut report) = smooth::smooth(

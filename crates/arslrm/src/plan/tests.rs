@@ -111,7 +111,7 @@ fn every_rada_node_holds_each_members_flight_of_its_whole_path() {
     let mut cfg = scn.planner;
     cfg.iterations = 120;
     let worlds = ensemble_worlds(&world, cfg.seed, 3, 1);
-    let members_scene = world.scene.tightened(cfg.ensemble_buffer);
+    let members_scene = world.scene.tightened(cfg.ensemble.buffer);
     let v = Ensemble::new(
         world.simulator(&world.tau).unwrap(),
         &worlds,

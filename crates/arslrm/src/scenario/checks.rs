@@ -105,7 +105,9 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         ("aero", raw.aero.validate()),
         ("controller", raw.controller.validate()),
         ("sim", raw.sim.validate()),
-        ("planner", raw.planner.validate()),
+        ("planner", raw.planner.validate_search()),
+        ("objective", raw.objective.validate()),
+        ("ensemble", raw.ensemble.validate()),
         ("uncertainty", raw.uncertainty.validate()),
         ("frame", raw.frame.validate()),
     ];
@@ -288,7 +290,11 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
         aero: raw.aero,
         controller: raw.controller,
         sim: raw.sim,
-        planner: raw.planner,
+        planner: crate::params::PlannerConfig {
+            objective: raw.objective,
+            ensemble: raw.ensemble,
+            ..raw.planner
+        },
         uncertainty: raw.uncertainty,
         frame: raw.frame,
     })

@@ -12,8 +12,8 @@ use serde::de::{self, DeserializeOwned, Visitor};
 use super::raw::{RawObstacle, RawRect, RawScenario};
 use super::{Goal, Scenario, Start};
 use crate::params::{
-    AeroConfig, ControllerConfig, FrameConfig, PlannerConfig, SimConfig, UncertaintyConfig,
-    VehicleParams,
+    AeroConfig, ControllerConfig, DrivetrainParams, EnsembleConfig, FrameConfig, ObjectiveConfig,
+    PlannerConfig, SimConfig, UncertaintyConfig, VehicleParams,
 };
 use crate::scene::Limits;
 
@@ -40,7 +40,7 @@ tolerance = 0.05
 
 /// The tables with a heading of their own and a `Default` in `crate::params`.
 #[rustfmt::skip]
-const OPTIONAL: [&str; 7] = ["vehicle", "aero", "controller", "sim", "planner", "uncertainty", "frame"];
+const OPTIONAL: [&str; 9] = ["vehicle", "aero", "controller", "sim", "planner", "objective", "ensemble", "uncertainty", "frame"];
 
 /// Records the field names a derived `Deserialize` passes to `deserialize_struct`.
 struct Probe<'a>(&'a mut Vec<String>);
@@ -91,11 +91,20 @@ fn code_keys() -> BTreeMap<&'static str, Vec<String>> {
         ("obstacles", obstacle),
         ("start", keys::<Start>()),
         ("goal", keys::<Goal>()),
-        ("vehicle", keys::<VehicleParams>()),
+        (
+            "vehicle",
+            keys::<VehicleParams>()
+                .into_iter()
+                .filter(|k| k != "drivetrain")
+                .collect(),
+        ),
+        ("vehicle.drivetrain", keys::<DrivetrainParams>()),
         ("aero", keys::<AeroConfig>()),
         ("controller", keys::<ControllerConfig>()),
         ("sim", keys::<SimConfig>()),
         ("planner", keys::<PlannerConfig>()),
+        ("objective", keys::<ObjectiveConfig>()),
+        ("ensemble", keys::<EnsembleConfig>()),
         ("uncertainty", keys::<UncertaintyConfig>()),
         ("frame", keys::<FrameConfig>()),
     ])

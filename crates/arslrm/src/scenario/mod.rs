@@ -28,10 +28,16 @@
 //! tolerance = 0.05
 //!
 //! # Optional tables, read straight into the crate::params structs:
-//! # [vehicle], [aero], [controller], [sim], [planner], [uncertainty], [frame]
+//! # [vehicle] (with [vehicle.drivetrain]), [aero], [controller], [sim],
+//! # [planner], [objective], [ensemble], [uncertainty], [frame]
 //! ```
 //!
-//! Unknown keys are errors everywhere. [`Scenario::from_toml_str`] first reads
+//! `[objective]` and `[ensemble]` land in [`Scenario::planner`]
+//! (`planner.objective`, `planner.ensemble`), `[vehicle.drivetrain]` in
+//! `vehicle.drivetrain`. Unknown keys are errors everywhere; a `[planner]`
+//! key that an earlier format had there and this one keeps elsewhere (`rho`,
+//! `p1`, `ensemble`, ...: [`crate::params::MOVED_PLANNER_KEYS`]) is refused
+//! with its new place, e.g. `planner.rho: moved to vehicle.drivetrain.rho`. [`Scenario::from_toml_str`] first reads
 //! the syntax and the types ([`ScenarioError::Parse`], with line and column),
 //! then checks the meaning ([`ScenarioError::Invalid`], naming the field path,
 //! e.g. `obstacles[1].polygon`, and its line): non-finite numbers, the
@@ -149,7 +155,8 @@ pub struct Scenario {
     pub start: Start,
     /// End-effector goal.
     pub goal: Goal,
-    /// Physical parameters (`[vehicle]`, default Table 1).
+    /// Physical parameters (`[vehicle]`, default Table 1) and the drivetrain
+    /// (`[vehicle.drivetrain]`).
     pub vehicle: VehicleParams,
     /// Aerodynamic model (`[aero]`).
     pub aero: AeroConfig,
@@ -157,7 +164,9 @@ pub struct Scenario {
     pub controller: ControllerConfig,
     /// Simulator (`[sim]`).
     pub sim: SimConfig,
-    /// Planner (`[planner]`).
+    /// Planner (`[planner]`), with its objective (`[objective]`, in
+    /// `planner.objective`) and MP-ARM-RADA's ensemble (`[ensemble]`, in
+    /// `planner.ensemble`).
     pub planner: PlannerConfig,
     /// How the flown world may differ from the model (`[uncertainty]`).
     pub uncertainty: UncertaintyConfig,
@@ -297,6 +306,10 @@ impl Scenario {
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Scenario, ScenarioError> {
         let doc = ImDocument::parse(text)
             .map_err(|e| parse_error(text, origin, e.span(), e.message()))?;
+        // A key of an earlier format: name its new place, not "unknown field".
+        if let Some(e) = source::moved_key(text, &doc, origin) {
+            return Err(e);
+        }
         let raw: RawScenario = toml::from_str(text).map_err(|e| {
             // Name the field whose value has the wrong type, in plain words.
             let field = e

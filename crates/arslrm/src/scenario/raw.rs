@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 use super::{Goal, Scenario, Start};
 use crate::geometry::P2;
 use crate::params::{
-    AeroConfig, ControllerConfig, FrameConfig, PlannerConfig, SimConfig, UncertaintyConfig,
-    VehicleParams,
+    AeroConfig, ControllerConfig, EnsembleConfig, FrameConfig, ObjectiveConfig, PlannerConfig,
+    SimConfig, UncertaintyConfig, VehicleParams,
 };
 use crate::scene::Limits;
 
@@ -32,6 +32,10 @@ pub(super) struct RawScenario {
     pub(super) sim: SimConfig,
     #[serde(default)]
     pub(super) planner: PlannerConfig,
+    #[serde(default)]
+    pub(super) objective: ObjectiveConfig,
+    #[serde(default)]
+    pub(super) ensemble: EnsembleConfig,
     #[serde(default)]
     pub(super) uncertainty: UncertaintyConfig,
     #[serde(default)]
@@ -82,6 +86,8 @@ impl RawScenario {
             controller: s.controller,
             sim: s.sim,
             planner: s.planner,
+            objective: s.planner.objective,
+            ensemble: s.planner.ensemble,
             uncertainty: s.uncertainty,
             frame: s.frame,
         }

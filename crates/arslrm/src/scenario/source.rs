@@ -153,6 +153,28 @@ impl Source<'_> {
     }
 }
 
+/// The first key of the `[planner]` table (in file order) that an earlier
+/// format had there and this one keeps elsewhere
+/// ([`crate::params::MOVED_PLANNER_KEYS`]): refused with its new place.
+pub(super) fn moved_key(text: &str, doc: &ImDocument<&str>, origin: &str) -> Option<ScenarioError> {
+    let planner = doc.as_table().get("planner")?.as_table_like()?;
+    planner.iter().find_map(|(key, item)| {
+        let (_, new) = crate::params::MOVED_PLANNER_KEYS
+            .iter()
+            .find(|(old, _)| *old == key)?;
+        let span = planner
+            .key(key)
+            .and_then(|k| k.span())
+            .or_else(|| item.span());
+        Some(ScenarioError::Invalid {
+            origin: origin.to_string(),
+            field: format!("planner.{key}"),
+            line: span.map(|s| line_column(text, s.start).0),
+            message: format!("moved to {new}"),
+        })
+    })
+}
+
 /// The dotted path of the deepest key whose value spans `offset` (for
 /// naming the field of a type error), e.g. `planner.iterations`.
 pub(super) fn key_at(table: &Table, path: &str, offset: usize) -> Option<String> {

@@ -141,6 +141,56 @@ fn params_checks_are_prefixed() {
     );
     let e = err(&format!("{MINIMAL}\n[vehicle]\nm_a = 5.0\nd1 = 0.0\n"));
     assert_eq!((e.field(), e.line()), (Some("vehicle.d1"), Some(23)));
+    let e = err(&format!(
+        "{MINIMAL}\n[vehicle.drivetrain]\nrotor_disks = 0\n"
+    ));
+    assert_eq!(
+        (e.field(), e.line()),
+        (Some("vehicle.drivetrain.rotor_disks"), Some(22))
+    );
+    let e = err(&format!("{MINIMAL}\n[objective]\np1 = 0.0\np2 = 0.0\n"));
+    assert_eq!((e.field(), e.line()), (Some("objective.p1"), Some(22)));
+    let e = err(&format!("{MINIMAL}\n[ensemble]\nmembers = 65\n"));
+    assert_eq!((e.field(), e.line()), (Some("ensemble.members"), Some(22)));
+}
+
+#[test]
+fn a_moved_planner_key_names_its_new_place() {
+    for (old, new) in crate::params::MOVED_PLANNER_KEYS {
+        let value = if old == "energy_model" {
+            "\"rotor_power\""
+        } else {
+            "1"
+        };
+        let e = err(&format!(
+            "{MINIMAL}\n[planner]\niterations = 300\n{old} = {value}\n"
+        ));
+        assert_eq!(e.field(), Some(format!("planner.{old}").as_str()), "{e}");
+        assert_eq!(e.line(), Some(23), "{e}");
+        assert!(
+            e.to_string()
+                .ends_with(&format!(": planner.{old}: moved to {new}")),
+            "{e}"
+        );
+        // The new place reads the key (with a valid value).
+        let (table, key) = new.rsplit_once('.').unwrap();
+        let ok = format!("{MINIMAL}\n[{table}]\n{key} = {value}\n");
+        if !matches!(old, "p1" | "p_time" | "ensemble_buffer") {
+            continue; // 1 is out of range for most; the format page checks the rest
+        }
+        Scenario::from_toml_str(&ok, "t").unwrap();
+    }
+    // An inline table, and the first moved key in file order.
+    let e = err(&format!(
+        "planner = {{ seed = 2, p2 = 1.0, rho = 1.0 }}\n{MINIMAL}"
+    ));
+    assert_eq!((e.field(), e.line()), (Some("planner.p2"), Some(1)), "{e}");
+    // A sweep's change is refused the same way, without a line.
+    let s = Scenario::from_toml_str(MINIMAL, "t").unwrap();
+    let e = s
+        .with_changes(&[("planner.p1".into(), toml::Value::Float(2.0))], "sweep")
+        .unwrap_err();
+    assert_eq!(e.to_string(), "sweep: planner.p1: moved to objective.p1");
 }
 
 #[test]

@@ -303,7 +303,7 @@ impl Scene {
 
     /// The same scene with the safety margin grown and the operational
     /// limits shrunk by `buffer` \[m\]: where MP-ARM-RADA's perturbed members
-    /// are checked (`planner.ensemble_buffer`).
+    /// are checked (`ensemble.buffer`).
     pub fn tightened(&self, buffer: f64) -> Scene {
         let mut s = self.clone();
         s.safety_margin += buffer;

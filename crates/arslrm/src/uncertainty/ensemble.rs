@@ -69,7 +69,7 @@ impl Clone for Ensemble<'_> {
 impl<'a> Ensemble<'a> {
     /// The ensemble of `nominal` and `worlds`; the perturbed members are
     /// checked against `members_scene` (the scene with the margin the
-    /// members must keep, see `planner.ensemble_buffer`).
+    /// members must keep, see `ensemble.buffer`).
     pub fn new(
         nominal: Simulator<'a, TauMap>,
         worlds: &'a [PerturbedWorld<'a>],
