@@ -344,7 +344,7 @@ pub fn plan(
         strength: kind.name().to_string(),
         // MP-ARM-RADA's worlds keep a buffer beyond the margin: its knots keep it too.
         buffer: match kind {
-            PlannerKind::Rada => cfg.ensemble_buffer.max(cfg.ensemble_nominal_buffer),
+            PlannerKind::Rada => cfg.ensemble.buffer.max(cfg.ensemble.nominal_buffer),
             _ => 0.0,
         },
     };
@@ -374,9 +374,10 @@ pub fn plan(
             finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(*d))
         }
         PlannerKind::Rada => {
-            let worlds = ensemble_worlds(world, cfg.seed, cfg.ensemble, cfg.ensemble_corners);
-            let members_scene = world.scene.tightened(cfg.ensemble_buffer);
-            let nominal_scene = world.scene.tightened(cfg.ensemble_nominal_buffer);
+            let worlds =
+                ensemble_worlds(world, cfg.seed, cfg.ensemble.members, cfg.ensemble.corners);
+            let members_scene = world.scene.tightened(cfg.ensemble.buffer);
+            let nominal_scene = world.scene.tightened(cfg.ensemble.nominal_buffer);
             let nominal = world.simulator_in(&nominal_scene, &world.tau)?;
             let v = Ensemble::new(nominal, &worlds, &members_scene);
             let root = v.root(world);
