@@ -183,55 +183,23 @@ fn bench_ensemble(c: &mut Criterion) {
 }
 
 /// Eight flights of the nominal closed loop with aerodynamics (the
-/// planner's DA/ADA edge checks): in lanes (`sim::fly_lanes`, W = 8) against
-/// one after another (`Simulator::run`), throughput in flight-steps.
+/// planner's DA/ADA edge checks): side by side in lanes
+/// (`Simulator::run_side_by_side`, eight lanes) against one after another
+/// (`Simulator::run`), throughput in flight-steps.
 fn bench_lanes(c: &mut Criterion) {
-    use arslrm::sim::{fly_lanes, LaneFeed, LaneFlight, Outcome, SimState};
     let world = common::bridge_world();
     let reference = common::hover_and_move(&world);
     let k_end = (1.0 / world.sim.dt).round() as u64;
     let aero = world.simulator(&world.tau).expect("simulator");
     let start = world.start_state();
-    struct Feed<'s, T: arslrm::aero::TauField, R> {
-        sim: &'s arslrm::sim::Simulator<'s, T>,
-        reference: &'s R,
-        start: SimState,
-        k_end: u64,
-        left: usize,
-        completed: usize,
-    }
-    impl<'s, T: arslrm::aero::TauField, R: arslrm::trajectory::ReferenceSource>
-        LaneFeed<&'s arslrm::sim::Simulator<'s, T>, &'s R> for Feed<'s, T, R>
-    {
-        fn next(&mut self) -> Option<LaneFlight<&'s arslrm::sim::Simulator<'s, T>, &'s R>> {
-            self.left = self.left.checked_sub(1)?;
-            Some(LaneFlight {
-                sim: self.sim,
-                state: self.start,
-                reference: self.reference,
-                k_end: self.k_end,
-                tag: self.left,
-            })
-        }
-        fn done(&mut self, _tag: usize, o: Outcome, _s: &SimState) -> bool {
-            self.completed += usize::from(o.is_completed());
-            true
-        }
-    }
     let mut g = c.benchmark_group("flights_1s");
     g.throughput(criterion::Throughput::Elements(8 * k_end));
     g.bench_function("lanes_w8", |bn| {
         bn.iter(|| {
-            let mut f = Feed {
-                sim: &aero,
-                reference: &reference,
-                start: black_box(start),
-                k_end,
-                left: 8,
-                completed: 0,
-            };
-            fly_lanes::<8, _, _, _>(&mut f);
-            assert_eq!(f.completed, 8);
+            let mut states = [black_box(start); 8];
+            let outcomes = aero.run_side_by_side(&mut states, black_box(&reference), k_end);
+            assert!(outcomes.iter().all(|o| o.is_completed()));
+            states
         })
     });
     g.bench_function("alone_x8", |bn| {

@@ -2,6 +2,8 @@
 //! test binary (one link instead of one per file). Run one file's tests with
 //! `cargo test -p arslrm --test integration -- smooth::`.
 
+#[path = "architecture.rs"]
+mod architecture;
 #[path = "ceiling_band.rs"]
 mod ceiling_band;
 #[path = "control_poles.rs"]

@@ -44,7 +44,7 @@ ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_SCENARIO = ROOT / "scenarios" / "bridge.toml"
 
 # ----------------------------------------------------------------------------
-# The project's cost model and metric, re-implemented (crates/arslrm/src/plan/cost.rs,
+# The project's cost model and metric, re-implemented (crates/arslrm/src/cost.rs,
 # plan/rrt_star/index.rs); checked against MP-ARM's own reported cost at run time.
 
 QUAD = 32
@@ -70,7 +70,7 @@ def min_jerk(s: float):
 
 
 class CostModel:
-    """`CF = p1 E_uav + p2 (E_arm + c_θ |Δq7|) + p_time T` of plan/cost.rs, both energy
+    """`CF = p1 E_uav + p2 (E_arm + c_θ |Δq7|) + p_time T` of cost.rs, both energy
     models (`c_θ` the arm's travel price: `arm_travel_weight (P_hover + p_time) / w_max`)."""
 
     def __init__(self, scn):
@@ -331,7 +331,7 @@ def ompl_worker(spec: dict) -> dict:
             return foci if foci else 1 << 30
 
     class EnergyObjective(ob.OptimizationObjective):
-        """The project's cost (plan/cost.rs) per edge, re-implemented in Python."""
+        """The project's cost (cost.rs) per edge, re-implemented in Python."""
 
         def __init__(self, si):
             super().__init__(si)

@@ -7,9 +7,9 @@
 //!
 //! Eq. (3) is written once for `f64` ([`eq3`]): the one-flight step and the
 //! portable lanes (`rk4_lanes` without AVX2) call it, lane by lane. The AVX2
-//! lanes (`x4.rs`) write it a second time with intrinsics: an intrinsic is
+//! lanes (`trig/x4.rs`) write it a second time with intrinsics: an intrinsic is
 //! only inlined into a function compiled for AVX2, and a shared generic
-//! kernel would reach it through a trait method that is not (`x4.rs` says
+//! kernel would reach it through a trait method that is not (`trig/x4.rs` says
 //! why that costs more than the lanes save). The test
 //! `lanes_step_like_one_flight_bit_for_bit_in_both_builds` holds the two to
 //! the same bits.
@@ -489,7 +489,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::x4::avx2() && W.is_multiple_of(crate::x4::N) {
+        if crate::trig::x4::avx2() && W.is_multiple_of(crate::trig::x4::N) {
             // SAFETY: the CPU has AVX2 (checked just above).
             unsafe { rk4_lanes_x4(p, plants, t5, v, dt, live) };
             return;
@@ -499,7 +499,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
     let inp: [Inputs; W] = std::array::from_fn(|l| *plants[l].inp);
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::x4::avx2() {
+        if crate::trig::x4::avx2() {
             // SAFETY: as above.
             unsafe { rk4_lanes_avx2(p, &mut x, &inp, t5, dt) };
         } else {
@@ -529,7 +529,7 @@ fn rk4_lanes_x4<const W: usize>(
     dt: f64,
     live: &[bool; W],
 ) {
-    use crate::x4::{Inputs as In4, Models, N, V};
+    use crate::trig::x4::{Inputs as In4, Models, N, V};
     for at in (0..W).step_by(N) {
         if !live[at..at + N].iter().any(|&l| l) {
             continue;
@@ -555,11 +555,11 @@ fn rk4_lanes_x4<const W: usize>(
             V::from_array(std::array::from_fn(|l| t5[at + l].0)),
             V::from_array(std::array::from_fn(|l| t5[at + l].1)),
         );
-        crate::x4::rk4(&pm, &inp4, &mut q, &mut u, tr, dt);
-        let (s5, c5) = crate::x4::sin_cos(q[2]);
+        crate::trig::x4::rk4(&pm, &inp4, &mut q, &mut u, tr, dt);
+        let (s5, c5) = crate::trig::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
         let br = V::load(&p.body_radius, at);
-        crate::x4::speed_bound(&u, br, V::load(&p.l_b, at)).store(v, at);
+        crate::trig::x4::speed_bound(&u, br, V::load(&p.l_b, at)).store(v, at);
         for (l, (qs, us)) in V::transpose(q).into_iter().zip(V::transpose(u)).enumerate() {
             qs.store(&mut plants[at + l].x.q, 0);
             us.store(&mut plants[at + l].x.u, 0);

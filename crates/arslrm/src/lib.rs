@@ -13,6 +13,7 @@
 //! | section 2.3, model inversion + PID | [`control`] |
 //! | closed-loop simulation (Fig. 13b) | [`sim`] |
 //! | section 5, scenarios | [`scene`], [`scenario`], [`world`] |
+//! | Fig. 10, the cost of a motion (energy, arm travel, time) | [`cost`] |
 //! | section 4, Algorithm 1, MP-ARM / -DA / -ADA; section 6, execution | [`plan`] |
 //! | min-jerk reference trajectories | [`trajectory`] |
 //! | beyond the paper: the plane in the world (ENU, NED, WGS84); export for PX4 and ROS 2 | [`frame`], [`export`] |
@@ -26,6 +27,7 @@
 pub mod aero;
 pub mod angles;
 pub mod control;
+pub mod cost;
 pub mod dynamics;
 pub mod error;
 pub mod export;
@@ -40,11 +42,9 @@ pub mod scenario;
 pub mod scene;
 pub mod sim;
 pub mod trajectory;
-pub mod trig;
+pub(crate) mod trig;
 pub mod uncertainty;
 pub mod world;
-#[cfg(target_arch = "x86_64")]
-mod x4;
 
 /// A small deterministic generator for the unit tests and the τ fit's
 /// bootstrap ([`aero::fit`]; no RNG dependency): Knuth's MMIX LCG, its top

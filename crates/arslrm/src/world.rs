@@ -3,9 +3,9 @@
 use crate::aero::map::TauMap;
 use crate::aero::{NoAero, SceneTau, TauField};
 use crate::control::Controller;
+use crate::cost::CostModel;
 use crate::dynamics::Model;
 use crate::params::{controller_steps, AeroConfig, PlannerConfig, SimConfig, UncertaintyConfig};
-use crate::plan::cost::CostModel;
 use crate::scenario::{Scenario, Start};
 use crate::scene::Scene;
 use crate::sim::{Outcome, SimError, SimState, Simulator, Trace};
@@ -185,5 +185,17 @@ impl World {
             outcome,
             state,
         })
+    }
+}
+
+impl CostModel {
+    /// The cost model of `world`'s vehicle and timing with `cfg`'s weights:
+    /// what the built-in strengths plan with.
+    pub fn of_world(
+        world: &crate::World,
+        cfg: &PlannerConfig,
+    ) -> Result<Self, crate::sim::SimError> {
+        let ctrl_every = world.simulator(&crate::aero::NoAero)?.ctrl_every();
+        Ok(Self::new(&world.model, cfg, world.sim.dt, ctrl_every))
     }
 }

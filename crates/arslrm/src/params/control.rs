@@ -191,3 +191,9 @@ pub fn controller_steps(ctrl: &ControllerConfig, sim: &SimConfig) -> Result<u64,
     }
     Ok(whole as u64)
 }
+
+/// Most rows a flight may record (and steps a saved plan may ask to fly):
+/// 50 min at the default 5 ms step (10 min at 1 ms), about 350 MB of
+/// `plan.json`. A longer flight is refused before it is flown, naming
+/// `sim.dt` (or the plan's `reference.k_end`).
+pub const MAX_FLIGHT_ROWS: u64 = 600_000;

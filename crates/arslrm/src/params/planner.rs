@@ -23,7 +23,7 @@ pub const MAX_SEED: u64 = i64::MAX as u64;
 pub const MAX_ENSEMBLE: usize = 64;
 
 /// How the planner prices the energy of a motion (`objective.energy_model`);
-/// see `plan/cost.rs` for the formulas and sources.
+/// see `cost.rs` for the formulas and sources.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EnergyModel {
@@ -211,7 +211,7 @@ impl PlannerConfig {
 
 /// What the search minimises (Fig. 10): the `[objective]` table, reached as
 /// `PlannerConfig::objective`. The cost of an edge is
-/// `p1 E_uav + p2 (E_arm + c_θ |Δq7|) + p_time T` (`plan/cost.rs`).
+/// `p1 E_uav + p2 (E_arm + c_θ |Δq7|) + p_time T` (`cost.rs`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObjectiveConfig {
@@ -222,7 +222,7 @@ pub struct ObjectiveConfig {
     /// Price of the arm joint's travel, in units of the time it takes at
     /// `w_max` priced at the cost model's price of time (hover power plus
     /// `p_time`): a radian costs `arm_travel_weight · (P_hover + p_time) / w_max`
-    /// J (816 J/rad by default, see `plan/cost.rs`); 0 prices the arm by its
+    /// J (816 J/rad by default, see `cost.rs`); 0 prices the arm by its
     /// motor's energy alone; default 1.
     pub arm_travel_weight: f64,
     /// Cost weight of time \[J/s\]; default 0 (with `energy_model = "rotor_power"`

@@ -140,7 +140,7 @@ impl VehicleParams {
 
 /// The drivetrain: how the rotors and the arm motor turn electrical power
 /// into lift and torque, for the planner's `"rotor_power"` energy model
-/// (`plan/cost.rs`). The `[vehicle.drivetrain]` table, `vehicle.drivetrain`.
+/// (`cost.rs`). The `[vehicle.drivetrain]` table, `vehicle.drivetrain`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrivetrainParams {

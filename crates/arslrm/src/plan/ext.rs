@@ -15,8 +15,8 @@
 //! [`Disturbance`](crate::sim::Disturbance)
 //! ([`Simulator::with_disturbance`](crate::sim::Simulator::with_disturbance)).
 
-use super::cost::{CostModel, EdgeCost};
 use super::rrt_star::Progress;
+use crate::cost::{CostModel, EdgeCost};
 use crate::params::VehicleParams;
 use crate::scene::Scene;
 use crate::sim::SimState;

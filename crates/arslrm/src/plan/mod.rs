@@ -21,7 +21,6 @@
 //! runs with the same parts. `examples/side_wind.rs` writes one.
 
 pub(crate) mod batch;
-pub(crate) mod cost;
 pub(crate) mod edge;
 pub(crate) mod execute;
 pub(crate) mod ext;
@@ -31,7 +30,7 @@ pub(crate) mod smooth;
 #[cfg(test)]
 mod tests;
 
-pub use cost::{CostModel, EdgeCost};
+pub use crate::cost::{CostModel, EdgeCost};
 pub use execute::{
     execute_plan, verdict, Crash, CrashKind, Divergence, Execution, ViolationReport,
 };
@@ -427,7 +426,7 @@ struct Setup {
     /// The start configuration `(x, z, q7)`.
     start: [f64; 3],
     /// The built-in cost model (the edges' timing).
-    cost: cost::CostModel,
+    cost: crate::cost::CostModel,
     /// Steps of the inspection hover.
     hold_steps: u64,
     /// The smooth trajectory's limits (`planner.smooth`).
@@ -447,7 +446,7 @@ impl Setup {
         let dt = world.sim.dt;
         Ok(Self {
             start: world.start.config(),
-            cost: cost::CostModel::new(&world.model, cfg, dt, probe.ctrl_every()),
+            cost: crate::cost::CostModel::new(&world.model, cfg, dt, probe.ctrl_every()),
             hold_steps: (world.sim.hold_s / dt).round() as u64,
             lim: cfg
                 .smooth

@@ -13,9 +13,9 @@
 //! and the first valid one in draw order is taken: the result does not
 //! depend on the thread count.
 
-use super::cost::EdgeCost;
 use super::edge::EdgeValidator;
 use super::rrt_star::{edge_between, Node, Rng, SearchSpace};
+use crate::cost::EdgeCost;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use rayon::prelude::*;

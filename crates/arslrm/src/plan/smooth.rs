@@ -37,10 +37,10 @@
 //! returned, and what the closed-loop planners execute is the validated
 //! flight.
 
-use super::cost::EdgeCost;
 use super::edge::EdgeValidator;
 use super::rrt_star::SearchSpace;
 use crate::control::Controller;
+use crate::cost::EdgeCost;
 use crate::dynamics::Model;
 use crate::geometry::Footprint;
 use crate::math;

@@ -2,11 +2,11 @@
 //! closed-loop tree holds, at every node, exactly the flight a full
 //! re-simulation from the root gives, rewires included.
 
-use super::cost::CostModel;
 use super::edge::ClosedLoop;
 use super::ext::LevelPose;
 use super::rrt_star::{search, Hooks, Node, ParentCands, Rng, SearchSpace};
 use crate::aero::NoAero;
+use crate::cost::CostModel;
 use crate::scenario::Scenario;
 use crate::trajectory::{PathReference, Segment};
 use crate::world::World;

@@ -16,11 +16,7 @@ use serde::{Deserialize, Serialize};
 /// parts; version 1 files, which have none, are refused: plan again).
 pub const SCHEMA_VERSION: u32 = 2;
 
-/// Most rows a flight may record (and steps a saved plan may ask to fly):
-/// 50 min at the default 5 ms step (10 min at 1 ms), about 350 MB of
-/// `plan.json`. A longer flight is refused before it is flown, naming
-/// `sim.dt` (or the plan's `reference.k_end`).
-pub const MAX_FLIGHT_ROWS: u64 = 600_000;
+pub use crate::params::MAX_FLIGHT_ROWS;
 
 /// Errors reading a saved plan.
 #[derive(Debug, thiserror::Error)]

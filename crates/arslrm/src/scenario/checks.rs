@@ -123,7 +123,7 @@ pub(super) fn build(raw: RawScenario, src: &Source<'_>) -> Result<Scenario, Scen
 
     // The inspection hover alone must fit in a recorded flight.
     let hold_rows = (raw.sim.hold_s / raw.sim.dt).round() + 1.0;
-    let max_rows = crate::report::json::MAX_FLIGHT_ROWS;
+    let max_rows = crate::params::MAX_FLIGHT_ROWS;
     if hold_rows > max_rows as f64 {
         return Err(src.invalid(
             "sim.hold_s",

@@ -23,7 +23,7 @@ use crate::trajectory::ReferenceSource;
 
 /// A closed loop a lane can fly: a [`Simulator`] (by reference), or
 /// [`Either`] of two kinds of them.
-pub trait LaneSim: Copy {
+pub(crate) trait LaneSim: Copy {
     /// The plant.
     fn model(&self) -> &Model;
     /// Integration step \[s\].
@@ -82,7 +82,7 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
 /// One of two kinds of closed loop, for lanes that fly both (MP-ARM-RADA's
 /// nominal world and its perturbed worlds).
 #[derive(Clone, Copy, Debug)]
-pub enum Either<A, B> {
+pub(crate) enum Either<A, B> {
     /// The first kind.
     Left(A),
     /// The second kind.
@@ -130,21 +130,21 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
 
 /// One flight for a lane: from `state`, following `reference`, to step `k_end`.
 #[derive(Clone, Debug)]
-pub struct LaneFlight<S, R> {
+pub(crate) struct LaneFlight<S, R> {
     /// The closed loop it flies in (each flight may have its own world).
-    pub sim: S,
+    pub(crate) sim: S,
     /// Where it starts.
-    pub state: SimState,
+    pub(crate) state: SimState,
     /// What it follows.
-    pub reference: R,
+    pub(crate) reference: R,
     /// Step it stops at.
-    pub k_end: u64,
+    pub(crate) k_end: u64,
     /// The caller's name for it, handed back with its end.
-    pub tag: usize,
+    pub(crate) tag: usize,
 }
 
 /// Where [`fly_lanes`] gets its flights and where it reports their ends.
-pub trait LaneFeed<S, R> {
+pub(crate) trait LaneFeed<S, R> {
     /// The next flight to start, or `None` when there is none now (the
     /// lanes stop when every lane is idle and this gives `None`).
     fn next(&mut self) -> Option<LaneFlight<S, R>>;
@@ -174,7 +174,7 @@ struct Active<S, R> {
 /// one ended, and every few steps while a lane idles; once it has none, the
 /// call returns when every lane is idle.
 #[allow(clippy::needless_range_loop)] // lane `l` indexes several arrays
-pub fn fly_lanes<const W: usize, S, R, F>(feed: &mut F)
+pub(crate) fn fly_lanes<const W: usize, S, R, F>(feed: &mut F)
 where
     S: LaneSim,
     R: ReferenceSource,

@@ -36,7 +36,7 @@ mod state;
 mod trace;
 
 pub use disturbance::{Calm, Disturbance};
-pub use lanes::{fly_lanes, Either, LaneFeed, LaneFlight, LaneSim};
+pub(crate) use lanes::{fly_lanes, Either, LaneFeed, LaneFlight, LaneSim};
 pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
 
@@ -184,6 +184,61 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             .check(&Footprint::new(&self.model.params, q))
             .clearance
             .distance
+    }
+
+    /// Flies one flight from each of `states`, all following `reference` to
+    /// step `k_end`, eight side by side (the lanes of the planner's batched
+    /// edge checks; AVX2 registers where the CPU has them). Each flight ends
+    /// exactly as [`Simulator::run`] from the same state ends it, bit for
+    /// bit; `states` are left where their flights ended, and the outcomes
+    /// are returned in the same order.
+    pub fn run_side_by_side<R: ReferenceSource>(
+        &self,
+        states: &mut [SimState],
+        reference: &R,
+        k_end: u64,
+    ) -> Vec<Outcome> {
+        struct Feed<'s, 'r, S, R> {
+            sim: S,
+            reference: &'r R,
+            k_end: u64,
+            states: &'s mut [SimState],
+            next: usize,
+            outcomes: Vec<Option<Outcome>>,
+        }
+        impl<'r, S: LaneSim, R: ReferenceSource> LaneFeed<S, &'r R> for Feed<'_, 'r, S, R> {
+            fn next(&mut self) -> Option<LaneFlight<S, &'r R>> {
+                let tag = self.next;
+                let state = *self.states.get(tag)?;
+                self.next += 1;
+                Some(LaneFlight {
+                    sim: self.sim,
+                    state,
+                    reference: self.reference,
+                    k_end: self.k_end,
+                    tag,
+                })
+            }
+            fn done(&mut self, tag: usize, outcome: Outcome, state: &SimState) -> bool {
+                self.states[tag] = *state;
+                self.outcomes[tag] = Some(outcome);
+                true
+            }
+        }
+        let n = states.len();
+        let mut feed = Feed {
+            sim: self,
+            reference,
+            k_end,
+            states,
+            next: 0,
+            outcomes: vec![None; n],
+        };
+        fly_lanes::<8, _, _, _>(&mut feed);
+        feed.outcomes
+            .into_iter()
+            .map(|o| o.expect("every flight of the feed ends and is reported"))
+            .collect()
     }
 
     /// Flies from `s` until step `k_end` (or the first violation), following

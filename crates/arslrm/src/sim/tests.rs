@@ -523,3 +523,37 @@ fn a_graze_between_two_clear_steps_is_caught() {
     assert_eq!(sim.after_plant(&mut s, &mut cur, v1), None);
     assert!(s.budget >= 0.0 && s.budget < 0.004);
 }
+
+#[test]
+fn run_side_by_side_ends_each_flight_as_run_does() {
+    // Eleven flights of one reference (more than the eight lanes), from
+    // hovers at z = 0.8 to 2.3: the highest start within the margin of the
+    // slab at z = 2.4 and end at once, the others follow the reference.
+    let (model, c, scene) = slab_world();
+    let tau = UniformTau(1.03);
+    let sim = Simulator::new(&model, &c, &scene, &tau, SimConfig::default()).unwrap();
+    let reference = PathReference {
+        dt: sim.cfg.dt,
+        segments: vec![Segment {
+            k0: 0,
+            n: 600,
+            from: [0.0, 1.0, 1.0],
+            delta: [0.5, 0.0, -1.0],
+        }],
+    };
+    let starts: Vec<SimState> = (0..11)
+        .map(|i| sim.hover_start(-1.0 + 0.2 * i as f64, 0.8 + 0.15 * i as f64, 1.0))
+        .collect();
+    let mut side = starts.clone();
+    let outcomes = sim.run_side_by_side(&mut side, &reference, 800);
+    let mut collided = 0;
+    for (i, s0) in starts.iter().enumerate() {
+        let mut alone = *s0;
+        let o = sim.run(&mut alone, &reference, 800, None, None);
+        assert_eq!(outcomes[i], o, "flight {i}");
+        assert_eq!(side[i], alone, "flight {i}");
+        collided += usize::from(!o.is_completed());
+    }
+    // Both kinds of ending are covered.
+    assert!(collided > 0 && collided < starts.len(), "{collided}");
+}

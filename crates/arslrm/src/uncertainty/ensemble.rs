@@ -39,7 +39,7 @@ pub(crate) type MemberSim<'s, 'a> =
 
 /// Lanes the perturbed members are flown in (`sim::fly_lanes`): the default
 /// ensemble of 8 fills them once.
-pub const LANES: usize = 8;
+pub(crate) const LANES: usize = 8;
 
 /// The nominal world with aerodynamics and M perturbed worlds. A state of the
 /// ensemble is one [`SimState`] per member, the nominal first.

@@ -30,7 +30,7 @@ use crate::trig::sin_cos;
 use crate::world::World;
 pub(crate) use drawn::Drawn;
 pub(crate) use ensemble::MemberSim;
-pub use ensemble::{ensemble_worlds, Ensemble, LANES};
+pub use ensemble::{ensemble_worlds, Ensemble};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::atomic::AtomicBool;

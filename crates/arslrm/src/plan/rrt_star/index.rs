@@ -309,7 +309,7 @@ pub(super) fn steer(from: &[f64; 3], to: &[f64; 3], cfg: &PlannerConfig) -> [f64
 mod tests {
     use super::super::Node;
     use super::*;
-    use crate::plan::cost::EdgeCost;
+    use crate::cost::EdgeCost;
     use crate::trajectory::Segment;
 
     fn node(q: [f64; 3]) -> Node<()> {

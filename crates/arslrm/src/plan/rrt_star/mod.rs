@@ -33,10 +33,10 @@
 //!   tolerance and whose inspection hover (`sim.hold_s`) was validated.
 
 use super::batch::BatchJob;
-use super::cost::{CostModel, EdgeCost};
 use super::edge::EdgeValidator;
 use super::ext::{Objective, StateValidity, Termination};
 use crate::angles::wrap_angle;
+use crate::cost::{CostModel, EdgeCost};
 use crate::geometry::end_effector;
 use crate::math;
 use crate::params::{PlannerConfig, VehicleParams};

@@ -8,9 +8,9 @@
 //! path-independent validator's candidates come found and checked by ADD.
 
 use super::{price_segment, timed_segment, Node, SearchSpace, NO_PARENT};
+use crate::cost::EdgeCost;
 use crate::params::PlannerConfig;
 use crate::plan::batch::BatchJob;
-use crate::plan::cost::EdgeCost;
 use crate::plan::edge::EdgeValidator;
 use crate::trajectory::Segment;
 use rayon::prelude::*;

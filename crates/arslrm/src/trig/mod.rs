@@ -13,10 +13,15 @@
 //! [`math`](crate::math)): the plant step (`dynamics`), the step's pitch and
 //! the rotor positions of the aerodynamic block (`sim`,
 //! `geometry::rotor_positions`), the footprint and the collision checks, the
-//! perturbed worlds' noise and wind, and the edge pricing (`plan::cost`).
+//! perturbed worlds' noise and wind, and the edge pricing (`cost`).
 
 // fdlibm's constants, digit for digit as published.
 #![allow(clippy::excessive_precision)]
+
+/// The AVX2 lanes: this module's `sin_cos` and the plant step of
+/// `dynamics::rk4_lanes` with x86-64 intrinsics.
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod x4;
 
 /// fdlibm's constants (shared with the AVX2 lanes, `x4`).
 pub(crate) mod consts {
@@ -52,7 +57,7 @@ use consts::*;
 
 /// `(sin x, cos x)`.
 #[inline]
-pub fn sin_cos(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if near(x) {
         reduced(x)
     } else {
@@ -63,7 +68,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// `W` of [`sin_cos`] side by side: lane `l` of the result is
 /// `sin_cos(x[l])`, bit for bit.
 #[inline(always)]
-pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
+pub(crate) fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
     let (mut s, mut c) = ([0.0; W], [0.0; W]);
     let mut far = false;
     for l in 0..W {
@@ -83,10 +88,10 @@ pub fn sin_cos_lanes<const W: usize>(x: &[f64; W]) -> ([f64; W], [f64; W]) {
 /// Four [`sin_cos`] at once, each bit-identical to it: in one AVX2
 /// register where the CPU has it (`x4::sin_cos`), else [`sin_cos_lanes`].
 #[inline]
-pub fn sin_cos4(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
+pub(crate) fn sin_cos4(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
     #[cfg(target_arch = "x86_64")]
     {
-        if crate::x4::avx2() {
+        if crate::trig::x4::avx2() {
             // SAFETY: the CPU has AVX2 (checked just above).
             return unsafe { sin_cos4_avx2(x) };
         }
@@ -98,8 +103,8 @@ pub fn sin_cos4(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn sin_cos4_avx2(x: &[f64; 4]) -> ([f64; 4], [f64; 4]) {
-    const { assert!(crate::x4::N == 4) };
-    let (s, c) = crate::x4::sin_cos(crate::x4::V::load(x, 0));
+    const { assert!(crate::trig::x4::N == 4) };
+    let (s, c) = crate::trig::x4::sin_cos(crate::trig::x4::V::load(x, 0));
     let (s, c) = (s.to_array(), c.to_array());
     (s, c)
 }

@@ -87,16 +87,16 @@ use crate::trajectory::spline::Quintic;
 use crate::trajectory::{min_jerk, MIN_JERK_PEAK};
 use crate::trig::sin_cos_lanes;
 
-/// The price of an edge ([`Objective`](super::Objective)): the pieces a
+/// The price of an edge ([`Objective`](crate::plan::Objective)): the pieces a
 /// plan reports, and the total the search minimises.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EdgeCost {
     /// UAV energy \[J\] (the built-in [`CostModel`]: of the selected
-    /// `objective.energy_model`), reported as [`PlanResult::e_uav`](super::PlanResult::e_uav).
+    /// `objective.energy_model`), reported as [`PlanResult::e_uav`](crate::plan::PlanResult::e_uav).
     pub e_uav: f64,
-    /// Arm energy \[J\], reported as [`PlanResult::e_arm`](super::PlanResult::e_arm).
+    /// Arm energy \[J\], reported as [`PlanResult::e_arm`](crate::plan::PlanResult::e_arm).
     pub e_arm: f64,
-    /// Arm joint travel `∫|ω| dt` \[rad\], reported as [`PlanResult::arm_travel`](super::PlanResult::arm_travel).
+    /// Arm joint travel `∫|ω| dt` \[rad\], reported as [`PlanResult::arm_travel`](crate::plan::PlanResult::arm_travel).
     pub travel: f64,
     /// Duration \[s\].
     pub time: f64,
@@ -119,7 +119,7 @@ impl EdgeCost {
 }
 
 /// Edge timing and pricing: the paper's cost `CF` (Fig. 10), the built-in
-/// [`Objective`](super::Objective), with the weights, the energy model and
+/// [`Objective`](crate::plan::Objective), with the weights, the energy model and
 /// the speed limits of a [`PlannerConfig`].
 #[derive(Clone, Copy, Debug)]
 pub struct CostModel {
@@ -186,16 +186,6 @@ const QUAD: usize = 32;
 const MIN_EDGE_S: f64 = 0.5;
 
 impl CostModel {
-    /// The cost model of `world`'s vehicle and timing with `cfg`'s weights:
-    /// what the built-in strengths plan with.
-    pub fn of_world(
-        world: &crate::World,
-        cfg: &PlannerConfig,
-    ) -> Result<Self, crate::sim::SimError> {
-        let ctrl_every = world.simulator(&crate::aero::NoAero)?.ctrl_every();
-        Ok(Self::new(&world.model, cfg, world.sim.dt, ctrl_every))
-    }
-
     /// Cost model for a vehicle, planner weights and simulator timing.
     pub(crate) fn new(model: &Model, cfg: &PlannerConfig, dt: f64, ctrl_every: u64) -> Self {
         let obj = &cfg.objective;
