@@ -19,8 +19,8 @@ const N: usize = 1024;
 fn bench_lookup(c: &mut Criterion) {
     let world = common::bridge_world();
     let pts = common::random_rotor_points(&world, N, 7);
-    let map = &world.tau;
-    let exact = world.tau.exact();
+    let map = world.tau();
+    let exact = world.tau().exact();
 
     let mut g = c.benchmark_group("tau_lookup");
     g.throughput(Throughput::Elements(N as u64));
@@ -66,8 +66,8 @@ fn bench_lookup(c: &mut Criterion) {
 fn bench_build(c: &mut Criterion) {
     let scn = common::bridge();
     let world = common::bridge_world();
-    let exact = world.tau.exact().clone();
-    let l = world.scene.limits;
+    let exact = world.tau().exact().clone();
+    let l = world.scene().limits;
     let h = scn.aero.map_resolution;
 
     let mut g = c.benchmark_group("tau_map");

@@ -18,10 +18,10 @@ use std::time::Duration;
 fn bench_sim(c: &mut Criterion) {
     let world = common::bridge_world();
     let reference = common::hover_and_move(&world);
-    let k_end = (1.0 / world.sim.dt).round() as u64;
-    assert_eq!(k_end as f64 * world.sim.dt, 1.0, "one simulated second");
+    let k_end = (1.0 / world.sim().dt).round() as u64;
+    assert_eq!(k_end as f64 * world.sim().dt, 1.0, "one simulated second");
     let start = world.start_state();
-    let aero = world.simulator(&world.tau).expect("simulator");
+    let aero = world.simulator(world.tau()).expect("simulator");
     let no_aero = world.simulator(&NoAero).expect("simulator");
 
     // The fixture must be a clean flight, or we would time an early exit.
@@ -64,15 +64,15 @@ fn bench_sim(c: &mut Criterion) {
     });
     // Five steps per controller period, the aerodynamic block at each.
     let fine = arslrm::params::SimConfig {
-        dt: world.sim.dt / 5.0,
+        dt: world.sim().dt / 5.0,
         aero_every_step: true,
-        ..world.sim
+        ..*world.sim()
     };
     let every_step = arslrm::sim::Simulator::new(
-        &world.model,
-        &world.controller,
-        &world.scene,
-        &world.tau,
+        world.model(),
+        world.controller(),
+        world.scene(),
+        world.tau(),
         fine,
     )
     .expect("simulator");
@@ -103,12 +103,12 @@ fn bench_ensemble(c: &mut Criterion) {
     use arslrm::uncertainty::{ensemble_worlds, Ensemble};
     let world = common::bridge_world();
     let reference = common::hover_and_move(&world);
-    let k_end = (1.0 / world.sim.dt).round() as u64;
+    let k_end = (1.0 / world.sim().dt).round() as u64;
     let worlds = ensemble_worlds(&world, 1, 8, 4);
     let ens = Ensemble::new(
-        world.simulator(&world.tau).expect("simulator"),
+        world.simulator(world.tau()).expect("simulator"),
         &worlds,
-        &world.scene,
+        world.scene(),
     );
     let root = ens.root(&world);
     let mut a = root.clone();
@@ -189,8 +189,8 @@ fn bench_ensemble(c: &mut Criterion) {
 fn bench_lanes(c: &mut Criterion) {
     let world = common::bridge_world();
     let reference = common::hover_and_move(&world);
-    let k_end = (1.0 / world.sim.dt).round() as u64;
-    let aero = world.simulator(&world.tau).expect("simulator");
+    let k_end = (1.0 / world.sim().dt).round() as u64;
+    let aero = world.simulator(world.tau()).expect("simulator");
     let start = world.start_state();
     let mut g = c.benchmark_group("flights_1s");
     g.throughput(criterion::Throughput::Elements(8 * k_end));

@@ -113,12 +113,12 @@ tolerance = 0.1
     );
     let scn = Scenario::from_toml_str(&toml, "ceiling").unwrap();
     let world = World::new(&scn).unwrap();
-    let exact = SceneTau::new(&world.scene, &scn.aero, p.r);
+    let exact = SceneTau::new(world.scene(), &scn.aero, p.r);
     let sim = world.simulator(&exact).unwrap();
-    let mut s = SimState::hover(&world.controller, 0.0, z0, q7);
+    let mut s = SimState::hover(world.controller(), 0.0, z0, q7);
     // In-effect equilibrium: the integrator already compensates τ0 (F = m g / τ0).
     let (tau0, _) = tau_ce(gap);
-    s.ctrl.iz = p.g * (1.0 / tau0 - 1.0) / world.controller.gz.ki;
+    s.ctrl.iz = p.g * (1.0 / tau0 - 1.0) / world.controller().gz.ki;
     s.x.q[1] += 0.002;
     let k_end = (120.0 / scn.sim.dt) as u64;
     match sim.run(&mut s, &Hold([0.0, z0, q7]), k_end, None, None) {

@@ -90,8 +90,8 @@ fn a_validator_that_rejects_every_edge_finds_no_solution() {
     let strength = Strength {
         name: "reject-all".into(),
         state_validity: &LevelPose {
-            params: &world.model.params,
-            scene: &world.scene,
+            params: &world.model().params,
+            scene: world.scene(),
         },
         motion_validator: RejectAll,
         root: (),
@@ -116,8 +116,8 @@ fn a_custom_strength_with_the_da_checks_plans_what_mp_arm_da_plans() {
     let strength = Strength {
         name: "public-da".into(),
         state_validity: &LevelPose {
-            params: &world.model.params,
-            scene: &world.scene,
+            params: &world.model().params,
+            scene: world.scene(),
         },
         motion_validator: PublicClosedLoop {
             sim: world.simulator(&NoAero).unwrap(),
@@ -153,8 +153,8 @@ fn a_termination_stops_the_search_at_the_round_it_asks() {
     let strength = Strength {
         name: "stop-at-50".into(),
         state_validity: &LevelPose {
-            params: &world.model.params,
-            scene: &world.scene,
+            params: &world.model().params,
+            scene: world.scene(),
         },
         motion_validator: RejectAll,
         root: (),

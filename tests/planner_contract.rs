@@ -110,7 +110,7 @@ fn planners_that_read_no_tau_plan_while_the_map_is_built() {
         let exec = |r: &arslrm::PlanRun| format!("{:?}", r.execution.as_ref().expect("executed"));
         assert_eq!(exec(&beside), exec(&first), "{kind:?}");
         // And the world handed back holds the built map.
-        let (a, b) = (&beside.world.tau, &first.world.tau);
+        let (a, b) = (beside.world.tau(), first.world.tau());
         assert_eq!(a.nodes(), b.nodes());
         assert_eq!(a.resolution(), b.resolution());
         let l = scn.scene.limits;

@@ -125,8 +125,8 @@ fn executed_bridge_flight_obeys_the_equations_of_motion() {
         // Clearance recomputed from the footprint.
         if i % 97 == 0 {
             let c = world
-                .scene
-                .clearance(&Footprint::new(&world.model.params, &q))
+                .scene()
+                .clearance(&Footprint::new(&world.model().params, &q))
                 .distance;
             assert!((c - tr.clearance[i]).abs() < 1e-12);
         }

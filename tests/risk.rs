@@ -56,9 +56,9 @@ fn same_seed_same_risk_at_one_and_two_threads() {
     assert_eq!(idx, (0..24).collect::<Vec<_>>());
     // Each flight is its world flown again on its own.
     for f in one.flights.iter().take(4) {
-        let p = Perturbation::sample(&u, &run.world.model.params, 3, f.index);
+        let p = Perturbation::sample(&u, &run.world.model().params, 3, f.index);
         let (out, _) =
-            PerturbedWorld::new(&run.world, p).fly(&run.world.start, r, k_end, None, None);
+            PerturbedWorld::new(&run.world, p).fly(run.world.start(), r, k_end, None, None);
         assert_eq!(!out.is_completed(), f.collided, "world {}", f.index);
     }
     // A different seed draws other worlds.
@@ -100,11 +100,11 @@ fn a_worst_case_cause_is_clear_when_flown_again() {
     );
     let w = risk.worst.unwrap();
     assert!(w.run.collided);
-    let p = Perturbation::sample(&u, &run.world.model.params, 3, w.run.index);
+    let p = Perturbation::sample(&u, &run.world.model().params, 3, w.run.index);
     for part in arslrm::uncertainty::PerturbedPart::ALL {
-        let q = p.without(part, &run.world.model.params);
+        let q = p.without(part, &run.world.model().params);
         let (out, _) =
-            PerturbedWorld::new(&run.world, q).fly(&run.world.start, r, k_end, None, None);
+            PerturbedWorld::new(&run.world, q).fly(run.world.start(), r, k_end, None, None);
         assert_eq!(out.is_completed(), w.causes.contains(&part), "{part:?}");
     }
 }

@@ -80,8 +80,8 @@ pub(crate) fn random_states(n: usize, seed: u64) -> Vec<(State, Inputs)> {
 /// closed-loop simulation actually queries.
 pub(crate) fn random_rotor_points(world: &World, n: usize, seed: u64) -> Vec<P2> {
     let mut g = Gen::new(seed);
-    let l = world.scene.limits;
-    let p = &world.model.params;
+    let l = world.scene().limits;
+    let p = &world.model().params;
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
         let q = [
@@ -90,7 +90,7 @@ pub(crate) fn random_rotor_points(world: &World, n: usize, seed: u64) -> Vec<P2>
             g.range(-0.3, 0.3),
             g.range(-std::f64::consts::PI, std::f64::consts::PI),
         ];
-        if world.scene.is_collision(&Footprint::new(p, &q)) {
+        if world.scene().is_collision(&Footprint::new(p, &q)) {
             continue;
         }
         let (a, b) = rotor_positions(p, &q);
@@ -106,12 +106,12 @@ pub(crate) fn random_rotor_points(world: &World, n: usize, seed: u64) -> Vec<P2>
 /// 0.8 s minimum-jerk move of (+0.3 m, -0.1 m, -0.3 rad) over the deck (the
 /// rotors stay about 1.1 m above it, in its ground effect).
 pub(crate) fn hover_and_move(world: &World) -> PathReference {
-    hover_and_move_at(world, world.sim.dt)
+    hover_and_move_at(world, world.sim().dt)
 }
 
 /// [`hover_and_move`] sampled at step `dt` \[s\].
 pub(crate) fn hover_and_move_at(world: &World, dt: f64) -> PathReference {
-    let from = world.start.config();
+    let from = world.start().config();
     let (hover, moving) = ((0.2 / dt).round() as u64, (0.8 / dt).round() as u64);
     PathReference {
         dt,

@@ -217,12 +217,12 @@ impl PyScenario {
     fn tau_map<'py>(&self, py: Python<'py>, aero: bool) -> PyResult<Bound<'py, PyDict>> {
         let world = self.world(py)?;
         let (xs, zs, tau) = guarded(|| {
-            let (xs, zs) = world.tau.nodes();
+            let (xs, zs) = world.tau().nodes();
             let mut tau = Vec::with_capacity(xs.len() * zs.len());
             for z in &zs {
                 for x in &xs {
                     tau.push(if aero {
-                        let s = world.tau.sample([*x, *z]);
+                        let s = world.tau().sample([*x, *z]);
                         if s.non_flyable {
                             f64::NAN
                         } else {
@@ -249,7 +249,7 @@ impl PyScenario {
     fn tau_at<'py>(&self, py: Python<'py>, x: f64, z: f64) -> PyResult<Bound<'py, PyDict>> {
         let (x, z) = (finite(x, "x")?, finite(z, "z")?);
         let world = self.world(py)?;
-        let s = guarded(|| Ok(world.tau.exact().sample([x, z])))?;
+        let s = guarded(|| Ok(world.tau().exact().sample([x, z])))?;
         let d = PyDict::new(py);
         d.set_item("tau", s.tau)?;
         d.set_item("tau_below", s.tau_below)?;

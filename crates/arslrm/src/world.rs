@@ -12,26 +12,59 @@ use crate::sim::{Outcome, SimError, SimState, Simulator, Trace};
 use crate::trajectory::ReferenceSource;
 use std::sync::atomic::AtomicBool;
 
-/// Everything a flight needs, built once from a scenario and shared by threads.
+/// Everything a flight needs, built once from a scenario and shared by
+/// threads. Read-only from outside the crate (the accessors below): its
+/// parts are built together and must stay consistent.
 #[derive(Clone, Debug)]
 pub struct World {
     /// Plant (eq. 3-5).
-    pub model: Model,
+    pub(crate) model: Model,
     /// Controller (section 2.3).
-    pub controller: Controller,
+    pub(crate) controller: Controller,
     /// Obstacles, limits and margin.
-    pub scene: Scene,
+    pub(crate) scene: Scene,
     /// τ-map of the scene (the world with aerodynamics).
-    pub tau: TauMap,
+    pub(crate) tau: TauMap,
     /// Simulator settings.
-    pub sim: SimConfig,
+    pub(crate) sim: SimConfig,
     /// Start pose (hovering level).
-    pub start: Start,
+    pub(crate) start: Start,
     /// How the flown world may differ from this one (`[uncertainty]`; the
     /// default table for a world built from parts).
-    pub uncertainty: UncertaintyConfig,
+    pub(crate) uncertainty: UncertaintyConfig,
     /// The planner's energy model, also used to measure executed flights.
     pub(crate) energy: CostModel,
+}
+
+impl World {
+    /// The plant (eq. 3-5).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+    /// The controller (section 2.3).
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+    /// Obstacles, limits and safety margin.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// The τ-map of the scene (what the world with aerodynamics flies in).
+    pub fn tau(&self) -> &TauMap {
+        &self.tau
+    }
+    /// Simulator settings (`[sim]`).
+    pub fn sim(&self) -> &SimConfig {
+        &self.sim
+    }
+    /// The start pose (hovering level).
+    pub fn start(&self) -> &Start {
+        &self.start
+    }
+    /// How the flown world may differ from this one (`[uncertainty]`).
+    pub fn uncertainty(&self) -> &UncertaintyConfig {
+        &self.uncertainty
+    }
 }
 
 /// A recorded flight.
