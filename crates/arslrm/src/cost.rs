@@ -54,7 +54,7 @@
 //!   operators of long-reach aerial manipulators therefore turn the arm as
 //!   little as the task needs, as a phase of its own, at the joint's cruise
 //!   rate, while the platform holds (the "transportation" and "inspection"
-//!   phases of Caballero et al., IROS 2018, the paper's [11]; Suarez et al.,
+//!   phases of Caballero et al., IROS 2018, the paper's \[11\]; Suarez et al.,
 //!   IEEE RA-L 3(2), 2018, for the same practice on compliant long-reach
 //!   arms). So each radian of joint travel is priced as the time it takes
 //!   at `w_max` at the cost model's price of time: `c_θ = objective.arm_travel_weight ·

@@ -5,7 +5,7 @@
 //! `I22a u̇5`, so `u̇5 = (B3 - B4) / I22a`; the rest is a 3×3 system in
 //! `(u̇1, u̇3, ω̇)` with `ω = u5 + u7`, eliminated by hand. No LU, no heap.
 //!
-//! Eq. (3) is written once for `f64` ([`eq3`]): the one-flight step and the
+//! Eq. (3) is written once for `f64` (`eq3`): the one-flight step and the
 //! portable lanes (`rk4_lanes` without AVX2) call it, lane by lane. The AVX2
 //! lanes (`trig/x4.rs`) write it a second time with intrinsics: an intrinsic is
 //! only inlined into a function compiled for AVX2, and a shared generic

@@ -1,6 +1,6 @@
 //! The floating-point functions of every path that reaches a plan, a flight
 //! or a risk, from pure Rust: the `libm` crate (musl's algorithms, ported)
-//! and [`trig::sin_cos`](crate::trig::sin_cos) (fdlibm's, in plain
+//! and `trig::sin_cos` (fdlibm's, in plain
 //! arithmetic). The platform's C library is not used: its x86-64 variants
 //! change with the CPU (FMA kernels), so the last bits, and then a verdict,
 //! could differ between machines. `sqrt` and the four operations are
@@ -54,7 +54,7 @@ pub fn tan(x: f64) -> f64 {
     libm::tan(x)
 }
 
-/// Sine and cosine ([`trig::sin_cos`](crate::trig::sin_cos)).
+/// Sine and cosine (`trig::sin_cos`: fdlibm's, bit-identical on every machine).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     crate::trig::sin_cos(x)

@@ -118,7 +118,7 @@ impl<'a> Ensemble<'a> {
 
     /// Flies every member from `states` to step `k_end`: the nominal member
     /// first, over the whole span (most rejections end there), then the
-    /// perturbed members side by side in [`LANES`] lanes (`sim::fly_lanes`),
+    /// perturbed members side by side in eight lanes (`sim::fly_lanes`),
     /// so the first crash anywhere stops them all. True when every member
     /// stayed clear; `states` then hold the members' states at `k_end` (each
     /// equal to its member's flight made whole, bit for bit).
@@ -233,7 +233,7 @@ impl<'a> Ensemble<'a> {
 
     /// Flies several ensemble states at once, ensemble `e` from `states[e]`
     /// along `references[e]` to step `k_ends[e]`: all members of all of them
-    /// side by side in [`LANES`] lanes (the nominal members beside the
+    /// side by side in eight lanes (the nominal members beside the
     /// perturbed ones, as the planner's batches fly them, `plan::batch`);
     /// an ensemble's first failing member drops its other flights. Returns
     /// each ensemble's verdict; the states of an ensemble that stayed clear
