@@ -89,10 +89,7 @@ fn a_validator_that_rejects_every_edge_finds_no_solution() {
     cfg.max_iterations = 200;
     let strength = Strength {
         name: "reject-all".into(),
-        state_validity: &LevelPose {
-            params: &world.model().params,
-            scene: world.scene(),
-        },
+        state_validity: &LevelPose::of_world(&world),
         motion_validator: RejectAll,
         root: (),
         objective: &CostModel::of_world(&world, &cfg).unwrap(),
@@ -115,10 +112,7 @@ fn a_custom_strength_with_the_da_checks_plans_what_mp_arm_da_plans() {
     assert!(builtin.rewires.0 > 0, "the comparison must cover rewires");
     let strength = Strength {
         name: "public-da".into(),
-        state_validity: &LevelPose {
-            params: &world.model().params,
-            scene: world.scene(),
-        },
+        state_validity: &LevelPose::of_world(&world),
         motion_validator: PublicClosedLoop {
             sim: world.simulator(&NoAero).unwrap(),
         },
@@ -152,10 +146,7 @@ fn a_termination_stops_the_search_at_the_round_it_asks() {
     let stop_at_50 = |p: &Progress| p.iteration >= 50;
     let strength = Strength {
         name: "stop-at-50".into(),
-        state_validity: &LevelPose {
-            params: &world.model().params,
-            scene: world.scene(),
-        },
+        state_validity: &LevelPose::of_world(&world),
         motion_validator: RejectAll,
         root: (),
         objective: &CostModel::of_world(&world, &cfg).unwrap(),

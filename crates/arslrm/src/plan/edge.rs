@@ -1,5 +1,6 @@
 //! Edge validators: how the planner decides an edge is safe (OMPL's motion
-//! validator). One trait, four strengths (the paper's three and one beyond it):
+//! validator). Each implements the public [`MotionValidator`] and the crate's
+//! batch path ([`EdgeValidator`]); four strengths (the paper's three and one beyond it):
 //!
 //! * [`Geometric`] — MP-ARM: the level footprint (pitch 0) at every
 //!   configuration along the edge, certified from a finite set of poses by
@@ -28,6 +29,7 @@
 //! the root — without re-simulating that path.
 
 use super::batch::{add_batch_in_lanes, add_batch_plain, BatchJob, BatchResult, LaneChecks};
+use super::ext::MotionValidator;
 use crate::aero::TauField;
 use crate::geometry::Footprint;
 use crate::math;
@@ -39,33 +41,14 @@ use crate::uncertainty::{Ensemble, MemberSim};
 use std::sync::atomic::AtomicU64;
 use std::time::Instant;
 
-/// Decides whether tree edges are valid, and what a node remembers.
-pub(crate) trait EdgeValidator: Sync {
-    /// What each node keeps (the simulator state for closed-loop validators).
-    type Data: Clone + Send + Sync + std::fmt::Debug;
-    /// True when a node's data depends on its path (rewires must re-validate).
-    const PATH_DEPENDENT: bool;
+/// The search's edge validator: a [`MotionValidator`] (what a node keeps,
+/// the edge, hover and smooth-piece checks) with the crate's batch path.
+pub(crate) trait EdgeValidator: MotionValidator {
     /// True when checking an edge costs far more than pricing it (a
     /// closed-loop flight against a 32-node quadrature): ADD then prices a
     /// sample's every candidate up front, so that idle threads can check
     /// later ones speculatively. Otherwise candidates are priced lazily.
     const PRICE_ALL: bool;
-    /// Validates the edge `seg` leaving a node with data `parent`; returns the
-    /// child's data, or `None` when the edge is invalid.
-    fn check_edge(&self, parent: &Self::Data, seg: &Segment) -> Option<Self::Data>;
-    /// Validates holding the end of `seg` for `steps` more steps from `at`
-    /// (the inspection hover at a goal); returns the data at the end.
-    fn check_hold(&self, at: &Self::Data, seg: &Segment, steps: u64) -> Option<Self::Data>;
-    /// Validates the smooth reference `r` over steps `k0 ..= k1` from the
-    /// data `from` at step `k0` (a piece of a smoothed path, or its goal
-    /// hover); returns the data at `k1`.
-    fn check_span(
-        &self,
-        from: &Self::Data,
-        r: &SmoothReference,
-        k0: u64,
-        k1: u64,
-    ) -> Option<Self::Data>;
     /// ADD's checks of a batch (used when [`EdgeValidator::PRICE_ALL`]):
     /// per sample, the first valid candidate in order and, in the goal
     /// region, its hover (see [`BatchResult`]). Closed-loop validators fly
@@ -175,9 +158,12 @@ impl<'a> Certifier<'a> {
 }
 
 impl EdgeValidator for Geometric<'_> {
+    const PRICE_ALL: bool = false;
+}
+
+impl MotionValidator for Geometric<'_> {
     type Data = ();
     const PATH_DEPENDENT: bool = false;
-    const PRICE_ALL: bool = false;
 
     /// Every pose of the straight edge keeps the margin and the limits,
     /// certified by [`Certifier`] (the end pose is checked too: it is a node).
@@ -224,10 +210,9 @@ pub(crate) struct ClosedLoop<'a, T: TauField> {
     pub(crate) sim: Simulator<'a, T>,
 }
 
-impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
+impl<T: TauField> MotionValidator for ClosedLoop<'_, T> {
     type Data = SimState;
     const PATH_DEPENDENT: bool = true;
-    const PRICE_ALL: bool = true;
 
     fn check_edge(&self, parent: &SimState, seg: &Segment) -> Option<SimState> {
         debug_assert_eq!(parent.k, seg.k0, "an edge starts where its parent arrived");
@@ -269,6 +254,14 @@ impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
             .then_some(s)
     }
 
+    fn flown_state(data: &SimState) -> Option<SimState> {
+        Some(*data)
+    }
+}
+
+impl<T: TauField> EdgeValidator for ClosedLoop<'_, T> {
+    const PRICE_ALL: bool = true;
+
     fn add_batch(
         &self,
         jobs: &[BatchJob<'_, SimState>],
@@ -305,10 +298,9 @@ impl<'a, T: TauField> LaneChecks for ClosedLoop<'a, T> {
     }
 }
 
-impl EdgeValidator for Ensemble<'_> {
+impl MotionValidator for Ensemble<'_> {
     type Data = Box<[SimState]>;
     const PATH_DEPENDENT: bool = true;
-    const PRICE_ALL: bool = true;
 
     fn check_edge(&self, parent: &Self::Data, seg: &Segment) -> Option<Self::Data> {
         debug_assert_eq!(
@@ -343,6 +335,15 @@ impl EdgeValidator for Ensemble<'_> {
         let mut out: Box<[SimState]> = from.clone();
         self.check(&mut out, r, k1).then_some(out)
     }
+
+    /// The nominal member's state: what the execution flies.
+    fn flown_state(data: &Self::Data) -> Option<SimState> {
+        Some(data[0])
+    }
+}
+
+impl EdgeValidator for Ensemble<'_> {
+    const PRICE_ALL: bool = true;
 
     fn add_batch(
         &self,

@@ -168,9 +168,12 @@ pub struct Strength<'a, M: MotionValidator> {
 pub(crate) struct Motion<'v, M>(pub(crate) &'v M);
 
 impl<M: MotionValidator> super::edge::EdgeValidator for Motion<'_, M> {
+    const PRICE_ALL: bool = M::PATH_DEPENDENT;
+}
+
+impl<M: MotionValidator> MotionValidator for Motion<'_, M> {
     type Data = M::Data;
     const PATH_DEPENDENT: bool = M::PATH_DEPENDENT;
-    const PRICE_ALL: bool = M::PATH_DEPENDENT;
 
     fn check_edge(&self, parent: &M::Data, seg: &Segment) -> Option<M::Data> {
         self.0.check_edge(parent, seg)
@@ -180,5 +183,8 @@ impl<M: MotionValidator> super::edge::EdgeValidator for Motion<'_, M> {
     }
     fn check_span(&self, from: &M::Data, r: &SmoothReference, k0: u64, k1: u64) -> Option<M::Data> {
         self.0.check_span(from, r, k0, k1)
+    }
+    fn flown_state(data: &M::Data) -> Option<SimState> {
+        M::flown_state(data)
     }
 }

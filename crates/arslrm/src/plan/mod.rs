@@ -356,21 +356,21 @@ pub fn plan(
                 resolution: cfg.resolution,
             };
             let tree = search(&space, cfg, &v, setup.start, (), hooks);
-            finish(&space, &v, label, cfg, setup.lim, tree, |_| None)
+            finish(&space, &v, label, cfg, setup.lim, tree)
         }
         PlannerKind::Da => {
             let v = ClosedLoop {
                 sim: world.simulator(&NoAero)?,
             };
             let tree = search(&space, cfg, &v, setup.start, world.start_state(), hooks);
-            finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(*d))
+            finish(&space, &v, label, cfg, setup.lim, tree)
         }
         PlannerKind::Ada => {
             let v = ClosedLoop {
                 sim: world.simulator(&world.tau)?,
             };
             let tree = search(&space, cfg, &v, setup.start, world.start_state(), hooks);
-            finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(*d))
+            finish(&space, &v, label, cfg, setup.lim, tree)
         }
         PlannerKind::Rada => {
             let worlds =
@@ -382,7 +382,7 @@ pub fn plan(
             let root = v.root(world);
             let tree = search(&space, cfg, &v, setup.start, root, hooks);
             // The nominal member is what the execution flies.
-            finish(&space, &v, label, cfg, setup.lim, tree, |d| Some(d[0]))
+            finish(&space, &v, label, cfg, setup.lim, tree)
         }
     };
     Ok(timed(t0, result))
@@ -416,7 +416,7 @@ pub fn plan_with<M: MotionValidator>(
     let t0 = std::time::Instant::now();
     let v = Motion(&strength.motion_validator);
     let tree = search(&space, cfg, &v, setup.start, strength.root.clone(), hooks);
-    let result = finish(&space, &v, label, cfg, setup.lim, tree, M::flown_state);
+    let result = finish(&space, &v, label, cfg, setup.lim, tree);
     Ok(timed(t0, result))
 }
 
@@ -502,7 +502,6 @@ fn finish<V: EdgeValidator>(
     cfg: &PlannerConfig,
     lim: Option<smooth::Limits>,
     tree: Tree<V::Data>,
-    end_state: impl Fn(&V::Data) -> Option<SimState>,
 ) -> PlanResult {
     let dt = space.cost.dt();
     let tree_edges = tree
@@ -569,7 +568,7 @@ fn finish<V: EdgeValidator>(
     out.edges.segments = path.iter().skip(1).map(|n| n.seg).collect();
     out.reference = PlanReference::RestToRest(out.edges.clone());
     out.k_end = last.arrival() + space.hold_steps;
-    out.validated_end = end_state(&hold);
+    out.validated_end = V::flown_state(&hold);
     let Some(lim) = lim else {
         return out;
     };
@@ -600,7 +599,7 @@ fn finish<V: EdgeValidator>(
             out.e_arm = s.cost.e_arm;
             out.arm_travel = s.cost.travel;
             out.k_end = s.reference.k_end() + space.hold_steps;
-            out.validated_end = end_state(&s.end);
+            out.validated_end = V::flown_state(&s.end);
             out.reference = PlanReference::Smooth(s.reference);
             report.applied = true;
         }
