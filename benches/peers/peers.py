@@ -761,7 +761,7 @@ def run_simulation(scn, reps, quick):
     res["rows"] = rows
     res["flight_waypoints"] = [list(w) for w in wps]
     res["mujoco_rollout_available"] = have_rollout
-    res["criterion"] = "cargo bench -p arslrm --bench sim  # sim_1s/aero, sim_1s/no_aero, sim_1s/aero_every_step_dt1ms, sim_1s/aero_trace, ensemble_1s/*"
+    res["criterion"] = "cargo bench -p arslrm-bench --bench sim  # sim_1s/aero, sim_1s/no_aero, sim_1s/aero_every_step_dt1ms, sim_1s/aero_trace, ensemble_1s/*"
     return res
 
 
