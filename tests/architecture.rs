@@ -87,10 +87,9 @@ fn the_top_level_modules_form_no_cycle() {
     for m in ["world", "uncertainty", "cost"] {
         assert!(!deps[m].contains("plan"), "{m} uses plan: {:?}", deps[m]);
     }
-    // The jobs' layer: `export` reads plans through `pipeline` and returns
-    // its `Error`, which carries `export`'s ROS 2 errors; both sit above
-    // everything else, so that pair is the one cycle left.
-    assert!(deps.get_mut("pipeline").unwrap().remove("export"));
+    // The jobs' layer: `export` has errors of its own and reads plans
+    // itself, so it and `pipeline` use neither each other.
+    assert!(!deps["export"].contains("pipeline") && !deps["pipeline"].contains("export"));
     // Depth-first search for a cycle.
     fn visit<'a>(
         m: &'a str,

@@ -97,6 +97,17 @@ pub(crate) fn document_error(py: Python<'_>, e: &CoreDocumentError) -> PyErr {
     }
 }
 
+/// A plan that cannot be exported, as the matching Python exception.
+pub(crate) fn export_error(py: Python<'_>, e: &arslrm::export::ExportError) -> PyErr {
+    use arslrm::export::ExportError as E;
+    match e {
+        E::Request(f) => field_error(f),
+        E::Document(d) => document_error(py, d),
+        E::Io { .. } => PyOSError::new_err(e.to_string()),
+        E::Encode(_) => ArslrmError::new_err(e.to_string()),
+    }
+}
+
 /// Any error of a core job as the matching Python exception.
 pub(crate) fn core_error(py: Python<'_>, e: &Error) -> PyErr {
     match e {

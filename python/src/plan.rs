@@ -229,7 +229,7 @@ impl PyPlan {
                 arslrm::export::Export::new(doc, "plan", unsafe_ok)?.columns(rate, which)
             }))
         })?
-        .map_err(|e| core_error(py, &e))?;
+        .map_err(|e| crate::errors::export_error(py, &e))?;
         let d = PyDict::new(py);
         for (name, col) in cols {
             d.set_item(name, PyArray1::from_vec(py, col))?;
@@ -264,7 +264,7 @@ impl PyPlan {
                 arslrm::export::Export::new(doc, "plan", unsafe_ok)?.write(f, rate, mcap)
             }))
         })?
-        .map_err(|e| core_error(py, &e))?;
+        .map_err(|e| crate::errors::export_error(py, &e))?;
         Ok(pyo3::types::PyBytes::new(py, &bytes))
     }
 

@@ -20,8 +20,7 @@ pub mod text;
 use crate::dynamics::Model;
 use crate::error::{num, FieldError};
 use crate::frame::WorldFrame;
-use crate::pipeline::Error;
-use crate::report::json::{PlanDocument, MAX_FLIGHT_ROWS};
+use crate::report::json::{DocumentError, PlanDocument, MAX_FLIGHT_ROWS, MAX_PLAN_JSON_BYTES};
 use crate::scenario::Scenario;
 use poly::Piece;
 pub use table::{ColumnFrame, Row};
@@ -30,6 +29,31 @@ pub use table::{ColumnFrame, Row};
 pub const MAX_RATE_HZ: f64 = 1000.0;
 /// Export rate when none is given \[Hz\].
 pub const DEFAULT_RATE_HZ: f64 = 50.0;
+
+/// Why a plan cannot be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// An option is out of range, or the plan may not be handed to a
+    /// flight stack (no validated flight, or one that collides).
+    #[error("{0}")]
+    Request(FieldError),
+    /// The saved plan does not read.
+    #[error(transparent)]
+    Document(#[from] DocumentError),
+    /// Reading the plan file failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// The path.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+    /// An exported message could not be encoded.
+    #[error("export: {0}")]
+    Encode(#[from] ros2::Ros2Error),
+}
+
+type Error = ExportError;
 
 /// What `arslrm export --format` writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -126,8 +150,12 @@ impl Export {
 
     /// Reads a `plan.json` file and prepares it ([`Export::new`]).
     pub fn load(path: &std::path::Path, unsafe_ok: bool) -> Result<Self, Error> {
-        let doc = crate::pipeline::read_plan(path)?;
-        Self::new(doc, &path.display().to_string(), unsafe_ok)
+        let origin = path.display().to_string();
+        let text = crate::error::read_text(path, MAX_PLAN_JSON_BYTES).map_err(|e| Error::Io {
+            path: origin.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::new(PlanDocument::from_json(&text, &origin)?, &origin, unsafe_ok)
     }
 
     /// Length of the exported trajectory \[s\] (motion and inspection hover).

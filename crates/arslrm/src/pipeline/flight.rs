@@ -16,10 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// (a recorded step takes ~150 B).
 pub const MAX_FLIGHT_S: f64 = 600.0;
 
-/// Largest `plan.json` read \[bytes\]: a plan of
-/// [`MAX_FLIGHT_ROWS`](crate::report::json::MAX_FLIGHT_ROWS) rows is about
-/// 0.5 GB.
-pub const MAX_PLAN_JSON_BYTES: u64 = 1 << 30;
+pub use crate::report::json::MAX_PLAN_JSON_BYTES;
 
 /// Fly a saved plan again, in the world with or without aerodynamics: its
 /// own scenario's, or on purpose another's (`simulate --scenario FILE`).

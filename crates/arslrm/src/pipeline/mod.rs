@@ -67,9 +67,6 @@ pub enum Error {
         /// What failed.
         message: String,
     },
-    /// An exported message could not be encoded.
-    #[error("export: {0}")]
-    Export(#[from] crate::export::ros2::Ros2Error),
     /// The worker threads could not be started.
     #[error("cannot start the worker threads: {0}")]
     Threads(String),

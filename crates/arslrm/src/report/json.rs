@@ -16,6 +16,10 @@ use serde::{Deserialize, Serialize};
 /// parts; version 1 files, which have none, are refused: plan again).
 pub const SCHEMA_VERSION: u32 = 2;
 
+/// Largest `plan.json` read \[bytes\]: a plan of [`MAX_FLIGHT_ROWS`] rows is
+/// about 0.5 GB.
+pub const MAX_PLAN_JSON_BYTES: u64 = 1 << 30;
+
 pub use crate::params::MAX_FLIGHT_ROWS;
 
 /// Errors reading a saved plan.
