@@ -12,12 +12,17 @@ use arslrm::world::World;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
-/// The bridge scenario of the repository.
-pub(crate) const BRIDGE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/bridge.toml");
+/// The bridge scenario of the repository, read when the benches compile (so
+/// that a path this package's move breaks fails `cargo clippy`, not a run).
+const BRIDGE: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../scenarios/bridge.toml"
+));
 
 /// Loads and validates `scenarios/bridge.toml`.
 pub(crate) fn bridge() -> Scenario {
-    Scenario::load(BRIDGE).unwrap_or_else(|e| panic!("{BRIDGE}: {e}"))
+    Scenario::from_toml_str(BRIDGE, "scenarios/bridge.toml")
+        .unwrap_or_else(|e| panic!("scenarios/bridge.toml: {e}"))
 }
 
 /// The bridge world (model, controller, scene, τ-map).
