@@ -44,6 +44,38 @@ pub struct Inputs {
     pub fz: f64,
 }
 
+/// `sin_cos(q5)` and `sin_cos(q5 + q7)` of a state: what eq. (3), the
+/// controller's inversion and the aerodynamic block read of its angles,
+/// computed once per step and handed to each of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct StepTrig {
+    /// `sin_cos(q5)`.
+    pub(crate) t5: (f64, f64),
+    /// `sin_cos(q5 + q7)`.
+    pub(crate) t57: (f64, f64),
+}
+
+impl StepTrig {
+    /// The angles' sines and cosines of configuration `q`.
+    #[inline(always)]
+    pub(crate) fn of(q: &[f64; 4]) -> Self {
+        Self {
+            t5: sin_cos(q[2]),
+            t57: sin_cos(q[2] + q[3]),
+        }
+    }
+}
+
+impl Default for StepTrig {
+    /// The angles of `q5 = q7 = 0`.
+    fn default() -> Self {
+        Self {
+            t5: (0.0, 1.0),
+            t57: (0.0, 1.0),
+        }
+    }
+}
+
 /// The equations of motion, with the parameter combinations precomputed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
@@ -221,9 +253,16 @@ impl Model {
     /// [`Model::rk4_step`] with `sin_cos(q5)` of `s` already known.
     #[inline]
     pub fn rk4_step_trig(&self, s: &State, inp: &Inputs, dt: f64, t5: (f64, f64)) -> State {
+        let t57 = sin_cos(s.q[2] + s.q[3]);
+        self.rk4_step_angles(s, inp, dt, StepTrig { t5, t57 })
+    }
+
+    /// [`Model::rk4_step`] with both angles' `sin_cos` of `s` already known.
+    #[inline]
+    pub(crate) fn rk4_step_angles(&self, s: &State, inp: &Inputs, dt: f64, tr: StepTrig) -> State {
+        let StepTrig { t5, t57 } = tr;
         let a5 = s.q[2];
         let a57 = s.q[2] + s.q[3];
-        let t57 = sin_cos(a57);
         let k1 = State {
             q: s.u,
             u: self.accelerations_trig(t5, t57, &s.u, inp),
@@ -468,8 +507,9 @@ pub(crate) struct Plant<'a> {
 /// `plants[l].x` under `plants[l].inp` with the model in lane `l` of `p`,
 /// bit-identical to the one-flight step (same operations, same order), but
 /// the lanes' independent chains overlap instead of waiting on each other's
-/// latency. `t5[l]` holds `sin_cos(q5)` of the state and is renewed for the
-/// moved state (as `sin_cos` would give it); `v[l]` gets the moved state's
+/// latency. `tr[l]` holds `sin_cos(q5)` and `sin_cos(q5 + q7)` of the state
+/// and is renewed for the moved state (as `sin_cos` would give them: the
+/// controller's next sample and the next step read them); `v[l]` gets the moved state's
 /// [`speed_bound`] (the same bits).
 ///
 /// On x86-64 with AVX2 (detected at run time) the step runs four lanes per
@@ -482,7 +522,7 @@ pub(crate) struct Plant<'a> {
 pub(crate) fn rk4_lanes<const W: usize>(
     p: &LaneModels<W>,
     plants: &mut [Plant<'_>; W],
-    t5: &mut [(f64, f64); W],
+    tr: &mut [StepTrig; W],
     v: &mut [f64; W],
     dt: f64,
     live: &[bool; W],
@@ -491,7 +531,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
     {
         if crate::trig::x4::avx2() && W.is_multiple_of(crate::trig::x4::N) {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { rk4_lanes_x4(p, plants, t5, v, dt, live) };
+            unsafe { rk4_lanes_x4(p, plants, tr, v, dt, live) };
             return;
         }
     }
@@ -501,16 +541,16 @@ pub(crate) fn rk4_lanes<const W: usize>(
     {
         if crate::trig::x4::avx2() {
             // SAFETY: as above.
-            unsafe { rk4_lanes_avx2(p, &mut x, &inp, t5, dt) };
+            unsafe { rk4_lanes_avx2(p, &mut x, &inp, tr, dt) };
         } else {
-            rk4_lanes_generic(p, &mut x, &inp, t5, dt);
+            rk4_lanes_generic(p, &mut x, &inp, tr, dt);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         // Every lane is stepped; only the AVX2 path skips the dead ones.
         let _ = live;
-        rk4_lanes_generic(p, &mut x, &inp, t5, dt);
+        rk4_lanes_generic(p, &mut x, &inp, tr, dt);
     }
     for (l, (pl, x)) in plants.iter_mut().zip(x).enumerate() {
         *pl.x = x;
@@ -524,7 +564,7 @@ pub(crate) fn rk4_lanes<const W: usize>(
 fn rk4_lanes_x4<const W: usize>(
     p: &LaneModels<W>,
     plants: &mut [Plant<'_>; W],
-    t5: &mut [(f64, f64); W],
+    tr: &mut [StepTrig; W],
     v: &mut [f64; W],
     dt: f64,
     live: &[bool; W],
@@ -551,13 +591,19 @@ fn rk4_lanes_x4<const W: usize>(
         };
         let mut q = V::transpose(std::array::from_fn(|l| V::load(&plants[at + l].x.q, 0)));
         let mut u = V::transpose(std::array::from_fn(|l| V::load(&plants[at + l].x.u, 0)));
-        let tr = (
-            V::from_array(std::array::from_fn(|l| t5[at + l].0)),
-            V::from_array(std::array::from_fn(|l| t5[at + l].1)),
+        let t5 = (
+            V::from_array(std::array::from_fn(|l| tr[at + l].t5.0)),
+            V::from_array(std::array::from_fn(|l| tr[at + l].t5.1)),
         );
-        crate::trig::x4::rk4(&pm, &inp4, &mut q, &mut u, tr, dt);
+        let t57 = (
+            V::from_array(std::array::from_fn(|l| tr[at + l].t57.0)),
+            V::from_array(std::array::from_fn(|l| tr[at + l].t57.1)),
+        );
+        crate::trig::x4::rk4(&pm, &inp4, &mut q, &mut u, t5, t57, dt);
         let (s5, c5) = crate::trig::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
+        let (s57, c57) = crate::trig::x4::sin_cos(q[2].add(q[3]));
+        let (s57, c57) = (s57.to_array(), c57.to_array());
         let br = V::load(&p.body_radius, at);
         crate::trig::x4::speed_bound(&u, br, V::load(&p.l_b, at)).store(v, at);
         for (l, (qs, us)) in V::transpose(q).into_iter().zip(V::transpose(u)).enumerate() {
@@ -565,7 +611,10 @@ fn rk4_lanes_x4<const W: usize>(
             us.store(&mut plants[at + l].x.u, 0);
         }
         for l in 0..N {
-            t5[at + l] = (s5[l], c5[l]);
+            tr[at + l] = StepTrig {
+                t5: (s5[l], c5[l]),
+                t57: (s57[l], c57[l]),
+            };
         }
     }
 }
@@ -577,10 +626,10 @@ unsafe fn rk4_lanes_avx2<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
-    t5: &mut [(f64, f64); W],
+    tr: &mut [StepTrig; W],
     dt: f64,
 ) {
-    rk4_lanes_generic(p, x, inp, t5, dt)
+    rk4_lanes_generic(p, x, inp, tr, dt)
 }
 
 #[inline(always)]
@@ -588,7 +637,7 @@ fn rk4_lanes_generic<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
-    t5: &mut [(f64, f64); W],
+    tr: &mut [StepTrig; W],
     dt: f64,
 ) {
     let mut q = [[0.0; W]; 4];
@@ -601,6 +650,7 @@ fn rk4_lanes_generic<const W: usize>(
         fz: [0.0; W],
     };
     let (mut s5, mut c5, mut a5, mut a57) = ([0.0; W], [0.0; W], [0.0; W], [0.0; W]);
+    let (mut s57, mut c57) = ([0.0; W], [0.0; W]);
     for l in 0..W {
         for i in 0..4 {
             q[i][l] = x[l].q[i];
@@ -611,11 +661,11 @@ fn rk4_lanes_generic<const W: usize>(
         li.t7[l] = inp[l].t7;
         li.fx[l] = inp[l].fx;
         li.fz[l] = inp[l].fz;
-        (s5[l], c5[l]) = t5[l];
+        (s5[l], c5[l]) = tr[l].t5;
+        (s57[l], c57[l]) = tr[l].t57;
         a5[l] = q[2][l];
         a57[l] = q[2][l] + q[3][l];
     }
-    let (s57, c57) = sin_cos_lanes(&a57);
     let base = (&a5, &s5, &c5);
     let base57 = (&a57, &s57, &c57);
     let k1q = u;
@@ -641,12 +691,17 @@ fn rk4_lanes_generic<const W: usize>(
         }
     }
     let (s5, c5) = sin_cos_lanes(&q[2]);
+    let a57: Lane<W> = std::array::from_fn(|l| q[2][l] + q[3][l]);
+    let (s57, c57) = sin_cos_lanes(&a57);
     for l in 0..W {
         for i in 0..4 {
             x[l].q[i] = q[i][l];
             x[l].u[i] = u[i][l];
         }
-        t5[l] = (s5[l], c5[l]);
+        tr[l] = StepTrig {
+            t5: (s5[l], c5[l]),
+            t57: (s57[l], c57[l]),
+        };
     }
 }
 
@@ -741,6 +796,7 @@ mod tests {
             let want: Vec<State> = (0..8)
                 .map(|l| models[l].rk4_step_trig(&x[l], &inp[l], 1e-3, t5[l]))
                 .collect();
+            let t5 = x.map(|s| StepTrig::of(&s.q));
             let (mut generic, mut t5g) = (x, t5);
             rk4_lanes_generic(&lm, &mut generic, &inp, &mut t5g, 1e-3);
             let (mut dispatched, mut t5d) = (x, t5);
@@ -761,8 +817,8 @@ mod tests {
             rk4_lanes(&lm, &mut plants, &mut t5d, &mut vd, 1e-3, &live);
             for l in 0..8 {
                 assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
-                // The renewed sin_cos(q5), for the next step.
-                let next = sin_cos(want[l].q[2]);
+                // The renewed sin_cos of both angles, for the next step.
+                let next = StepTrig::of(&want[l].q);
                 assert_eq!(t5g[l], next, "round {round}, lane {l}");
             }
             // The live lanes (idle ones may keep their states) move as alone.
@@ -771,7 +827,7 @@ mod tests {
             for l in live_lanes {
                 assert_eq!(
                     (dispatched[l], t5d[l]),
-                    (want[l], sin_cos(want[l].q[2])),
+                    (want[l], StepTrig::of(&want[l].q)),
                     "dispatched, round {round}, lane {l}"
                 );
                 let m = &models[l];

@@ -18,7 +18,7 @@
 
 use super::{Cursor, Disturbance, Outcome, SimState, Simulator};
 use crate::aero::TauField;
-use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State};
+use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
 use crate::trajectory::ReferenceSource;
 
 /// A closed loop a lane can fly: a [`Simulator`] (by reference), or
@@ -38,7 +38,7 @@ pub(crate) trait LaneSim: Copy {
         s: &mut SimState,
         cur: &mut Cursor,
         reference: &R,
-        t5: (f64, f64),
+        tr: StepTrig,
     ) -> Result<(), Outcome>;
     /// [`Simulator::run`]'s step after the plant (`v1`: the moved state's
     /// speed bound, computed with the plant step).
@@ -66,9 +66,9 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
         s: &mut SimState,
         cur: &mut Cursor,
         reference: &R,
-        t5: (f64, f64),
+        tr: StepTrig,
     ) -> Result<(), Outcome> {
-        Simulator::before_plant(self, s, cur, reference, None, None, t5).map(|_| ())
+        Simulator::before_plant(self, s, cur, reference, None, None, tr).map(|_| ())
     }
     #[inline(always)]
     fn after_plant(&self, s: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome> {
@@ -115,9 +115,9 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
         st: &mut SimState,
         cur: &mut Cursor,
         reference: &R,
-        t5: (f64, f64),
+        tr: StepTrig,
     ) -> Result<(), Outcome> {
-        either!(self, s => s.before_plant(st, cur, reference, t5))
+        either!(self, s => s.before_plant(st, cur, reference, tr))
     }
     #[inline(always)]
     fn after_plant(&self, st: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome> {
@@ -185,7 +185,8 @@ where
     // What the plant moves in a lane without a flight.
     let mut spare = [State::default(); W];
     let spare_inputs = Inputs::default();
-    let mut t5 = [(0.0, 1.0); W];
+    // sin_cos of each lane's angles (renewed with the plant step).
+    let mut tr = [StepTrig::default(); W];
     // Speed bounds of the moved states (with the plant step).
     let mut v = [0.0; W];
     let mut dt = 0.0;
@@ -215,7 +216,7 @@ where
                         None => models = Some(LaneModels::splat(f.sim.model())),
                     }
                     let cur = f.sim.cursor(&f.state);
-                    t5[l] = crate::trig::sin_cos(f.state.x.q[2]);
+                    tr[l] = StepTrig::of(&f.state.x.q);
                     lanes[l] = Some(Active { flight: f, cur });
                 }
             }
@@ -232,7 +233,7 @@ where
             let f = &mut a.flight;
             match f
                 .sim
-                .before_plant(&mut f.state, &mut a.cur, &f.reference, t5[l])
+                .before_plant(&mut f.state, &mut a.cur, &f.reference, tr[l])
             {
                 Ok(()) => live[l] = true,
                 Err(o) => {
@@ -264,7 +265,7 @@ where
                 },
                 None => unreachable!("W lanes"),
             });
-            rk4_lanes(p, &mut plants, &mut t5, &mut v, dt, &live);
+            rk4_lanes(p, &mut plants, &mut tr, &mut v, dt, &live);
         }
         // After the plant, per flight.
         for l in 0..W {

@@ -48,7 +48,7 @@ pub const GRAZE: f64 = 1e-6;
 
 use crate::aero::{block, TauField};
 use crate::control::{Command, Controller};
-use crate::dynamics::{Inputs, Model, State};
+use crate::dynamics::{Inputs, Model, State, StepTrig};
 use crate::error::FieldError;
 use crate::geometry::{rotor_positions_trig, Footprint};
 use crate::params::{controller_steps, SimConfig};
@@ -254,13 +254,13 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
     ) -> Outcome {
         let mut cur = self.cursor(s);
         while s.k < k_end {
-            let t5 = crate::trig::sin_cos(s.x.q[2]);
-            let t5 =
-                match self.before_plant(s, &mut cur, reference, trace.as_deref_mut(), cancel, t5) {
-                    Ok(t5) => t5,
+            let tr = StepTrig::of(&s.x.q);
+            let tr =
+                match self.before_plant(s, &mut cur, reference, trace.as_deref_mut(), cancel, tr) {
+                    Ok(tr) => tr,
                     Err(o) => return o,
                 };
-            s.x = self.model.rk4_step_trig(&s.x, &s.inp, self.cfg.dt, t5);
+            s.x = self.model.rk4_step_angles(&s.x, &s.inp, self.cfg.dt, tr);
             if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x)) {
                 if let (Some(tr), Outcome::Collision(v)) = (trace.as_deref_mut(), &o) {
                     // The monitor's own check of that pose gave its clearance.
@@ -284,8 +284,10 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
     }
 
     /// The part of step `k` before the plant: controller sample, collision
-    /// monitor, aerodynamic block, disturbance force, trace row. `t5` is
-    /// `sin_cos(q5)` of the state (the lanes compute it side by side); it is
+    /// monitor, aerodynamic block, disturbance force, trace row. `tr` holds
+    /// `sin_cos(q5)` and `sin_cos(q5 + q7)` of the state (the lanes compute
+    /// them side by side, with the plant step that reached it); the
+    /// controller reads them where it is fed the state itself. They are
     /// handed back for the plant step, or how the flight ended.
     #[inline(always)]
     pub(crate) fn before_plant<R: ReferenceSource>(
@@ -295,8 +297,8 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         reference: &R,
         trace: Option<&mut Trace>,
         cancel: Option<&AtomicBool>,
-        t5: (f64, f64),
-    ) -> Result<(f64, f64), Outcome> {
+        tr: StepTrig,
+    ) -> Result<StepTrig, Outcome> {
         let ticked = cur.to_tick == 0;
         if ticked {
             cur.to_tick = self.ctrl_every;
@@ -306,9 +308,18 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 }
             }
             let fed = self.disturbance.feedback(s.k, &s.x);
-            s.cmd = self
-                .controller
-                .update(&mut s.ctrl, &fed, &reference.at(s.k));
+            // Fed the state's own angles (no feedback noise on them): their
+            // sines and cosines are the step's, bit for bit.
+            let same = fed.q[2].to_bits() == s.x.q[2].to_bits()
+                && fed.q[3].to_bits() == s.x.q[3].to_bits();
+            let fed_tr = if same { tr } else { StepTrig::of(&fed.q) };
+            s.cmd = self.controller.update_trig(
+                &mut s.ctrl,
+                &fed,
+                &reference.at(s.k),
+                fed_tr.t5.1,
+                fed_tr.t57.1,
+            );
         }
         // Collision monitor: the first state of a flight (later states are
         // covered by the steps that reach them, `after_plant`).
@@ -325,13 +336,9 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 }
             }
         }
-        debug_assert_eq!(
-            t5,
-            crate::trig::sin_cos(s.x.q[2]),
-            "sin_cos(q5) of the state"
-        );
+        debug_assert_eq!(tr, StepTrig::of(&s.x.q), "sin_cos of the state's angles");
         if ticked || self.cfg.aero_every_step {
-            (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, t5);
+            (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, tr.t5);
             [s.inp.fx, s.inp.fz] = self.disturbance.force(s.k, self.time(s), &s.x);
         }
         if let Some(tr) = trace {
@@ -339,7 +346,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
         }
         cur.x0 = s.x;
-        Ok(t5)
+        Ok(tr)
     }
 
     /// The part of a step after the plant has moved `s.x` to step `k + 1`

@@ -117,7 +117,7 @@ impl V {
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn add(mut self, b: Self) -> Self {
+    pub(crate) fn add(mut self, b: Self) -> Self {
         for r in 0..R {
             self.0[r] = _mm256_add_pd(self.0[r], b.0[r]);
         }
@@ -369,13 +369,21 @@ fn stage(
 }
 
 /// One RK4 step of `N` flights (`Model::rk4_step_trig`, same operations):
-/// `q`, `u` are moved in place; `t5` is `sin_cos(q5)` of the start.
+/// `q`, `u` are moved in place; `t5`, `t57` are `sin_cos(q5)` and
+/// `sin_cos(q5 + q7)` of the start.
 #[inline]
 #[target_feature(enable = "avx2")]
-pub(crate) fn rk4(p: &Models, inp: &Inputs, q: &mut [V; 4], u: &mut [V; 4], t5: (V, V), dt: f64) {
+pub(crate) fn rk4(
+    p: &Models,
+    inp: &Inputs,
+    q: &mut [V; 4],
+    u: &mut [V; 4],
+    t5: (V, V),
+    t57: (V, V),
+    dt: f64,
+) {
     let a5 = q[2];
     let a57 = q[2].add(q[3]);
-    let t57 = sin_cos(a57);
     let k1u = accelerations(p, inp, t5, t57, u);
     let base = (a5, t5, a57, t57);
     let half = a5.splat(0.5 * dt);
