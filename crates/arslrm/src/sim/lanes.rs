@@ -248,7 +248,7 @@ where
         }
         // The plants, together, each flight's own state moved in place
         // (idle lanes move a spare state, or nothing when a whole register
-        // is idle), and the new states' sin_cos(q5) for the next step.
+        // is idle), and the new states' sin_cos of both angles for the next step.
         {
             let mut lanes = lanes.iter_mut().zip(&mut spare);
             let mut plants: [Plant<'_>; W] = std::array::from_fn(|_| match lanes.next() {
