@@ -26,7 +26,7 @@
 //! error pushes (conditional integration).
 
 use crate::angles::wrap_angle;
-use crate::dynamics::{Model, State};
+use crate::dynamics::{Model, State, StepTrig};
 use crate::math;
 use crate::params::ControllerConfig;
 use crate::trajectory::Reference;
@@ -138,15 +138,14 @@ impl Controller {
 
     /// The control law with integrators frozen: returns the command and the
     /// saturation flags `[x, z, pitch, arm]` as signs (+1 upper, -1 lower, 0 none).
-    /// `c5`, `c57` are `cos q5` and `cos(q5 + q7)` of `x` (`sin_cos`'s).
+    /// `tr` holds the `sin_cos` of `x`'s angles.
     #[inline]
     fn law(
         &self,
         st: &ControllerState,
         x: &State,
         r: &Reference,
-        c5: f64,
-        c57: f64,
+        tr: StepTrig,
     ) -> (Command, [f64; 4], [f64; 4]) {
         let q = &x.q;
         let u = &x.u;
@@ -166,7 +165,7 @@ impl Controller {
         } else {
             0.0
         };
-        let c5 = c5.max(0.5);
+        let c5 = tr.t5.1.max(0.5);
         let f_max = 2.0 * self.cfg.f_side_max;
         let f3_raw = self.m * vert / c5;
         let f3 = f3_raw.clamp(0.0, f_max);
@@ -192,7 +191,7 @@ impl Controller {
         // Arm loop (D7⁻¹), error wrapped for the full 360° range.
         let e7 = wrap_angle(r.q[2] - q[3]);
         let alpha = r.a[2] + self.g7.kd * (r.v[2] - u[3]) + self.g7.kp * e7 + self.g7.ki * st.i7;
-        let t7_raw = self.j77 * alpha - self.k1 * self.g * c57;
+        let t7_raw = self.j77 * alpha - self.k1 * self.g * tr.t57.1;
         let t7 = t7_raw.clamp(-self.cfg.t7_max, self.cfg.t7_max);
         let sat_7 = if t7_raw > self.cfg.t7_max {
             1.0
@@ -218,22 +217,20 @@ impl Controller {
     /// the actuator saturates in the direction of the error).
     #[inline]
     pub fn update(&self, st: &mut ControllerState, x: &State, r: &Reference) -> Command {
-        let (c5, c57) = (sin_cos(x.q[2]).1, sin_cos(x.q[2] + x.q[3]).1);
-        self.update_trig(st, x, r, c5, c57)
+        self.update_trig(st, x, r, StepTrig::of(&x.q))
     }
 
-    /// [`Controller::update`] with `cos q5` and `cos(q5 + q7)` of `x`
-    /// already known (the simulator computes them once per step).
+    /// [`Controller::update`] with the `sin_cos` of `x`'s angles already
+    /// known (the simulator computes them once per step).
     #[inline]
     pub(crate) fn update_trig(
         &self,
         st: &mut ControllerState,
         x: &State,
         r: &Reference,
-        c5: f64,
-        c57: f64,
+        tr: StepTrig,
     ) -> Command {
-        let (cmd, e, sat) = self.law(st, x, r, c5, c57);
+        let (cmd, e, sat) = self.law(st, x, r, tr);
         let h = self.period;
         let integ = [&mut st.ix, &mut st.iz, &mut st.i5, &mut st.i7];
         for ((i, e), s) in integ.into_iter().zip(e).zip(sat) {
@@ -246,8 +243,7 @@ impl Controller {
 
     /// The command the law gives now, without touching the integrators.
     pub fn peek(&self, st: &ControllerState, x: &State, r: &Reference) -> Command {
-        let (c5, c57) = (sin_cos(x.q[2]).1, sin_cos(x.q[2] + x.q[3]).1);
-        self.law(st, x, r, c5, c57).0
+        self.law(st, x, r, StepTrig::of(&x.q)).0
     }
 }
 

@@ -313,13 +313,9 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             let same = fed.q[2].to_bits() == s.x.q[2].to_bits()
                 && fed.q[3].to_bits() == s.x.q[3].to_bits();
             let fed_tr = if same { tr } else { StepTrig::of(&fed.q) };
-            s.cmd = self.controller.update_trig(
-                &mut s.ctrl,
-                &fed,
-                &reference.at(s.k),
-                fed_tr.t5.1,
-                fed_tr.t57.1,
-            );
+            s.cmd = self
+                .controller
+                .update_trig(&mut s.ctrl, &fed, &reference.at(s.k), fed_tr);
         }
         // Collision monitor: the first state of a flight (later states are
         // covered by the steps that reach them, `after_plant`).
