@@ -20,7 +20,7 @@ pub mod text;
 use crate::dynamics::Model;
 use crate::error::{num, FieldError};
 use crate::frame::WorldFrame;
-use crate::report::json::{DocumentError, PlanDocument, MAX_FLIGHT_ROWS, MAX_PLAN_JSON_BYTES};
+use crate::report::json::{DocumentError, PlanDocument, MAX_FLIGHT_ROWS};
 use crate::scenario::Scenario;
 use poly::Piece;
 pub use table::{ColumnFrame, Row};
@@ -150,12 +150,8 @@ impl Export {
 
     /// Reads a `plan.json` file and prepares it ([`Export::new`]).
     pub fn load(path: &std::path::Path, unsafe_ok: bool) -> Result<Self, Error> {
-        let origin = path.display().to_string();
-        let text = crate::error::read_text(path, MAX_PLAN_JSON_BYTES).map_err(|e| Error::Io {
-            path: origin.clone(),
-            message: format!("cannot read: {e}"),
-        })?;
-        Self::new(PlanDocument::from_json(&text, &origin)?, &origin, unsafe_ok)
+        let doc = PlanDocument::read(path, |path, message| Error::Io { path, message })?;
+        Self::new(doc, &path.display().to_string(), unsafe_ok)
     }
 
     /// Length of the exported trajectory \[s\] (motion and inspection hover).

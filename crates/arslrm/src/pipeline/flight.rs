@@ -41,12 +41,7 @@ pub struct ReplayRequest {
 /// Reads and checks a `plan.json` file (at most [`MAX_PLAN_JSON_BYTES`]);
 /// errors name the path.
 pub fn read_plan(path: &Path) -> Result<PlanDocument, Error> {
-    let origin = path.display().to_string();
-    let text = crate::error::read_text(path, MAX_PLAN_JSON_BYTES).map_err(|e| Error::Io {
-        path: origin.clone(),
-        message: format!("cannot read: {e}"),
-    })?;
-    Ok(PlanDocument::from_json(&text, &origin)?)
+    PlanDocument::read(path, |path, message| Error::Io { path, message })
 }
 
 impl ReplayRequest {

@@ -543,6 +543,20 @@ impl PlanDocument {
         serde_json::to_string(self).expect("a plan document serialises to JSON")
     }
 
+    /// Reads and checks a `plan.json` file (at most [`MAX_PLAN_JSON_BYTES`]),
+    /// named by its path in errors; a file that cannot be read becomes the
+    /// caller's error through `io(path, message)`.
+    pub(crate) fn read<E: From<DocumentError>>(
+        path: &std::path::Path,
+        io: impl FnOnce(String, String) -> E,
+    ) -> Result<Self, E> {
+        let origin = path.display().to_string();
+        match crate::error::read_text(path, MAX_PLAN_JSON_BYTES) {
+            Ok(text) => Ok(Self::from_json(&text, &origin)?),
+            Err(e) => Err(io(origin, format!("cannot read: {e}"))),
+        }
+    }
+
     /// Reads and checks a `plan.json` text; `origin` names it in errors.
     pub fn from_json(text: &str, origin: &str) -> Result<Self, DocumentError> {
         let format = |message: String| DocumentError::Format {
