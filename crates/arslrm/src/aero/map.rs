@@ -152,17 +152,79 @@ impl TauMap {
     /// simulator's aerodynamic block reads at each rotor.
     #[inline]
     pub fn tau_with(&self, m: &AeroModel, p: P2) -> f64 {
-        let (below, above) = self.surfaces(m, p);
+        self.tau_at(m, p)
+    }
+
+    /// [`TauMap::tau_with`] at both rotor centres, bit for bit. The hot
+    /// path of the aerodynamic block: each side's factor is computed in
+    /// place from the cell's surface (no [`Surface`] goes through memory),
+    /// and only a mixed cell or a point off the grid takes the exact scan.
+    #[inline]
+    pub fn tau_pair_with(&self, m: &AeroModel, l: P2, r: P2) -> (f64, f64) {
+        debug_assert_eq!(
+            m.r, self.exact.model.r,
+            "the map was built for one rotor radius"
+        );
+        (self.tau_at(m, l), self.tau_at(m, r))
+    }
+
+    /// [`TauMap::tau_with`] by the hot path of [`TauMap::tau_pair_with`].
+    #[inline(always)]
+    fn tau_at(&self, m: &AeroModel, p: P2) -> f64 {
+        match self.cell(p) {
+            Some(cell) => self.side_tau(m, true, cell, p) * self.side_tau(m, false, cell, p),
+            None => self.tau_exact(m, p),
+        }
+    }
+
+    /// One side's factor of `AeroModel::tau_of` at `p` in cell `cell`.
+    #[inline(always)]
+    fn side_tau(&self, m: &AeroModel, below: bool, cell: usize, p: P2) -> f64 {
+        if !(if below { m.ground } else { m.ceiling }) {
+            return 1.0;
+        }
+        match self.cells[cell][usize::from(!below)] {
+            NONE => 1.0,
+            MIXED => self.side_tau_exact(m, below, p),
+            id => match self.exact.surface_at(below, id, p) {
+                Some(s) => m.side(below, s.d, s.f).0,
+                None => self.side_tau_exact(m, below, p),
+            },
+        }
+    }
+
+    /// [`TauMap::side_tau`] by the exact scan (a mixed cell, or the cell's
+    /// surface not over `p`).
+    #[cold]
+    #[inline(never)]
+    fn side_tau_exact(&self, m: &AeroModel, below: bool, p: P2) -> f64 {
+        match self.exact.nearest(below, p) {
+            Some(s) => m.side(below, s.d, s.f).0,
+            None => 1.0,
+        }
+    }
+
+    /// τ off the grid (or at NaN): the exact evaluation.
+    #[cold]
+    #[inline(never)]
+    fn tau_exact(&self, m: &AeroModel, p: P2) -> f64 {
+        let (below, above) = self.exact.surfaces_with(m, p);
         m.tau_of(below, above)
     }
 
-    /// [`TauMap::tau_with`] at both rotor centres: both lookups first, then
-    /// both formulas.
-    #[inline]
-    pub fn tau_pair_with(&self, m: &AeroModel, l: P2, r: P2) -> (f64, f64) {
-        let (bl, al) = self.surfaces(m, l);
-        let (br, ar) = self.surfaces(m, r);
-        (m.tau_of(bl, al), m.tau_of(br, ar))
+    /// The grid cell holding `p`, or `None` off the grid (or at NaN).
+    #[inline(always)]
+    fn cell(&self, p: P2) -> Option<usize> {
+        let fx = (p[0] - self.origin[0]) * self.inv_h;
+        let fz = (p[1] - self.origin[1]) * self.inv_h;
+        if !(fx >= 0.0 && fz >= 0.0) {
+            return None;
+        }
+        let (i, j) = (fx as usize, fz as usize);
+        if i + 1 >= self.nx || j + 1 >= self.nz {
+            return None;
+        }
+        Some(j * (self.nx - 1) + i)
     }
 
     /// The surfaces below and above a rotor at `p` that `m` looks at.
@@ -172,17 +234,10 @@ impl TauMap {
             m.r, self.exact.model.r,
             "the map was built for one rotor radius"
         );
-        let fx = (p[0] - self.origin[0]) * self.inv_h;
-        let fz = (p[1] - self.origin[1]) * self.inv_h;
         // Outside the grid (or NaN): exact evaluation.
-        if !(fx >= 0.0 && fz >= 0.0) {
+        let Some(cell) = self.cell(p) else {
             return self.exact.surfaces_with(m, p);
-        }
-        let (i, j) = (fx as usize, fz as usize);
-        if i + 1 >= self.nx || j + 1 >= self.nz {
-            return self.exact.surfaces_with(m, p);
-        }
-        let cell = j * (self.nx - 1) + i;
+        };
         let below = if m.ground {
             self.side(true, 0, cell, p)
         } else {

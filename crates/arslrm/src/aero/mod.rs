@@ -73,7 +73,7 @@ impl AeroModel {
     }
 
     /// `(τ_side, non_flyable)` of a surface at distance `d` covering fraction `f`.
-    #[inline]
+    #[inline(always)]
     fn side(&self, ground: bool, d: f64, f: f64) -> (f64, bool) {
         if f <= 0.0 {
             return (1.0, false);
@@ -246,7 +246,7 @@ impl SceneTau {
 
     /// Evaluates one surface for a rotor at `p`: `(d, f)` or `None` if it is
     /// not on the requested side or does not overlap the rotor.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn surface_at(&self, below: bool, id: u32, p: P2) -> Option<Surface> {
         let e = if below {
             &self.floors[id as usize]
@@ -322,7 +322,7 @@ impl SceneTau {
 /// The vertical gap from a rotor of radius `r` at `p` to the facing edge
 /// `e` on the requested side, when the edge overlaps the rotor's disk and
 /// lies on that side (the edge's nearest point over the disk's span).
-#[inline]
+#[inline(always)]
 fn edge_gap(e: &FacingEdge, r: f64, below: bool, p: P2) -> Option<f64> {
     let lo = e.a[0].max(p[0] - r);
     let hi = e.b[0].min(p[0] + r);
