@@ -138,8 +138,9 @@ impl Controller {
 
     /// The control law with integrators frozen: returns the command and the
     /// saturation flags `[x, z, pitch, arm]` as signs (+1 upper, -1 lower, 0 none).
-    /// `tr` holds the `sin_cos` of `x`'s angles.
-    #[inline]
+    /// `tr` holds the `sin_cos` of `x`'s angles. Inlined: its three
+    /// results go back in registers, not through memory.
+    #[inline(always)]
     fn law(
         &self,
         st: &ControllerState,
@@ -222,7 +223,7 @@ impl Controller {
 
     /// [`Controller::update`] with the `sin_cos` of `x`'s angles already
     /// known (the simulator computes them once per step).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn update_trig(
         &self,
         st: &mut ControllerState,
