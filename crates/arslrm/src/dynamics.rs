@@ -510,7 +510,9 @@ pub(crate) struct Plant<'a> {
 /// latency. `tr[l]` holds `sin_cos(q5)` and `sin_cos(q5 + q7)` of the state
 /// and is renewed for the moved state (as `sin_cos` would give them: the
 /// controller's next sample and the next step read them); `v[l]` gets the moved state's
-/// [`speed_bound`] (the same bits).
+/// [`speed_bound`] (the same bits). Returns true when it also put in `vd[l]`
+/// the bound over the step (`sim::dense::speed_bound`, the same bits; the
+/// AVX2 path), false when `vd` is left for the caller.
 ///
 /// On x86-64 with AVX2 (detected at run time) the step runs four lanes per
 /// register (`x4`, intrinsics in the same order) when `W` is a multiple of
@@ -524,15 +526,16 @@ pub(crate) fn rk4_lanes<const W: usize>(
     plants: &mut [Plant<'_>; W],
     tr: &mut [StepTrig; W],
     v: &mut [f64; W],
+    vd: &mut [f64; W],
     dt: f64,
     live: &[bool; W],
-) {
+) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::trig::x4::avx2() && W.is_multiple_of(crate::trig::x4::N) {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { rk4_lanes_x4(p, plants, tr, v, dt, live) };
-            return;
+            unsafe { rk4_lanes_x4(p, plants, tr, v, vd, dt, live) };
+            return true;
         }
     }
     let mut x: [State; W] = std::array::from_fn(|l| *plants[l].x);
@@ -556,6 +559,8 @@ pub(crate) fn rk4_lanes<const W: usize>(
         *pl.x = x;
         v[l] = speed_bound(&x.u, p.body_radius[l], p.l_b[l]);
     }
+    let _ = vd;
+    false
 }
 
 /// [`rk4_lanes`] four lanes at a time in AVX2 registers (`x4::rk4`).
@@ -566,10 +571,12 @@ fn rk4_lanes_x4<const W: usize>(
     plants: &mut [Plant<'_>; W],
     tr: &mut [StepTrig; W],
     v: &mut [f64; W],
+    vd: &mut [f64; W],
     dt: f64,
     live: &[bool; W],
 ) {
     use crate::trig::x4::{Inputs as In4, Models, N, V};
+    let inv_h = 1.0 / dt;
     for at in (0..W).step_by(N) {
         if !live[at..at + N].iter().any(|&l| l) {
             continue;
@@ -599,13 +606,16 @@ fn rk4_lanes_x4<const W: usize>(
             V::from_array(std::array::from_fn(|l| tr[at + l].t57.0)),
             V::from_array(std::array::from_fn(|l| tr[at + l].t57.1)),
         );
+        let (q0, u0) = (q, u);
         crate::trig::x4::rk4(&pm, &inp4, &mut q, &mut u, t5, t57, dt);
         let (s5, c5) = crate::trig::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
         let (s57, c57) = crate::trig::x4::sin_cos(q[2].add(q[3]));
         let (s57, c57) = (s57.to_array(), c57.to_array());
         let br = V::load(&p.body_radius, at);
-        crate::trig::x4::speed_bound(&u, br, V::load(&p.l_b, at)).store(v, at);
+        let lb = V::load(&p.l_b, at);
+        crate::trig::x4::speed_bound(&u, br, lb).store(v, at);
+        crate::trig::x4::dense_speed_bound((&q0, &u0), (&q, &u), inv_h, br, lb).store(vd, at);
         for (l, (qs, us)) in V::transpose(q).into_iter().zip(V::transpose(u)).enumerate() {
             qs.store(&mut plants[at + l].x.q, 0);
             us.store(&mut plants[at + l].x.u, 0);
@@ -813,8 +823,14 @@ mod tests {
                     Plant { x, inp }
                 })
             };
-            let mut vd = [f64::NAN; 8];
-            rk4_lanes(&lm, &mut plants, &mut t5d, &mut vd, 1e-3, &live);
+            let (mut vd, mut over) = ([f64::NAN; 8], [f64::NAN; 8]);
+            let filled = rk4_lanes(&lm, &mut plants, &mut t5d, &mut vd, &mut over, 1e-3, &live);
+            // The bound over the step comes with the AVX2 lanes (the
+            // simulator's debug builds check its bits against `dense`).
+            #[cfg(target_arch = "x86_64")]
+            assert_eq!(filled, crate::trig::x4::avx2());
+            #[cfg(not(target_arch = "x86_64"))]
+            assert!(!filled);
             for l in 0..8 {
                 assert_eq!(generic[l], want[l], "generic, round {round}, lane {l}");
                 // The renewed sin_cos of both angles, for the next step.

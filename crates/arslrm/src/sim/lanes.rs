@@ -9,7 +9,8 @@
 //! a clearance budget runs out), and the plants move in one
 //! structure-of-arrays RK4 step (`dynamics::rk4_lanes`), each flight's own
 //! state in place, which also gives the moved states' speed bounds for the
-//! divergence check. Each flight ends
+//! divergence check and (AVX2) the bounds over the steps for the collision
+//! monitor. Each flight ends
 //! exactly as [`Simulator::run`] would end it, bit for bit: the same code
 //! before and after the plant, and a plant step with the same operations in
 //! the same order. A lane whose flight ends takes the next one from the feed.
@@ -41,9 +42,16 @@ pub(crate) trait LaneSim: Copy {
         tr: StepTrig,
     ) -> Result<(), Outcome>;
     /// [`Simulator::run`]'s step after the plant (`v1`: the moved state's
-    /// speed bound, computed with the plant step).
+    /// speed bound, `vd` the bound over the step when known, both computed
+    /// with the plant step).
     #[doc(hidden)]
-    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome>;
+    fn after_plant(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        v1: f64,
+        vd: Option<f64>,
+    ) -> Option<Outcome>;
     /// The end of a flight that reached its last step.
     #[doc(hidden)]
     fn finish(&self, s: &mut SimState) -> Outcome;
@@ -71,8 +79,14 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
         Simulator::before_plant(self, s, cur, reference, None, None, tr).map(|_| ())
     }
     #[inline(always)]
-    fn after_plant(&self, s: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome> {
-        Simulator::after_plant(self, s, cur, v1)
+    fn after_plant(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        v1: f64,
+        vd: Option<f64>,
+    ) -> Option<Outcome> {
+        Simulator::after_plant(self, s, cur, v1, vd)
     }
     fn finish(&self, s: &mut SimState) -> Outcome {
         Simulator::finish(self, s, None)
@@ -120,8 +134,14 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
         either!(self, s => s.before_plant(st, cur, reference, tr))
     }
     #[inline(always)]
-    fn after_plant(&self, st: &mut SimState, cur: &mut Cursor, v1: f64) -> Option<Outcome> {
-        either!(self, s => s.after_plant(st, cur, v1))
+    fn after_plant(
+        &self,
+        st: &mut SimState,
+        cur: &mut Cursor,
+        v1: f64,
+        vd: Option<f64>,
+    ) -> Option<Outcome> {
+        either!(self, s => s.after_plant(st, cur, v1, vd))
     }
     fn finish(&self, st: &mut SimState) -> Outcome {
         either!(self, s => s.finish(st))
@@ -187,8 +207,9 @@ where
     let spare_inputs = Inputs::default();
     // sin_cos of each lane's angles (renewed with the plant step).
     let mut tr = [StepTrig::default(); W];
-    // Speed bounds of the moved states (with the plant step).
+    // Speed bounds of the moved states and over the steps (with the plant step).
     let mut v = [0.0; W];
+    let mut vd = [0.0; W];
     let mut dt = 0.0;
     // Steps since the feed was last asked for flights (it is asked when a
     // flight ended, and every `ASK_EVERY` steps while a lane is idle).
@@ -248,8 +269,9 @@ where
         }
         // The plants, together, each flight's own state moved in place
         // (idle lanes move a spare state, or nothing when a whole register
-        // is idle), and the new states' sin_cos of both angles for the next step.
-        {
+        // is idle), the new states' sin_cos of both angles for the next step,
+        // and (AVX2) the speed bounds over the steps.
+        let have_vd = {
             let mut lanes = lanes.iter_mut().zip(&mut spare);
             let mut plants: [Plant<'_>; W] = std::array::from_fn(|_| match lanes.next() {
                 Some((Some(a), _)) => {
@@ -265,8 +287,8 @@ where
                 },
                 None => unreachable!("W lanes"),
             });
-            rk4_lanes(p, &mut plants, &mut tr, &mut v, dt, &live);
-        }
+            rk4_lanes(p, &mut plants, &mut tr, &mut v, &mut vd, dt, &live)
+        };
         // After the plant, per flight.
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
@@ -276,11 +298,15 @@ where
                 since_ask = ASK_EVERY;
                 continue;
             }
-            let ended = match f.sim.after_plant(&mut f.state, &mut a.cur, v[l]) {
-                Some(o) => Some(o),
-                None if f.state.k >= f.k_end => Some(f.sim.finish(&mut f.state)),
-                None => None,
-            };
+            let ended =
+                match f
+                    .sim
+                    .after_plant(&mut f.state, &mut a.cur, v[l], have_vd.then_some(vd[l]))
+                {
+                    Some(o) => Some(o),
+                    None if f.state.k >= f.k_end => Some(f.sim.finish(&mut f.state)),
+                    None => None,
+                };
             if let Some(o) = ended {
                 let (tag, st) = (f.tag, f.state);
                 lanes[l] = None;

@@ -261,7 +261,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                     Err(o) => return o,
                 };
             s.x = self.model.rk4_step_angles(&s.x, &s.inp, self.cfg.dt, tr);
-            if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x)) {
+            if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x), None) {
                 if let (Some(tr), Outcome::Collision(v)) = (trace.as_deref_mut(), &o) {
                     // The monitor's own check of that pose gave its clearance.
                     tr.push(v.t, &s.x, &s.cmd, &s.inp, s.tau, v.clearance);
@@ -347,14 +347,17 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
 
     /// The part of a step after the plant has moved `s.x` to step `k + 1`
     /// (whose speed bound is `v1`): the step counter, divergence checks and
-    /// the collision monitor over the step. On a collision inside the step,
-    /// `s.x` becomes the interpolated state at the violation.
+    /// the collision monitor over the step, whose speed bound
+    /// (`dense::speed_bound`) is `vd` when the plant step computed it. On a
+    /// collision inside the step, `s.x` becomes the interpolated state at
+    /// the violation.
     #[inline(always)]
     pub(crate) fn after_plant(
         &self,
         s: &mut SimState,
         cur: &mut Cursor,
         v1: f64,
+        vd: Option<f64>,
     ) -> Option<Outcome> {
         debug_assert_eq!(v1.to_bits(), self.speed_bound(&s.x).to_bits());
         s.k += 1;
@@ -377,7 +380,16 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
             });
         }
         let h = self.cfg.dt;
-        let v = dense::speed_bound(&cur.x0, &s.x, h, self.body_radius, self.model.params.l_b);
+        let dense =
+            || dense::speed_bound(&cur.x0, &s.x, h, self.body_radius, self.model.params.l_b);
+        let v = match vd {
+            // A NaN bound: the lanes' and `f64::max`'s NaN may differ.
+            Some(v) if !v.is_nan() => {
+                debug_assert_eq!(v.to_bits(), dense().to_bits(), "the step's speed bound");
+                v
+            }
+            _ => dense(),
+        };
         let need = h * v;
         if s.budget >= need {
             s.budget -= need;

@@ -503,7 +503,7 @@ fn a_graze_between_two_clear_steps_is_caught() {
     // With the budget of the first state's check, nothing is missed.
     s.budget = clearance(z0) - scene.safety_margin;
     let v1 = sim.speed_bound(&x1);
-    let Some(Outcome::Collision(v)) = sim.after_plant(&mut s, &mut cur, v1) else {
+    let Some(Outcome::Collision(v)) = sim.after_plant(&mut s, &mut cur, v1, None) else {
         panic!("the graze is a violation");
     };
     assert!(v.t > 0.0 && v.t < 0.5 * DT, "{v:?}");
@@ -520,7 +520,7 @@ fn a_graze_between_two_clear_steps_is_caught() {
         x0: lower(x0),
     };
     s.budget = clearance(z0 - 0.002) - scene.safety_margin;
-    assert_eq!(sim.after_plant(&mut s, &mut cur, v1), None);
+    assert_eq!(sim.after_plant(&mut s, &mut cur, v1, None), None);
     assert!(s.budget >= 0.0 && s.budget < 0.004);
 }
 

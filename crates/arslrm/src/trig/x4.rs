@@ -303,6 +303,52 @@ pub(crate) fn speed_bound(u: &[V; 4], body_radius: V, l_b: V) -> V {
         .add(u[2].add(u[3]).abs().mul(l_b))
 }
 
+/// `f64::max` lane by lane: `_mm256_max_pd` (which gives `b` when either is
+/// NaN) with the lanes where only `b` is NaN set to `a`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn max(a: V, b: V) -> V {
+    V(std::array::from_fn(|r| {
+        let m = _mm256_max_pd(a.0[r], b.0[r]);
+        let b_nan = _mm256_cmp_pd::<_CMP_UNORD_Q>(b.0[r], b.0[r]);
+        _mm256_blendv_pd(m, a.0[r], b_nan)
+    }))
+}
+
+/// `sim::dense::speed_bound` of `N` steps `(q0, u0) → (q1, u1)`, with
+/// `inv_h = 1 / h` (the same operations; lanes whose bound is NaN, where
+/// the two NaN rules could pick different NaNs, are the caller's to redo).
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn dense_speed_bound(
+    (q0, u0): (&[V; 4], &[V; 4]),
+    (q1, u1): (&[V; 4], &[V; 4]),
+    inv_h: f64,
+    body_radius: V,
+    l_b: V,
+) -> V {
+    let inv_h = body_radius.splat(inv_h);
+    let mid: [V; 4] =
+        std::array::from_fn(|i| q1[i].sub(q0[i]).mulc(3.0).mul(inv_h).sub(u0[i]).sub(u1[i]));
+    let v2 = max(
+        max(
+            u0[0].mul(u0[0]).add(u0[1].mul(u0[1])),
+            mid[0].mul(mid[0]).add(mid[1].mul(mid[1])),
+        ),
+        u1[0].mul(u1[0]).add(u1[1].mul(u1[1])),
+    );
+    let pitch = max(max(u0[2].abs(), mid[2].abs()), u1[2].abs());
+    let arm = max(
+        max(u0[2].add(u0[3]).abs(), mid[2].add(mid[3]).abs()),
+        u1[2].add(u1[3]).abs(),
+    );
+    let mut r = v2;
+    for k in 0..R {
+        r.0[k] = _mm256_sqrt_pd(r.0[k]);
+    }
+    r.add(pitch.mul(body_radius)).add(arm.mul(l_b))
+}
+
 /// The constants of `N` models (`dynamics::LaneModels`).
 #[derive(Clone, Copy)]
 pub(crate) struct Models {
