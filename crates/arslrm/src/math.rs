@@ -1,7 +1,7 @@
 //! The floating-point functions of every path that reaches a plan, a flight
-//! or a risk, from pure Rust: the `libm` crate (musl's algorithms, ported)
-//! and `trig::sin_cos` (fdlibm's, in plain
-//! arithmetic). The platform's C library is not used: its x86-64 variants
+//! or a risk, from pure Rust: the `libm` crate (musl's algorithms, ported),
+//! `trig::sin_cos` (fdlibm's, in plain arithmetic) and `trig::atan2`
+//! (libm's common path, inlined). The platform's C library is not used: its x86-64 variants
 //! change with the CPU (FMA kernels), so the last bits, and then a verdict,
 //! could differ between machines. `sqrt` and the four operations are
 //! IEEE 754 exact everywhere and stay `f64`'s.
@@ -36,10 +36,11 @@ pub fn cbrt(x: f64) -> f64 {
     libm::cbrt(x)
 }
 
-/// Four-quadrant arctangent of `y / x` \[rad\].
+/// Four-quadrant arctangent of `y / x` \[rad\] (`libm`'s, bit for bit;
+/// `trig::atan2` runs its common path inline).
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
-    libm::atan2(y, x)
+    crate::trig::atan2(y, x)
 }
 
 /// Arcsine \[rad\].

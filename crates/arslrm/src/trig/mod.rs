@@ -18,6 +18,10 @@
 // fdlibm's constants, digit for digit as published.
 #![allow(clippy::excessive_precision)]
 
+/// `atan2` inlined (fdlibm's, bit for bit libm's).
+mod atan;
+pub(crate) use atan::atan2;
+
 /// The AVX2 lanes: this module's `sin_cos` and the plant step of
 /// `dynamics::rk4_lanes` with x86-64 intrinsics.
 #[cfg(target_arch = "x86_64")]

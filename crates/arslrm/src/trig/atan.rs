@@ -1,0 +1,188 @@
+//! `atan2` in fdlibm's operations (as the `libm` crate ports them from
+//! FreeBSD's `e_atan2.c` and `s_atan.c`), inlined where the controller
+//! computes its pitch reference every sample: the arguments it meets take
+//! one path of libm's, here without the call and the special-case tests;
+//! every other argument goes to `libm::atan2` itself. The bits are libm's
+//! for every argument (tested against it).
+//!
+//! Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+//! Developed at SunSoft, a Sun Microsystems, Inc. business. Permission to
+//! use, copy, modify, and distribute this software is freely granted,
+//! provided that this notice is preserved.
+
+// fdlibm's constants, digit for digit as published (two are π/4 and π/2).
+#![allow(clippy::excessive_precision, clippy::approx_constant)]
+
+/// `atan(0.5)`, `atan(1)`, `atan(1.5)`, `atan(∞)`: high parts.
+const ATANHI: [f64; 4] = [
+    4.63647609000806093515e-01,
+    7.85398163397448278999e-01,
+    9.82793723247329054082e-01,
+    1.57079632679489655800e+00,
+];
+
+/// ... and low parts.
+const ATANLO: [f64; 4] = [
+    2.26987774529616870924e-17,
+    3.06161699786838301793e-17,
+    1.39033110312309984516e-17,
+    6.12323399573676603587e-17,
+];
+
+/// The odd and even halves of the degree-22 polynomial on `[-7/16, 7/16]`.
+const AT: [f64; 11] = [
+    3.33333333333329318027e-01,
+    -1.99999999998764832476e-01,
+    1.42857142725034663711e-01,
+    -1.11111104054623557880e-01,
+    9.09088713343650656196e-02,
+    -7.69187620504482999495e-02,
+    6.66107313738753120669e-02,
+    -5.83357013379057348645e-02,
+    4.97687799461593236017e-02,
+    -3.65315727442169155270e-02,
+    1.62858201153657823623e-02,
+];
+
+/// `2^60`: below `|y| < x · 2^60` libm's exponent-gap test (`|y/x| ≥ 2^64`
+/// gives ±π/2) cannot fire.
+const GAP: f64 = 1_152_921_504_606_846_976.0;
+
+/// Four-quadrant arctangent of `y / x` \[rad\], bit for bit `libm::atan2`.
+/// For `x > 0` finite, `y ≠ 0` and `|y| < x · 2^60` (libm's path
+/// `±atan(|y / x|)`) it runs inline; every other argument (zeros,
+/// infinities, NaN, `x < 0`, huge ratios) goes to libm.
+#[inline]
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    if x > 0.0 && x < f64::INFINITY && y != 0.0 && y.abs() < x * GAP {
+        // libm: `atan(fabs(y / x))`, negated for y < 0 (`y / x` and
+        // `|y| / x` differ only in sign, both exactly rounded).
+        let z = atan_of_positive((y / x).abs());
+        if y < 0.0 {
+            -z
+        } else {
+            z
+        }
+    } else {
+        libm::atan2(y, x)
+    }
+}
+
+/// libm's `atan(t)` for `0 ≤ t < 2^64` (its sign handling and `t ≥ 2^66`
+/// branch are not needed here).
+#[inline(always)]
+fn atan_of_positive(t: f64) -> f64 {
+    let ix = (t.to_bits() >> 32) as u32;
+    let (x, id) = if ix < 0x3fdc_0000 {
+        // |t| < 7/16
+        if ix < 0x3e40_0000 {
+            // |t| < 2^-27
+            return t;
+        }
+        (t, None)
+    } else if ix < 0x3ff3_0000 {
+        if ix < 0x3fe6_0000 {
+            // 7/16 <= t < 11/16
+            ((2. * t - 1.) / (2. + t), Some(0))
+        } else {
+            // 11/16 <= t < 19/16
+            ((t - 1.) / (t + 1.), Some(1))
+        }
+    } else if ix < 0x4003_8000 {
+        // 19/16 <= t < 39/16
+        ((t - 1.5) / (1. + 1.5 * t), Some(2))
+    } else {
+        // 39/16 <= t < 2^66
+        (-1. / t, Some(3))
+    };
+    let z = x * x;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    match id {
+        None => x - x * (s1 + s2),
+        Some(i) => ATANHI[i] - (x * (s1 + s2) - ATANLO[i] - x),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atan2_is_libm_s_bit_for_bit() {
+        // Log-uniform magnitudes over 2^-80 .. 2^80, both signs, so every
+        // branch of atan (and each side of the inline path's bounds) is met;
+        // then the special values against each other and everything.
+        let mut seed = 5u64;
+        let mut next = || crate::lcg_unit(&mut seed);
+        let mut val = |span: f64| {
+            let m = (2.0 * next() - 1.0) * span;
+            let v = m.exp2() * (1.0 + next());
+            if next() < 0.5 {
+                -v
+            } else {
+                v
+            }
+        };
+        let mut inline = 0;
+        for i in 0..2_000_000 {
+            let span = if i % 2 == 0 { 4.0 } else { 80.0 };
+            let (y, x) = (val(span), val(span));
+            let (got, want) = (atan2(y, x), libm::atan2(y, x));
+            assert_eq!(got.to_bits(), want.to_bits(), "atan2({y:e}, {x:e})");
+            inline += usize::from(x > 0.0 && y.abs() < x * GAP);
+        }
+        assert!(inline > 900_000, "{inline}");
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            f64::MAX,
+            -f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            7.0 / 16.0,
+            11.0 / 16.0,
+            19.0 / 16.0,
+            39.0 / 16.0,
+            2f64.powi(-27),
+            GAP,
+            GAP * (1.0 - f64::EPSILON),
+            2f64.powi(64),
+            0.5,
+            1.5,
+            2.0,
+        ];
+        for &y in &special {
+            for &x in &special {
+                for (y, x) in [(y, x), (y * 0.999_999_9, x), (y, x * 1.000_000_1)] {
+                    let (got, want) = (atan2(y, x), libm::atan2(y, x));
+                    assert!(
+                        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                        "atan2({y:e}, {x:e}): {got:e} against {want:e}"
+                    );
+                }
+            }
+        }
+        // The threshold values exactly, as ratios over x = 1 and x = 3.
+        for t in [
+            7.0 / 16.0,
+            11.0 / 16.0,
+            19.0 / 16.0,
+            39.0 / 16.0,
+            2f64.powi(-27),
+        ] {
+            for x in [1.0, 3.0] {
+                let y = t * x;
+                assert_eq!(atan2(y, x).to_bits(), libm::atan2(y, x).to_bits());
+                assert_eq!(atan2(-y, x).to_bits(), libm::atan2(-y, x).to_bits());
+            }
+        }
+    }
+}
