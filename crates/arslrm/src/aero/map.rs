@@ -159,7 +159,7 @@ impl TauMap {
     /// path of the aerodynamic block: each side's factor is computed in
     /// place from the cell's surface (no [`Surface`] goes through memory),
     /// and only a mixed cell or a point off the grid takes the exact scan.
-    #[inline]
+    #[inline(always)]
     pub fn tau_pair_with(&self, m: &AeroModel, l: P2, r: P2) -> (f64, f64) {
         debug_assert_eq!(
             m.r, self.exact.model.r,
@@ -257,7 +257,7 @@ impl TauField for TauMap {
     fn tau(&self, p: P2) -> f64 {
         self.tau_with(&self.exact.model, p)
     }
-    #[inline]
+    #[inline(always)]
     fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
         self.tau_pair_with(&self.exact.model, l, r)
     }

@@ -305,7 +305,7 @@ impl TauField for PerturbedTau<'_> {
     fn tau(&self, p: P2) -> f64 {
         self.map.tau_with(&self.model, p)
     }
-    #[inline]
+    #[inline(always)]
     fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
         self.map.tau_pair_with(&self.model, l, r)
     }
