@@ -456,7 +456,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
 
     /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`,
     /// with `sin_cos(q5)` of the state already known.
-    #[inline]
+    #[inline(always)]
     fn aero_block(
         &self,
         x: &State,

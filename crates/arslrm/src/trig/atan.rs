@@ -52,7 +52,7 @@ const GAP: f64 = 1_152_921_504_606_846_976.0;
 /// For `x > 0` finite, `y ≠ 0` and `|y| < x · 2^60` (libm's path
 /// `±atan(|y / x|)`) it runs inline; every other argument (zeros,
 /// infinities, NaN, `x < 0`, huge ratios) goes to libm.
-#[inline]
+#[inline(always)]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
     if x > 0.0 && x < f64::INFINITY && y != 0.0 && y.abs() < x * GAP {
         // libm: `atan(fabs(y / x))`, negated for y < 0 (`y / x` and
