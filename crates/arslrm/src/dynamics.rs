@@ -258,7 +258,7 @@ impl Model {
     }
 
     /// [`Model::rk4_step`] with both angles' `sin_cos` of `s` already known.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn rk4_step_angles(&self, s: &State, inp: &Inputs, dt: f64, tr: StepTrig) -> State {
         let StepTrig { t5, t57 } = tr;
         let a5 = s.q[2];
