@@ -162,8 +162,7 @@ pub trait TauField: Sync {
     fn tau(&self, p: P2) -> f64;
 
     /// τ at both rotor centres, `(tau(l), tau(r))` bit for bit (a field may
-    /// look both surfaces up before either formula, so that the two
-    /// formulas' divisions overlap).
+    /// compute the two together).
     #[inline]
     fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
         (self.tau(l), self.tau(r))
