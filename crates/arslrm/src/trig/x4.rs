@@ -399,19 +399,23 @@ fn accelerations(
     ]
 }
 
-/// One stage at `(xq, xu)` (`Model::stage`).
-#[inline]
-#[target_feature(enable = "avx2")]
-fn stage(
-    p: &Models,
-    inp: &Inputs,
-    (a5, t5, a57, t57): (V, (V, V), V, (V, V)),
-    xq: &[V; 4],
-    xu: &[V; 4],
-) -> [V; 4] {
-    let d5 = xq[2].sub(a5);
-    let d57 = xq[2].add(xq[3]).sub(a57);
-    accelerations(p, inp, shifted(t5, a5, d5), shifted(t57, a57, d57), xu)
+/// One stage at `(xq, xu)` (`Model::stage`): a macro, so that it is
+/// always inlined (a `#[target_feature]` function cannot be
+/// `#[inline(always)]`, and LLVM left `stage` a call whose arrays went
+/// through memory).
+macro_rules! stage {
+    ($p:expr, $inp:expr, ($a5:expr, $t5:expr, $a57:expr, $t57:expr), $xq:expr, $xu:expr) => {{
+        let (xq, xu): (&[V; 4], &[V; 4]) = ($xq, $xu);
+        let d5 = xq[2].sub($a5);
+        let d57 = xq[2].add(xq[3]).sub($a57);
+        accelerations(
+            $p,
+            $inp,
+            shifted($t5, $a5, d5),
+            shifted($t57, $a57, d57),
+            xu,
+        )
+    }};
 }
 
 /// One RK4 step of `N` flights (`Model::rk4_step_trig`, same operations):
@@ -431,15 +435,14 @@ pub(crate) fn rk4(
     let a5 = q[2];
     let a57 = q[2].add(q[3]);
     let k1u = accelerations(p, inp, t5, t57, u);
-    let base = (a5, t5, a57, t57);
     let half = a5.splat(0.5 * dt);
     let (x2q, x2u) = (axpy(q, u, half), axpy(u, &k1u, half));
-    let k2u = stage(p, inp, base, &x2q, &x2u);
+    let k2u = stage!(p, inp, (a5, t5, a57, t57), &x2q, &x2u);
     let (x3q, x3u) = (axpy(q, &x2u, half), axpy(u, &k2u, half));
-    let k3u = stage(p, inp, base, &x3q, &x3u);
+    let k3u = stage!(p, inp, (a5, t5, a57, t57), &x3q, &x3u);
     let full = a5.splat(dt);
     let (x4q, x4u) = (axpy(q, &x3u, full), axpy(u, &k3u, full));
-    let k4u = stage(p, inp, base, &x4q, &x4u);
+    let k4u = stage!(p, inp, (a5, t5, a57, t57), &x4q, &x4u);
     let h6 = a5.splat(dt / 6.0);
     let two = a5.splat(2.0);
     let k1q = *u;
