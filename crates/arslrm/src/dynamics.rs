@@ -823,8 +823,8 @@ mod tests {
                     Plant { x, inp }
                 })
             };
-            let (mut vd, mut over) = ([f64::NAN; 8], [f64::NAN; 8]);
-            let filled = rk4_lanes(&lm, &mut plants, &mut t5d, &mut vd, &mut over, 1e-3, &live);
+            let (mut v, mut vd) = ([f64::NAN; 8], [f64::NAN; 8]);
+            let filled = rk4_lanes(&lm, &mut plants, &mut t5d, &mut v, &mut vd, 1e-3, &live);
             // The bound over the step comes with the AVX2 lanes (the
             // simulator's debug builds check its bits against `dense`).
             #[cfg(target_arch = "x86_64")]
@@ -847,10 +847,10 @@ mod tests {
                     "dispatched, round {round}, lane {l}"
                 );
                 let m = &models[l];
-                let v = speed_bound(&want[l].u, m.params.body_radius(), m.params.l_b);
+                let want_v = speed_bound(&want[l].u, m.params.body_radius(), m.params.l_b);
                 assert_eq!(
-                    vd[l].to_bits(),
-                    v.to_bits(),
+                    v[l].to_bits(),
+                    want_v.to_bits(),
                     "speed, round {round}, lane {l}"
                 );
             }

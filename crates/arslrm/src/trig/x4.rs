@@ -149,6 +149,16 @@ impl V {
         self.mul(self.splat(b))
     }
 
+    /// `√x` (`_mm256_sqrt_pd` rounds as `f64::sqrt` does).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn sqrt(mut self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_sqrt_pd(self.0[r]);
+        }
+        self
+    }
+
     /// `|x|` (the sign bit cleared, as `f64::abs`).
     #[inline]
     #[target_feature(enable = "avx2")]
@@ -290,16 +300,14 @@ fn shifted((s, c): (V, V), a: V, d: V) -> (V, V) {
     (so, co)
 }
 
-/// `dynamics::speed_bound` in `N` lanes (the same operations;
-/// `_mm256_sqrt_pd` rounds as `f64::sqrt` does).
+/// `dynamics::speed_bound` in `N` lanes (the same operations).
 #[inline]
 #[target_feature(enable = "avx2")]
 pub(crate) fn speed_bound(u: &[V; 4], body_radius: V, l_b: V) -> V {
-    let mut r = u[0].mul(u[0]).add(u[1].mul(u[1]));
-    for k in 0..R {
-        r.0[k] = _mm256_sqrt_pd(r.0[k]);
-    }
-    r.add(u[2].abs().mul(body_radius))
+    u[0].mul(u[0])
+        .add(u[1].mul(u[1]))
+        .sqrt()
+        .add(u[2].abs().mul(body_radius))
         .add(u[2].add(u[3]).abs().mul(l_b))
 }
 
@@ -342,11 +350,7 @@ pub(crate) fn dense_speed_bound(
         max(u0[2].add(u0[3]).abs(), mid[2].add(mid[3]).abs()),
         u1[2].add(u1[3]).abs(),
     );
-    let mut r = v2;
-    for k in 0..R {
-        r.0[k] = _mm256_sqrt_pd(r.0[k]);
-    }
-    r.add(pitch.mul(body_radius)).add(arm.mul(l_b))
+    v2.sqrt().add(pitch.mul(body_radius)).add(arm.mul(l_b))
 }
 
 /// The constants of `N` models (`dynamics::LaneModels`).
