@@ -198,7 +198,17 @@ fn an_unsolved_search_goes_on_to_its_first_solution_up_to_max_iterations() {
     let scn = small();
     let batch = scn.planner.batch;
     for kind in [PlannerKind::MpArm, PlannerKind::Da] {
-        let (_, full) = plan_scenario(&scn, kind, None);
+        // The rounds' ends, from the progress hook (called once per round).
+        let ends = std::sync::Mutex::new(Vec::new());
+        let progress = |p: &arslrm::Progress| ends.lock().unwrap().push(p.iteration);
+        let mut req = PlanRequest::new(scn.clone(), kind);
+        req.execute = false;
+        let hooks = Hooks {
+            progress: Some(&progress),
+            ..Hooks::default()
+        };
+        let full = req.run(&hooks).unwrap().plan;
+        let ends = ends.into_inner().unwrap();
         let first = full.history[0];
         let with = |n: usize, max: usize| {
             let mut s = scn.clone();
@@ -211,15 +221,24 @@ fn an_unsolved_search_goes_on_to_its_first_solution_up_to_max_iterations() {
         assert_eq!(ext.status, PlanStatus::Solved, "{kind:?}");
         assert_eq!(ext.history[0].iteration, first.iteration, "{kind:?}");
         assert_eq!(ext.history[0].cost, first.cost, "{kind:?}");
-        // Rounds of 1, 2, 4, … samples, up to `batch`: the search stops at
-        // the end of the round holding the first solution's sample.
-        let mut round_end = 0;
-        for r in 0.. {
-            round_end += batch.min(1 << r);
-            if round_end >= first.iteration {
-                break;
-            }
+        // Rounds start small and grow to `batch`: the closed-loop planners'
+        // hold 1, 2, 4, … samples, MP-ARM's one per 16 nodes of the tree (at
+        // least one). The search stops at the end of the round holding the
+        // first solution's sample.
+        let sizes: Vec<usize> = std::iter::once(ends[0])
+            .chain(ends.windows(2).map(|w| w[1] - w[0]))
+            .collect();
+        assert!(sizes.iter().all(|&b| (1..=batch).contains(&b)), "{kind:?}");
+        if kind == PlannerKind::Da {
+            let doubling: Vec<usize> = (0..sizes.len()).map(|r| batch.min(1 << r)).collect();
+            assert_eq!(sizes[..sizes.len() - 1], doubling[..sizes.len() - 1]);
+        } else {
+            // A young tree: one sample per round until it holds 32 nodes.
+            assert_eq!(sizes[..16], [1; 16]);
+            let grown = &sizes[..sizes.len() - 1]; // the last may be cut by the budget
+            assert!(grown.windows(2).all(|w| w[0] <= w[1]), "{sizes:?}");
         }
+        let round_end = *ends.iter().find(|&&e| e >= first.iteration).unwrap();
         assert_eq!(ext.iterations, round_end, "{kind:?}");
         let plain = with(ext.iterations, 0);
         assert_eq!(ext.waypoints, plain.waypoints, "{kind:?}");

@@ -21,7 +21,7 @@ def mp_plan(bridge):
     """The paper's MP-ARM (rest-to-rest edges) on the bridge at a small budget:
     solved, and it crashes into the deck."""
     return ar.plan(bridge.with_values({"planner.smooth": False}), planner="mp-arm",
-                   iterations=1000, seed=3)
+                   iterations=1000, seed=4)
 
 
 def ax2d():

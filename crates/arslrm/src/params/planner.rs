@@ -96,8 +96,9 @@ pub struct PlannerConfig {
     /// left beside the arm's weight is used).
     pub alpha_max: f64,
     /// Samples drawn, validated in parallel and inserted per round; default 32.
-    /// The first rounds draw 1, 2, 4, … samples up to it (samples of one
-    /// round do not see each other, so a young tree grows a node per round).
+    /// Samples of one round do not see each other, so rounds start small:
+    /// the closed-loop planners' rounds draw 1, 2, 4, … samples up to it,
+    /// MP-ARM's at most one per 16 nodes of the tree.
     /// The tree depends on it, not on the thread count.
     pub batch: usize,
     /// The cost the search minimises (`[objective]`; not part of the

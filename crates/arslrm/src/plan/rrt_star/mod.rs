@@ -12,8 +12,13 @@
 //!   order, then NEAREST/STEER/NEAR and the parent search run in parallel
 //!   against the tree as it was before the batch, and the new nodes are
 //!   inserted in sample order (batch RRT*: samples of one batch do not see
-//!   each other). The first batches hold 1, 2, 4, 8 and 16 samples, so that
-//!   the young tree grows as fast as a sequential RRT*'s.
+//!   each other). Rounds start small ([`round_size`]): closed-loop
+//!   validators draw 1, 2, 4, … samples (their lanes want full rounds);
+//!   path-independent ones (MP-ARM's geometric check) keep a round within
+//!   1/16 of the tree, so that the young tree grows nearly as a sequential
+//!   RRT*'s does (MP-ARM's first solution on the bridge at a median sample
+//!   399.5 over seeds 1-20, against 352.5 one sample per round and 539.5
+//!   with 1, 2, 4, …; `docs/planners.md`).
 //! * ADD: near nodes sorted by the cost through them; the first valid one in
 //!   that order becomes the parent (idle threads, and for the closed-loop
 //!   validators idle lanes, may check later candidates speculatively; the
@@ -365,10 +370,30 @@ struct Search<'s, 'a, V: EdgeValidator> {
     history: Vec<CostSample>,
     rewires: u64,
     refused: u64,
-    /// Rounds drawn so far: round r draws min(2^r, batch) samples.
+    /// Rounds drawn so far ([`round_size`]).
     round: u32,
     /// Samples drawn so far.
     it: usize,
+}
+
+/// Nodes of the tree per sample of a round, for validators that check one
+/// edge at a time: a round of `b` samples on a tree of `n` nodes holds
+/// `b ≤ n / FRESH_NODES_PER_SAMPLE`, so a sample misses at most 1/16 of the
+/// tree it would see in a sequential RRT* (`docs/planners.md`, batch rounds).
+const FRESH_NODES_PER_SAMPLE: usize = 16;
+
+/// Samples of round `round` (0-based) on a tree of `nodes` nodes, at most
+/// `batch`: validators that check a whole round side by side in lanes
+/// ([`EdgeValidator::PRICE_ALL`]) draw 1, 2, 4, … (full lanes soon);
+/// path-independent ones, whose checks are cheap and made one at a time,
+/// keep the round small beside the tree ([`FRESH_NODES_PER_SAMPLE`]).
+fn round_size<V: EdgeValidator>(batch: usize, round: u32, nodes: usize) -> usize {
+    let ramp = if V::PRICE_ALL {
+        1usize << round.min(20)
+    } else {
+        (nodes / FRESH_NODES_PER_SAMPLE).max(1)
+    };
+    batch.max(1).min(ramp)
 }
 
 /// Runs RRT* from `root` with validator `v`: Algorithm 1's loop, a batch
@@ -479,7 +504,7 @@ impl<'s, 'a, V: EdgeValidator> Search<'s, 'a, V> {
     /// iterations done before it, and the samples.
     fn sample_batch(&mut self) -> (usize, Vec<[f64; 3]>) {
         let left = self.budget() - self.it;
-        let batch = self.cfg.batch.max(1).min(1usize << self.round.min(20));
+        let batch = round_size::<V>(self.cfg.batch, self.round, self.nodes.len());
         self.round += 1;
         let draws: Vec<[f64; 3]> = (0..batch.min(left))
             .map(|_| sample(self.space, self.cfg, &mut self.rng))
