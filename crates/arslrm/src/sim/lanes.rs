@@ -3,10 +3,11 @@
 //! One flight's RK4 step is a chain of dependent operations: the processor
 //! waits on each result's latency. Independent flights (the members of an
 //! ensemble, the candidate edges of a planner batch) have independent
-//! chains, so [`fly_lanes`] steps `W` of them together: the controller,
-//! collision monitor and aerodynamic block stay per flight (the controller
-//! and the block at each controller sample, the monitor's exact checks when
-//! a clearance budget runs out), and the plants move in one
+//! chains, so [`fly_lanes`] steps `W` of them together: the controllers
+//! update side by side at their samples (`control::update_lanes`), the
+//! collision monitor and aerodynamic block stay per flight (the block at
+//! each controller sample, the monitor's exact checks when a clearance
+//! budget runs out), and the plants move in one
 //! structure-of-arrays RK4 step (`dynamics::rk4_lanes`), each flight's own
 //! state in place, which also gives the moved states' speed bounds for the
 //! divergence check and (AVX2) the bounds over the steps for the collision
@@ -19,6 +20,7 @@
 
 use super::{Cursor, Disturbance, Outcome, SimState, Simulator};
 use crate::aero::TauField;
+use crate::control::{update_lanes, Command, Controller, ControllerState, Fed, LaneControllers};
 use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
 use crate::trajectory::ReferenceSource;
 
@@ -32,13 +34,26 @@ pub(crate) trait LaneSim: Copy {
     /// The loop state of a flight starting at `s`.
     #[doc(hidden)]
     fn cursor(&self, s: &SimState) -> Cursor;
-    /// [`Simulator::run`]'s step before the plant (no trace, no cancel).
+    /// The controller (the lanes run its update side by side).
+    fn controller(&self) -> &Controller;
+    /// [`Simulator::run`]'s controller sample (no cancel): what the
+    /// controller is fed when the step is one.
     #[doc(hidden)]
-    fn before_plant<R: ReferenceSource>(
+    fn sample<R: ReferenceSource>(
+        &self,
+        s: &SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        tr: StepTrig,
+    ) -> Option<Fed>;
+    /// [`Simulator::run`]'s step before the plant after the controller
+    /// (no trace).
+    #[doc(hidden)]
+    fn after_sample(
         &self,
         s: &mut SimState,
         cur: &mut Cursor,
-        reference: &R,
+        ticked: bool,
         tr: StepTrig,
     ) -> Result<(), Outcome>;
     /// [`Simulator::run`]'s step after the plant (`v1`: the moved state's
@@ -68,15 +83,29 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
     fn cursor(&self, s: &SimState) -> Cursor {
         Simulator::cursor(self, s)
     }
+    fn controller(&self) -> &Controller {
+        self.controller
+    }
     #[inline(always)]
-    fn before_plant<R: ReferenceSource>(
+    fn sample<R: ReferenceSource>(
         &self,
-        s: &mut SimState,
+        s: &SimState,
         cur: &mut Cursor,
         reference: &R,
         tr: StepTrig,
+    ) -> Option<Fed> {
+        // Without a cancel flag there is no other end here.
+        Simulator::sample(self, s, cur, reference, None, tr).unwrap_or(None)
+    }
+    #[inline(always)]
+    fn after_sample(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        ticked: bool,
+        tr: StepTrig,
     ) -> Result<(), Outcome> {
-        Simulator::before_plant(self, s, cur, reference, None, None, tr).map(|_| ())
+        Simulator::after_sample(self, s, cur, ticked, None, tr).map(|_| ())
     }
     #[inline(always)]
     fn after_plant(
@@ -123,15 +152,28 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
     fn cursor(&self, st: &SimState) -> Cursor {
         either!(self, s => s.cursor(st))
     }
+    fn controller(&self) -> &Controller {
+        either!(self, s => s.controller())
+    }
     #[inline(always)]
-    fn before_plant<R: ReferenceSource>(
+    fn sample<R: ReferenceSource>(
         &self,
-        st: &mut SimState,
+        st: &SimState,
         cur: &mut Cursor,
         reference: &R,
         tr: StepTrig,
+    ) -> Option<Fed> {
+        either!(self, s => s.sample(st, cur, reference, tr))
+    }
+    #[inline(always)]
+    fn after_sample(
+        &self,
+        st: &mut SimState,
+        cur: &mut Cursor,
+        ticked: bool,
+        tr: StepTrig,
     ) -> Result<(), Outcome> {
-        either!(self, s => s.before_plant(st, cur, reference, tr))
+        either!(self, s => s.after_sample(st, cur, ticked, tr))
     }
     #[inline(always)]
     fn after_plant(
@@ -201,7 +243,7 @@ where
     F: LaneFeed<S, R>,
 {
     let mut lanes: [Option<Active<S, R>>; W] = std::array::from_fn(|_| None);
-    let mut models: Option<LaneModels<W>> = None;
+    let mut models: Option<(LaneModels<W>, LaneControllers<W>)> = None;
     // What the plant moves in a lane without a flight.
     let mut spare = [State::default(); W];
     let spare_inputs = Inputs::default();
@@ -233,8 +275,16 @@ where
                     debug_assert!(dt == 0.0 || dt == f.sim.dt(), "one step for all lanes");
                     dt = f.sim.dt();
                     match &mut models {
-                        Some(m) => m.set(l, f.sim.model()),
-                        None => models = Some(LaneModels::splat(f.sim.model())),
+                        Some((m, c)) => {
+                            m.set(l, f.sim.model());
+                            c.set(l, f.sim.controller());
+                        }
+                        None => {
+                            models = Some((
+                                LaneModels::splat(f.sim.model()),
+                                LaneControllers::splat(f.sim.controller()),
+                            ))
+                        }
                     }
                     let cur = f.sim.cursor(&f.state);
                     tr[l] = StepTrig::of(&f.state.x.q);
@@ -242,20 +292,34 @@ where
                 }
             }
         }
-        let Some(p) = &models else { return };
+        let Some((p, ctl)) = &models else { return };
         if lanes.iter().all(Option::is_none) {
             return;
         }
         since_ask = since_ask.saturating_add(1);
-        // Before the plant, per flight.
+        // Before the plant: what each flight's controller is fed, the
+        // controllers side by side, then the rest per flight.
+        let mut fed = [Fed::default(); W];
+        let mut due = [false; W];
+        let mut ctrl = [ControllerState::default(); W];
+        let mut cmd = [Command::default(); W];
+        for l in 0..W {
+            let Some(a) = &mut lanes[l] else { continue };
+            let f = &mut a.flight;
+            if let Some(x) = f.sim.sample(&f.state, &mut a.cur, &f.reference, tr[l]) {
+                (fed[l], due[l]) = (x, true);
+                ctrl[l] = f.state.ctrl;
+            }
+        }
+        update_lanes(ctl, &fed, &mut ctrl, &mut cmd, &due);
         let mut live = [false; W];
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let f = &mut a.flight;
-            match f
-                .sim
-                .before_plant(&mut f.state, &mut a.cur, &f.reference, tr[l])
-            {
+            if due[l] {
+                (f.state.ctrl, f.state.cmd) = (ctrl[l], cmd[l]);
+            }
+            match f.sim.after_sample(&mut f.state, &mut a.cur, due[l], tr[l]) {
                 Ok(()) => live[l] = true,
                 Err(o) => {
                     let (tag, st) = (f.tag, f.state);

@@ -47,7 +47,7 @@ mod dense;
 pub const GRAZE: f64 = 1e-6;
 
 use crate::aero::{block, TauField};
-use crate::control::{Command, Controller};
+use crate::control::{Command, Controller, Fed};
 use crate::dynamics::{Inputs, Model, State, StepTrig};
 use crate::error::FieldError;
 use crate::geometry::{rotor_positions_trig, Footprint};
@@ -283,12 +283,12 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         }
     }
 
-    /// The part of step `k` before the plant: controller sample, collision
-    /// monitor, aerodynamic block, disturbance force, trace row. `tr` holds
-    /// `sin_cos(q5)` and `sin_cos(q5 + q7)` of the state (the lanes compute
-    /// them side by side, with the plant step that reached it); the
-    /// controller reads them where it is fed the state itself. They are
-    /// handed back for the plant step, or how the flight ended.
+    /// The part of step `k` before the plant: controller sample
+    /// ([`Simulator::sample`], then the controller), and
+    /// [`Simulator::after_sample`]. `tr` holds `sin_cos(q5)` and
+    /// `sin_cos(q5 + q7)` of the state (the lanes compute them side by side,
+    /// with the plant step that reached it); they are handed back for the
+    /// plant step, or how the flight ended.
     #[inline(always)]
     pub(crate) fn before_plant<R: ReferenceSource>(
         &self,
@@ -299,24 +299,58 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         cancel: Option<&AtomicBool>,
         tr: StepTrig,
     ) -> Result<StepTrig, Outcome> {
-        let ticked = cur.to_tick == 0;
-        if ticked {
-            cur.to_tick = self.ctrl_every;
-            if let Some(c) = cancel {
-                if s.k.is_multiple_of(self.ctrl_every * 64) && c.load(Ordering::Relaxed) {
-                    return Err(Outcome::Cancelled { t: self.time(s) });
-                }
-            }
-            let fed = self.disturbance.feedback(s.k, &s.x);
-            // Fed the state's own angles (no feedback noise on them): their
-            // sines and cosines are the step's, bit for bit.
-            let same = fed.q[2].to_bits() == s.x.q[2].to_bits()
-                && fed.q[3].to_bits() == s.x.q[3].to_bits();
-            let fed_tr = if same { tr } else { StepTrig::of(&fed.q) };
-            s.cmd = self
-                .controller
-                .update_trig(&mut s.ctrl, &fed, &reference.at(s.k), fed_tr);
+        let fed = self.sample(s, cur, reference, cancel, tr)?;
+        if let Some(f) = &fed {
+            s.cmd = self.controller.update_trig(&mut s.ctrl, &f.x, &f.r, f.tr);
         }
+        self.after_sample(s, cur, fed.is_some(), trace, tr)
+    }
+
+    /// Whether step `k` is a controller sample, and if so what the
+    /// controller is fed: the state through the disturbance's feedback, its
+    /// `sin_cos` (the step's own `tr` when the angles are fed unchanged) and
+    /// the reference. A cancelled flight ends here.
+    #[inline(always)]
+    pub(crate) fn sample<R: ReferenceSource>(
+        &self,
+        s: &SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        cancel: Option<&AtomicBool>,
+        tr: StepTrig,
+    ) -> Result<Option<Fed>, Outcome> {
+        if cur.to_tick != 0 {
+            return Ok(None);
+        }
+        cur.to_tick = self.ctrl_every;
+        if let Some(c) = cancel {
+            if s.k.is_multiple_of(self.ctrl_every * 64) && c.load(Ordering::Relaxed) {
+                return Err(Outcome::Cancelled { t: self.time(s) });
+            }
+        }
+        let x = self.disturbance.feedback(s.k, &s.x);
+        // Fed the state's own angles (no feedback noise on them): their
+        // sines and cosines are the step's, bit for bit.
+        let same = x.q[2].to_bits() == s.x.q[2].to_bits() && x.q[3].to_bits() == s.x.q[3].to_bits();
+        Ok(Some(Fed {
+            x,
+            tr: if same { tr } else { StepTrig::of(&x.q) },
+            r: reference.at(s.k),
+        }))
+    }
+
+    /// The rest of step `k` before the plant, once the controller has
+    /// updated `s.cmd` (when the step `ticked`): collision monitor,
+    /// aerodynamic block, disturbance force, trace row.
+    #[inline(always)]
+    pub(crate) fn after_sample(
+        &self,
+        s: &mut SimState,
+        cur: &mut Cursor,
+        ticked: bool,
+        trace: Option<&mut Trace>,
+        tr: StepTrig,
+    ) -> Result<StepTrig, Outcome> {
         // Collision monitor: the first state of a flight (later states are
         // covered by the steps that reach them, `after_plant`).
         if s.budget < 0.0 {

@@ -105,15 +105,82 @@ fn atan_of_positive(t: f64) -> f64 {
     }
 }
 
+/// [`atan2`] in `N` lanes (`x4`), bit for bit: every lane of the inline
+/// path takes `atan_of_positive`'s operations on its own range (each
+/// range's numerator and denominator picked first, then one division for
+/// all), and the other lanes in `want` get `libm::atan2` one at a time
+/// (lanes outside `want` are left unspecified).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn atan2_x4(y: super::x4::V, x: super::x4::V, want: u32) -> super::x4::V {
+    use super::x4::V;
+    use std::arch::x86_64::{_CMP_GT_OQ, _CMP_LT_OQ, _CMP_NEQ_UQ};
+    let c = |v: f64| x.splat(v);
+    let inline = x
+        .cmp::<_CMP_GT_OQ>(c(0.0))
+        .and(x.cmp::<_CMP_LT_OQ>(c(f64::INFINITY)))
+        .and(y.cmp::<_CMP_NEQ_UQ>(c(0.0)))
+        .and(y.abs().cmp::<_CMP_LT_OQ>(x.mul(c(GAP))));
+    let t = y.div(x).abs();
+    // The ranges by `t` itself: for t ≥ 0, `ix < 0x3fdc_0000` (its high
+    // word) is `t < 7/16`, and so on.
+    let below = |hi: u64| t.cmp::<_CMP_LT_OQ>(c(f64::from_bits(hi << 32)));
+    let (tiny, r0, r1, r2, r3) = (
+        below(0x3e40_0000),
+        below(0x3fdc_0000),
+        below(0x3fe6_0000),
+        below(0x3ff3_0000),
+        below(0x4003_8000),
+    );
+    let one = c(1.0);
+    let pick = |a: V, b: V, cc: V, d: V, e: V| {
+        V::select(
+            r0,
+            a,
+            V::select(r1, b, V::select(r2, cc, V::select(r3, d, e))),
+        )
+    };
+    // t / 1 is t: the first range's `x = t` in the same division.
+    let num = pick(t, c(2.).mul(t).sub(one), t.sub(one), t.sub(c(1.5)), c(-1.));
+    let den = pick(one, c(2.).add(t), t.add(one), one.add(c(1.5).mul(t)), t);
+    let xr = num.div(den);
+    let z = xr.mul(xr);
+    let w = z.mul(z);
+    let k = |i: usize| c(AT[i]);
+    let s1 = z.mul(
+        k(0).add(w.mul(k(2).add(w.mul(k(4).add(w.mul(k(6).add(w.mul(k(8).add(w.mul(k(10))))))))))),
+    );
+    let s2 = w.mul(k(1).add(w.mul(k(3).add(w.mul(k(5).add(w.mul(k(7).add(w.mul(k(9))))))))));
+    let s = s1.add(s2);
+    let small = xr.sub(xr.mul(s));
+    let part = |a: &[f64; 4]| pick(c(0.0), c(a[0]), c(a[1]), c(a[2]), c(a[3]));
+    let (hi, lo) = (part(&ATANHI), part(&ATANLO));
+    let big = hi.sub(xr.mul(s).sub(lo).sub(xr));
+    let z = V::select(tiny, t, V::select(r0, small, big));
+    let z = z.neg_where(y.cmp::<_CMP_LT_OQ>(c(0.0)));
+    let rest = want & !inline.bits();
+    if rest == 0 {
+        return z;
+    }
+    let (ya, xa) = (y.to_array(), x.to_array());
+    z.patch(rest, |l| libm::atan2(ya[l], xa[l]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn atan2_is_libm_s_bit_for_bit() {
-        // Log-uniform magnitudes over 2^-80 .. 2^80, both signs, so every
-        // branch of atan (and each side of the inline path's bounds) is met;
-        // then the special values against each other and everything.
+    /// `atan2` and `libm::atan2` give the same bits (both NaN counts as same).
+    fn same(got: f64, want: f64) -> bool {
+        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan())
+    }
+
+    /// The arguments of the tests: log-uniform magnitudes over 2^-80 ..
+    /// 2^80, both signs, so every branch of atan (and each side of the
+    /// inline path's bounds) is met; the special values against each other
+    /// and everything; the thresholds exactly, as ratios over x = 1 and 3.
+    fn arguments() -> Vec<(f64, f64)> {
         let mut seed = 5u64;
         let mut next = || crate::lcg_unit(&mut seed);
         let mut val = |span: f64| {
@@ -125,15 +192,12 @@ mod tests {
                 v
             }
         };
-        let mut inline = 0;
-        for i in 0..2_000_000 {
-            let span = if i % 2 == 0 { 4.0 } else { 80.0 };
-            let (y, x) = (val(span), val(span));
-            let (got, want) = (atan2(y, x), libm::atan2(y, x));
-            assert_eq!(got.to_bits(), want.to_bits(), "atan2({y:e}, {x:e})");
-            inline += usize::from(x > 0.0 && y.abs() < x * GAP);
-        }
-        assert!(inline > 900_000, "{inline}");
+        let mut out: Vec<(f64, f64)> = (0..2_000_000)
+            .map(|i| {
+                let span = if i % 2 == 0 { 4.0 } else { 80.0 };
+                (val(span), val(span))
+            })
+            .collect();
         let special = [
             0.0,
             -0.0,
@@ -161,16 +225,9 @@ mod tests {
         ];
         for &y in &special {
             for &x in &special {
-                for (y, x) in [(y, x), (y * 0.999_999_9, x), (y, x * 1.000_000_1)] {
-                    let (got, want) = (atan2(y, x), libm::atan2(y, x));
-                    assert!(
-                        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                        "atan2({y:e}, {x:e}): {got:e} against {want:e}"
-                    );
-                }
+                out.extend([(y, x), (y * 0.999_999_9, x), (y, x * 1.000_000_1)]);
             }
         }
-        // The threshold values exactly, as ratios over x = 1 and x = 3.
         for t in [
             7.0 / 16.0,
             11.0 / 16.0,
@@ -179,10 +236,59 @@ mod tests {
             2f64.powi(-27),
         ] {
             for x in [1.0, 3.0] {
-                let y = t * x;
-                assert_eq!(atan2(y, x).to_bits(), libm::atan2(y, x).to_bits());
-                assert_eq!(atan2(-y, x).to_bits(), libm::atan2(-y, x).to_bits());
+                out.extend([(t * x, x), (-t * x, x)]);
             }
         }
+        out
+    }
+
+    #[test]
+    fn atan2_is_libm_s_bit_for_bit() {
+        let args = arguments();
+        let mut inline = 0;
+        for &(y, x) in &args {
+            let (got, want) = (atan2(y, x), libm::atan2(y, x));
+            assert!(
+                same(got, want),
+                "atan2({y:e}, {x:e}): {got:e} against {want:e}"
+            );
+            inline += usize::from(x > 0.0 && y.abs() < x * GAP);
+        }
+        assert!(inline > 900_000, "{inline}");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn atan2_in_lanes_is_libm_s_bit_for_bit() {
+        if !crate::trig::x4::avx2() {
+            return; // nothing to compare on this CPU: the lanes never run here
+        }
+        let args = arguments();
+        for c in args.chunks(super::super::x4::N) {
+            let mut ys = [1.0; 4];
+            let mut xs = [1.0; 4];
+            for (l, &(y, x)) in c.iter().enumerate() {
+                (ys[l], xs[l]) = (y, x);
+            }
+            // SAFETY: the CPU has AVX2 (checked above).
+            let got = unsafe { lanes(&ys, &xs) };
+            for l in 0..c.len() {
+                let want = libm::atan2(ys[l], xs[l]);
+                assert!(
+                    same(got[l], want),
+                    "atan2({:e}, {:e}) in lane {l}: {:e} against {want:e}",
+                    ys[l],
+                    xs[l],
+                    got[l]
+                );
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn lanes(y: &[f64; 4], x: &[f64; 4]) -> [f64; 4] {
+        use super::super::x4::V;
+        atan2_x4(V::load(y, 0), V::load(x, 0), 0b1111).to_array()
     }
 }

@@ -21,6 +21,8 @@
 /// `atan2` inlined (fdlibm's, bit for bit libm's).
 mod atan;
 pub(crate) use atan::atan2;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use atan::atan2_x4;
 
 /// The AVX2 lanes: this module's `sin_cos` and the plant step of
 /// `dynamics::rk4_lanes` with x86-64 intrinsics.

@@ -1,6 +1,7 @@
 //! Four flights per AVX2 register: the plant step of
 //! `dynamics::rk4_lanes` and the `sin_cos` of `trig`, written with x86-64
-//! intrinsics.
+//! intrinsics, and the operations the lanes' controller
+//! (`control::update_lanes`) and `atan2` are written in.
 //!
 //! The generic lane code (`[f64; W]` arrays and loops over lanes) leaves its
 //! temporaries in memory: at W = 8 the RK4 step was bound by loads and
@@ -69,7 +70,7 @@ impl V {
     /// Every lane `v` (`self` is only there to keep call sites short).
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn splat(self, v: f64) -> Self {
+    pub(crate) fn splat(self, v: f64) -> Self {
         Self([_mm256_set1_pd(v); R])
     }
 
@@ -126,7 +127,7 @@ impl V {
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn sub(mut self, b: Self) -> Self {
+    pub(crate) fn sub(mut self, b: Self) -> Self {
         for r in 0..R {
             self.0[r] = _mm256_sub_pd(self.0[r], b.0[r]);
         }
@@ -135,7 +136,7 @@ impl V {
 
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn mul(mut self, b: Self) -> Self {
+    pub(crate) fn mul(mut self, b: Self) -> Self {
         for r in 0..R {
             self.0[r] = _mm256_mul_pd(self.0[r], b.0[r]);
         }
@@ -162,9 +163,69 @@ impl V {
     /// `|x|` (the sign bit cleared, as `f64::abs`).
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn abs(mut self) -> Self {
+    pub(crate) fn abs(mut self) -> Self {
         for r in 0..R {
             self.0[r] = _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0[r]);
+        }
+        self
+    }
+
+    /// `self / b` (`_mm256_div_pd` rounds as `/` does).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn div(mut self, b: Self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_div_pd(self.0[r], b.0[r]);
+        }
+        self
+    }
+
+    /// `⌊x⌋`, exact (rounding towards -∞; `floor(-0) = -0`, NaN stays NaN).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn floor(mut self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_round_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0[r]);
+        }
+        self
+    }
+
+    /// The lanes where `self` compares true with `b` under predicate `P`
+    /// (`_CMP_LT_OQ`: `x < b`, false for NaN, as Rust's `<`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn cmp<const P: i32>(self, b: Self) -> M {
+        M(std::array::from_fn(|r| {
+            _mm256_cmp_pd::<P>(self.0[r], b.0[r])
+        }))
+    }
+
+    /// `a` in the lanes of `m`, `b` in the others.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn select(m: M, a: Self, b: Self) -> Self {
+        Self(std::array::from_fn(|r| {
+            _mm256_blendv_pd(b.0[r], a.0[r], m.0[r])
+        }))
+    }
+
+    /// `-x` (the sign bit flipped, as unary `-`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn neg(mut self) -> Self {
+        for r in 0..R {
+            self.0[r] = _mm256_xor_pd(self.0[r], _mm256_set1_pd(-0.0));
+        }
+        self
+    }
+
+    /// `-x` in the lanes of `m` (the sign bit flipped, as unary `-`).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn neg_where(mut self, m: M) -> Self {
+        for r in 0..R {
+            let sign = _mm256_and_pd(m.0[r], _mm256_set1_pd(-0.0));
+            self.0[r] = _mm256_xor_pd(self.0[r], sign);
         }
         self
     }
@@ -186,7 +247,7 @@ impl V {
     /// `self` with the lanes in `mask` replaced by `f(l)`.
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn patch(self, mask: u32, f: impl Fn(usize) -> f64) -> Self {
+    pub(crate) fn patch(self, mask: u32, f: impl Fn(usize) -> f64) -> Self {
         let mut a = self.to_array();
         for (l, v) in a.iter_mut().enumerate() {
             if mask & (1 << l) != 0 {
@@ -194,6 +255,37 @@ impl V {
             }
         }
         Self::load(&a, 0)
+    }
+}
+
+/// Lanes where a comparison held: each lane all ones or all zeros.
+#[derive(Clone, Copy)]
+pub(crate) struct M([__m256d; R]);
+
+impl M {
+    /// The lanes in both.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn and(self, b: Self) -> Self {
+        Self(std::array::from_fn(|r| _mm256_and_pd(self.0[r], b.0[r])))
+    }
+
+    /// The lanes in either.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn or(self, b: Self) -> Self {
+        Self(std::array::from_fn(|r| _mm256_or_pd(self.0[r], b.0[r])))
+    }
+
+    /// Bit `l` set where lane `l` is in the mask.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn bits(self) -> u32 {
+        let mut m = 0;
+        for r in 0..R {
+            m |= (_mm256_movemask_pd(self.0[r]) as u32) << (4 * r);
+        }
+        m
     }
 }
 
@@ -315,12 +407,38 @@ pub(crate) fn speed_bound(u: &[V; 4], body_radius: V, l_b: V) -> V {
 /// NaN) with the lanes where only `b` is NaN set to `a`.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn max(a: V, b: V) -> V {
+pub(crate) fn max(a: V, b: V) -> V {
     V(std::array::from_fn(|r| {
-        let m = _mm256_max_pd(a.0[r], b.0[r]);
-        let b_nan = _mm256_cmp_pd::<_CMP_UNORD_Q>(b.0[r], b.0[r]);
-        _mm256_blendv_pd(m, a.0[r], b_nan)
+        nan_rule(_mm256_max_pd(a.0[r], b.0[r]), a.0[r], b.0[r])
     }))
+}
+
+/// `f64::max`'s and `f64::min`'s NaN rule on `m`, the `_mm256_max_pd` or
+/// `_mm256_min_pd` of `a` and `b` (`b` where either is NaN): `a` where
+/// only `b` is NaN.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn nan_rule(m: __m256d, a: __m256d, b: __m256d) -> __m256d {
+    _mm256_blendv_pd(m, a, _mm256_cmp_pd::<_CMP_UNORD_Q>(b, b))
+}
+
+/// `f64::min` lane by lane: `_mm256_min_pd` (which gives `b` when either is
+/// NaN) with the lanes where only `b` is NaN set to `a`.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn min(a: V, b: V) -> V {
+    V(std::array::from_fn(|r| {
+        nan_rule(_mm256_min_pd(a.0[r], b.0[r]), a.0[r], b.0[r])
+    }))
+}
+
+/// `x.clamp(lo, hi)` lane by lane, in `f64::clamp`'s operations (`lo`
+/// where `x < lo`, then `hi` where `x > hi`: NaN stays NaN).
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn clamp(x: V, lo: V, hi: V) -> V {
+    let x = V::select(x.cmp::<_CMP_LT_OQ>(lo), lo, x);
+    V::select(x.cmp::<_CMP_GT_OQ>(hi), hi, x)
 }
 
 /// `sim::dense::speed_bound` of `N` steps `(q0, u0) → (q1, u1)`, with

@@ -25,6 +25,9 @@
 //! integrator is frozen while its actuator is saturated in the direction its
 //! error pushes (conditional integration).
 
+mod lanes;
+pub(crate) use lanes::{update_lanes, LaneControllers};
+
 use crate::angles::wrap_angle;
 use crate::dynamics::{Model, State, StepTrig};
 use crate::math;
@@ -65,6 +68,18 @@ pub struct Command {
     pub t7: f64,
     /// Pitch reference `q5*` \[rad\].
     pub pitch_ref: f64,
+}
+
+/// What the controller is fed at a sample: the state (with any feedback
+/// noise), the `sin_cos` of its angles, and the reference.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Fed {
+    /// The state it sees.
+    pub(crate) x: State,
+    /// `sin_cos` of `x`'s angles.
+    pub(crate) tr: StepTrig,
+    /// The reference at the sample.
+    pub(crate) r: Reference,
 }
 
 /// Integrator states of the four loops.
@@ -139,7 +154,9 @@ impl Controller {
     /// The control law with integrators frozen: returns the command and the
     /// saturation flags `[x, z, pitch, arm]` as signs (+1 upper, -1 lower, 0 none).
     /// `tr` holds the `sin_cos` of `x`'s angles. Inlined: its three
-    /// results go back in registers, not through memory.
+    /// results go back in registers, not through memory. The lanes
+    /// (`lanes::update_x4`) repeat its operations in AVX2 registers: a
+    /// change here is one there (their test compares the bits).
     #[inline(always)]
     fn law(
         &self,
