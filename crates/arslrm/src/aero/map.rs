@@ -177,6 +177,53 @@ impl TauMap {
         }
     }
 
+    /// [`TauMap::surfaces`] under `m` as the lanes read them
+    /// (`aero::lane_sides`), by the hot path of [`TauMap::tau_pair_with`]:
+    /// no [`Surface`] goes through memory, and only a mixed cell or a point
+    /// off the grid takes the exact scan.
+    #[inline(always)]
+    pub(crate) fn lane_sides_with(&self, m: &AeroModel, p: P2) -> [f64; 4] {
+        let Some(cell) = self.cell(p) else {
+            return self.lane_sides_exact(m, p);
+        };
+        let (db, fb) = self.lane_side(m.ground, true, cell, p);
+        let (da, fa) = self.lane_side(m.ceiling, false, cell, p);
+        [db, fb, da, fa]
+    }
+
+    /// One side of [`TauMap::lane_sides_with`] in cell `cell` (`on`: the
+    /// model looks at that side).
+    #[inline(always)]
+    fn lane_side(&self, on: bool, below: bool, cell: usize, p: P2) -> (f64, f64) {
+        if !on {
+            return (1.0, 0.0);
+        }
+        match self.cells[cell][usize::from(!below)] {
+            NONE => (1.0, 0.0),
+            MIXED => self.lane_side_exact(below, p),
+            id => match self.exact.surface_at(below, id, p) {
+                Some(s) => (s.d, s.f),
+                None => self.lane_side_exact(below, p),
+            },
+        }
+    }
+
+    /// [`TauMap::lane_side`] by the exact scan.
+    #[cold]
+    #[inline(never)]
+    fn lane_side_exact(&self, below: bool, p: P2) -> (f64, f64) {
+        let [d, f, ..] = super::lane_sides(self.exact.nearest(below, p), None);
+        (d, f)
+    }
+
+    /// [`TauMap::lane_sides_with`] off the grid (or at NaN).
+    #[cold]
+    #[inline(never)]
+    fn lane_sides_exact(&self, m: &AeroModel, p: P2) -> [f64; 4] {
+        let (below, above) = self.exact.surfaces_with(m, p);
+        super::lane_sides(below, above)
+    }
+
     /// One side's factor of `AeroModel::tau_of` at `p` in cell `cell`.
     #[inline(always)]
     fn side_tau(&self, m: &AeroModel, below: bool, cell: usize, p: P2) -> f64 {
@@ -261,6 +308,13 @@ impl TauField for TauMap {
     fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
         self.tau_pair_with(&self.exact.model, l, r)
     }
+    fn lane_model(&self) -> Option<&AeroModel> {
+        Some(&self.exact.model)
+    }
+    #[inline(always)]
+    fn lane_sides(&self, p: P2) -> [f64; 4] {
+        self.lane_sides_with(&self.exact.model, p)
+    }
 }
 
 #[cfg(test)]
@@ -268,6 +322,45 @@ mod tests {
     use super::*;
     use crate::params::AeroConfig;
     use crate::scene::{Limits, Obstacle, Scene};
+
+    /// What the lanes' aerodynamic block reads at `p` (the surfaces under
+    /// the field's lane model) gives its τ, bit for bit: the map's, the
+    /// exact field's, and the map's under another model (a perturbed world).
+    fn lane_reading_is_tau(map: &TauMap, exact: &SceneTau, other: &AeroModel, p: P2) {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        // The lanes' block reads `lane_sides`; `lane_sides` of the
+        // surfaces is what it reads in each field.
+        let (below, above) = map.surfaces(&map.exact.model, p);
+        let want = super::super::lane_sides(below, above).map(f64::to_bits);
+        assert_eq!(
+            TauField::lane_sides(map, p).map(f64::to_bits),
+            want,
+            "{p:?}"
+        );
+        assert!(
+            same(map.exact.model.tau_of(below, above), map.tau(p)),
+            "map at {p:?}"
+        );
+        let (below, above) = exact.surfaces_with(&exact.model, p);
+        let want = super::super::lane_sides(below, above).map(f64::to_bits);
+        assert_eq!(exact.lane_sides(p).map(f64::to_bits), want, "{p:?}");
+        assert!(
+            same(exact.model.tau_of(below, above), exact.tau(p)),
+            "exact at {p:?}"
+        );
+        let (below, above) = map.surfaces(other, p);
+        let want = super::super::lane_sides(below, above).map(f64::to_bits);
+        assert_eq!(
+            map.lane_sides_with(other, p).map(f64::to_bits),
+            want,
+            "{p:?}"
+        );
+        assert!(
+            same(other.tau_of(below, above), map.tau_with(other, p)),
+            "{p:?}"
+        );
+        assert!(map.lane_model() == Some(&map.exact.model) && exact.lane_model().is_some());
+    }
 
     #[test]
     fn map_agrees_with_exact_evaluation() {
@@ -354,6 +447,7 @@ mod tests {
                 (tl.to_bits(), tr.to_bits()),
                 (alone.0.to_bits(), alone.1.to_bits())
             );
+            lane_reading_is_tau(&map, &exact, &other, l);
         }
         // A map without cells evaluates exactly everywhere.
         let none = TauMap::exact_only(exact.clone());
@@ -366,6 +460,7 @@ mod tests {
         for p in [[-9.0, 5.0], [0.5, 10.5], [9.0, -0.5], [f64::NAN, 3.0]] {
             let (e, m) = (exact.sample(p).tau, map.tau(p));
             assert!(e.to_bits() == m.to_bits(), "{p:?}: {e} against {m}");
+            lane_reading_is_tau(&map, &exact, &other, p);
         }
         // Points near the surfaces, where τ varies fastest.
         for i in 0..4000 {

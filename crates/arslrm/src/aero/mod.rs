@@ -29,12 +29,14 @@
 
 pub mod block;
 pub mod fit;
+mod lanes;
 pub mod map;
 pub mod models;
 
 use crate::geometry::P2;
 use crate::params::AeroConfig;
 use crate::scene::{FacingEdge, Scene};
+pub(crate) use lanes::{block_lanes, BlockIn, BlockOut, LaneAero};
 pub use models::{tau_ceiling, tau_ground};
 
 /// The aerodynamic parameters one rotor needs.
@@ -167,6 +169,34 @@ pub trait TauField: Sync {
     fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
         (self.tau(l), self.tau(r))
     }
+
+    /// The per-rotor model when this field's τ is that model's eq. (8)-(9)
+    /// of the nearest surfaces ([`TauField::surfaces`]), so that flights
+    /// side by side can evaluate the formulas together; `None` (the
+    /// default) for any other field.
+    #[doc(hidden)]
+    fn lane_model(&self) -> Option<&AeroModel> {
+        None
+    }
+
+    /// The surfaces below and above a rotor at `p` that the
+    /// [`TauField::lane_model`] `m` looks at, as [`lane_sides`] writes
+    /// them: `tau(p)` is then `m.tau_of(below, above)` bit for bit. Only
+    /// asked of fields with a lane model.
+    #[doc(hidden)]
+    fn lane_sides(&self, _p: P2) -> [f64; 4] {
+        [1.0, 0.0, 1.0, 0.0]
+    }
+}
+
+/// The surfaces `below` and `above` a rotor as the lanes' aerodynamic block
+/// reads them: `[d_below, f_below, d_above, f_above]`, a side without a
+/// surface as `(d, f) = (1, 0)` (whose factor is 1, as a side without a
+/// surface has: [`AeroModel::side`] gives 1 for `f ≤ 0`).
+#[inline(always)]
+pub(crate) fn lane_sides(below: Option<Surface>, above: Option<Surface>) -> [f64; 4] {
+    let [(db, fb), (da, fa)] = [below, above].map(|s| s.map_or((1.0, 0.0), |s| (s.d, s.f)));
+    [db, fb, da, fa]
 }
 
 /// No aerodynamic effects (τ ≡ 1): the world of MP-ARM-DA.
@@ -349,6 +379,13 @@ fn edge_gap(e: &FacingEdge, r: f64, below: bool, p: P2) -> Option<f64> {
 impl TauField for SceneTau {
     fn tau(&self, p: P2) -> f64 {
         self.sample(p).tau
+    }
+    fn lane_model(&self) -> Option<&AeroModel> {
+        Some(&self.model)
+    }
+    fn lane_sides(&self, p: P2) -> [f64; 4] {
+        let (below, above) = self.surfaces_with(&self.model, p);
+        lane_sides(below, above)
     }
 }
 

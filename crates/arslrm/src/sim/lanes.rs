@@ -19,7 +19,7 @@
 //! ([`Either`]: the nominal world and perturbed ones).
 
 use super::{Cursor, Disturbance, Outcome, SimState, Simulator};
-use crate::aero::TauField;
+use crate::aero::{block_lanes, AeroModel, BlockIn, BlockOut, LaneAero, TauField};
 use crate::control::{update_lanes, Command, Controller, ControllerState, Fed, LaneControllers};
 use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
 use crate::trajectory::ReferenceSource;
@@ -46,16 +46,25 @@ pub(crate) trait LaneSim: Copy {
         reference: &R,
         tr: StepTrig,
     ) -> Option<Fed>;
-    /// [`Simulator::run`]'s step before the plant after the controller
-    /// (no trace).
+    /// [`Simulator::check_start`] (no trace).
     #[doc(hidden)]
-    fn after_sample(
-        &self,
-        s: &mut SimState,
-        cur: &mut Cursor,
-        ticked: bool,
-        tr: StepTrig,
-    ) -> Result<(), Outcome>;
+    fn check_start(&self, s: &mut SimState) -> Result<(), Outcome>;
+    /// [`Simulator::aero_due`].
+    #[doc(hidden)]
+    fn aero_due(&self, ticked: bool) -> bool;
+    /// The τ field's lane model (`TauField::lane_model`) and the rotor
+    /// offset `d1` \[m\], for the lanes' aerodynamic block.
+    #[doc(hidden)]
+    fn aero_lane(&self) -> (Option<&AeroModel>, f64);
+    /// [`Simulator::rotor_sides`] of `s` (asked only with a lane model).
+    #[doc(hidden)]
+    fn rotor_sides(&self, s: &SimState, tr: StepTrig) -> [[f64; 4]; 2];
+    /// [`Simulator::aero_block`] of `s`, alone: sets its inputs and τ.
+    #[doc(hidden)]
+    fn aero_block(&self, s: &mut SimState, tr: StepTrig);
+    /// [`Simulator::add_force`].
+    #[doc(hidden)]
+    fn add_force(&self, s: &mut SimState);
     /// [`Simulator::run`]'s step after the plant (`v1`: the moved state's
     /// speed bound, `vd` the bound over the step when known, both computed
     /// with the plant step).
@@ -98,14 +107,27 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
         Simulator::sample(self, s, cur, reference, None, tr).unwrap_or(None)
     }
     #[inline(always)]
-    fn after_sample(
-        &self,
-        s: &mut SimState,
-        cur: &mut Cursor,
-        ticked: bool,
-        tr: StepTrig,
-    ) -> Result<(), Outcome> {
-        Simulator::after_sample(self, s, cur, ticked, None, tr).map(|_| ())
+    fn check_start(&self, s: &mut SimState) -> Result<(), Outcome> {
+        Simulator::check_start(self, s, None)
+    }
+    #[inline(always)]
+    fn aero_due(&self, ticked: bool) -> bool {
+        Simulator::aero_due(self, ticked)
+    }
+    fn aero_lane(&self) -> (Option<&AeroModel>, f64) {
+        (self.tau.lane_model(), self.model.params.d1)
+    }
+    #[inline(always)]
+    fn rotor_sides(&self, s: &SimState, tr: StepTrig) -> [[f64; 4]; 2] {
+        Simulator::rotor_sides(self, &s.x, tr.t5)
+    }
+    #[inline(always)]
+    fn aero_block(&self, s: &mut SimState, tr: StepTrig) {
+        (s.inp, s.tau) = Simulator::aero_block(self, &s.x, &s.cmd, self.model.params.d1, tr.t5);
+    }
+    #[inline(always)]
+    fn add_force(&self, s: &mut SimState) {
+        Simulator::add_force(self, s)
     }
     #[inline(always)]
     fn after_plant(
@@ -166,14 +188,27 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
         either!(self, s => s.sample(st, cur, reference, tr))
     }
     #[inline(always)]
-    fn after_sample(
-        &self,
-        st: &mut SimState,
-        cur: &mut Cursor,
-        ticked: bool,
-        tr: StepTrig,
-    ) -> Result<(), Outcome> {
-        either!(self, s => s.after_sample(st, cur, ticked, tr))
+    fn check_start(&self, st: &mut SimState) -> Result<(), Outcome> {
+        either!(self, s => s.check_start(st))
+    }
+    #[inline(always)]
+    fn aero_due(&self, ticked: bool) -> bool {
+        either!(self, s => s.aero_due(ticked))
+    }
+    fn aero_lane(&self) -> (Option<&AeroModel>, f64) {
+        either!(self, s => s.aero_lane())
+    }
+    #[inline(always)]
+    fn rotor_sides(&self, st: &SimState, tr: StepTrig) -> [[f64; 4]; 2] {
+        either!(self, s => s.rotor_sides(st, tr))
+    }
+    #[inline(always)]
+    fn aero_block(&self, st: &mut SimState, tr: StepTrig) {
+        either!(self, s => s.aero_block(st, tr))
+    }
+    #[inline(always)]
+    fn add_force(&self, st: &mut SimState) {
+        either!(self, s => s.add_force(st))
     }
     #[inline(always)]
     fn after_plant(
@@ -244,6 +279,7 @@ where
 {
     let mut lanes: [Option<Active<S, R>>; W] = std::array::from_fn(|_| None);
     let mut models: Option<(LaneModels<W>, LaneControllers<W>)> = None;
+    let mut aero = LaneAero::<W>::default();
     // What the plant moves in a lane without a flight.
     let mut spare = [State::default(); W];
     let spare_inputs = Inputs::default();
@@ -286,6 +322,8 @@ where
                             ))
                         }
                     }
+                    let (m, d1) = f.sim.aero_lane();
+                    aero.set(l, m, d1);
                     let cur = f.sim.cursor(&f.state);
                     tr[l] = StepTrig::of(&f.state.x.q);
                     lanes[l] = Some(Active { flight: f, cur });
@@ -312,14 +350,18 @@ where
             }
         }
         update_lanes(ctl, &fed, &mut ctrl, &mut cmd, &due);
+        // The monitor's first checks, then the aerodynamic blocks: the
+        // surfaces per flight, the formulas side by side.
         let mut live = [false; W];
+        let mut block = [false; W];
+        let mut block_in = BlockIn::<W>::default();
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let f = &mut a.flight;
             if due[l] {
                 (f.state.ctrl, f.state.cmd) = (ctrl[l], cmd[l]);
             }
-            match f.sim.after_sample(&mut f.state, &mut a.cur, due[l], tr[l]) {
+            match f.sim.check_start(&mut f.state) {
                 Ok(()) => live[l] = true,
                 Err(o) => {
                     let (tag, st) = (f.tag, f.state);
@@ -328,8 +370,40 @@ where
                     if !feed.done(tag, o, &st) {
                         return;
                     }
+                    continue;
                 }
             }
+            debug_assert_eq!(tr[l], StepTrig::of(&f.state.x.q));
+            block[l] = f.sim.aero_due(due[l]);
+            if block[l] && aero.on(l) {
+                let cmd = (f.state.cmd.f3, f.state.cmd.t2);
+                block_in.set(l, cmd, f.sim.rotor_sides(&f.state, tr[l]));
+            }
+        }
+        let mut block_out: [BlockOut; W] = [((0.0, 0.0), (0.0, 0.0)); W];
+        if (0..W).any(|l| block[l] && aero.on(l)) {
+            block_lanes(&aero, &block_in, &block, &mut block_out);
+        }
+        for l in 0..W {
+            let Some(a) = &mut lanes[l] else { continue };
+            let s = &mut a.flight.state;
+            if block[l] {
+                if aero.on(l) {
+                    let ((f3, t2), tau) = block_out[l];
+                    s.inp = Inputs {
+                        f3,
+                        t2,
+                        t7: s.cmd.t7,
+                        fx: 0.0,
+                        fz: 0.0,
+                    };
+                    s.tau = tau;
+                } else {
+                    a.flight.sim.aero_block(s, tr[l]);
+                }
+                a.flight.sim.add_force(s);
+            }
+            a.cur.x0 = s.x;
         }
         // The plants, together, each flight's own state moved in place
         // (idle lanes move a spare state, or nothing when a whole register

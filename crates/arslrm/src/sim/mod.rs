@@ -348,11 +348,31 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         s: &mut SimState,
         cur: &mut Cursor,
         ticked: bool,
-        trace: Option<&mut Trace>,
+        mut trace: Option<&mut Trace>,
         tr: StepTrig,
     ) -> Result<StepTrig, Outcome> {
-        // Collision monitor: the first state of a flight (later states are
-        // covered by the steps that reach them, `after_plant`).
+        self.check_start(s, trace.as_deref_mut())?;
+        debug_assert_eq!(tr, StepTrig::of(&s.x.q), "sin_cos of the state's angles");
+        if self.aero_due(ticked) {
+            (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, tr.t5);
+            self.add_force(s);
+        }
+        if let Some(tr) = trace {
+            let c = self.row_clearance(&s.x.q);
+            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
+        }
+        cur.x0 = s.x;
+        Ok(tr)
+    }
+
+    /// Collision monitor of the first state of a flight (later states are
+    /// covered by the steps that reach them, `after_plant`).
+    #[inline(always)]
+    pub(crate) fn check_start(
+        &self,
+        s: &mut SimState,
+        trace: Option<&mut Trace>,
+    ) -> Result<(), Outcome> {
         if s.budget < 0.0 {
             let q = s.x.q;
             match self.pose_check(s, self.time(s), &q) {
@@ -366,17 +386,21 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                 }
             }
         }
-        debug_assert_eq!(tr, StepTrig::of(&s.x.q), "sin_cos of the state's angles");
-        if ticked || self.cfg.aero_every_step {
-            (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, tr.t5);
-            [s.inp.fx, s.inp.fz] = self.disturbance.force(s.k, self.time(s), &s.x);
-        }
-        if let Some(tr) = trace {
-            let c = self.row_clearance(&s.x.q);
-            tr.push(self.time(s), &s.x, &s.cmd, &s.inp, s.tau, c);
-        }
-        cur.x0 = s.x;
-        Ok(tr)
+        Ok(())
+    }
+
+    /// Whether the aerodynamic block runs at a step (every controller
+    /// sample, or every step with `sim.aero_every_step`).
+    #[inline(always)]
+    pub(crate) fn aero_due(&self, ticked: bool) -> bool {
+        ticked || self.cfg.aero_every_step
+    }
+
+    /// The disturbance's external force over step `k`, renewed with the
+    /// aerodynamic block.
+    #[inline(always)]
+    pub(crate) fn add_force(&self, s: &mut SimState) {
+        [s.inp.fx, s.inp.fz] = self.disturbance.force(s.k, self.time(s), &s.x);
     }
 
     /// The part of a step after the plant has moved `s.x` to step `k + 1`
@@ -488,10 +512,19 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         Outcome::Completed
     }
 
+    /// The surfaces of the left and right rotors of state `x`
+    /// (`sin_cos(q5)` = `t5`), as the τ field gives them to the lanes'
+    /// aerodynamic block (`TauField::lane_sides`).
+    #[inline(always)]
+    pub(crate) fn rotor_sides(&self, x: &State, t5: (f64, f64)) -> [[f64; 4]; 2] {
+        let (l, r) = rotor_positions_trig(&self.model.params, &x.q, t5);
+        [self.tau.lane_sides(l), self.tau.lane_sides(r)]
+    }
+
     /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`,
     /// with `sin_cos(q5)` of the state already known.
     #[inline(always)]
-    fn aero_block(
+    pub(crate) fn aero_block(
         &self,
         x: &State,
         cmd: &Command,

@@ -309,6 +309,13 @@ impl TauField for PerturbedTau<'_> {
     fn tau_pair(&self, l: P2, r: P2) -> (f64, f64) {
         self.map.tau_pair_with(&self.model, l, r)
     }
+    fn lane_model(&self) -> Option<&AeroModel> {
+        Some(&self.model)
+    }
+    #[inline(always)]
+    fn lane_sides(&self, p: P2) -> [f64; 4] {
+        self.map.lane_sides_with(&self.model, p)
+    }
 }
 
 /// A world of the study: the nominal [`World`] with one [`Perturbation`].
