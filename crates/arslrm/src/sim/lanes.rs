@@ -23,6 +23,7 @@ use crate::aero::{block_lanes, AeroModel, BlockIn, BlockOut, LaneAero, TauField}
 use crate::control::{update_lanes, Command, Controller, ControllerState, Fed, LaneControllers};
 use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
 use crate::trajectory::ReferenceSource;
+use crate::trig::sin_cos4;
 
 /// A closed loop a lane can fly: a [`Simulator`] (by reference), or
 /// [`Either`] of two kinds of them.
@@ -37,7 +38,8 @@ pub(crate) trait LaneSim: Copy {
     /// The controller (the lanes run its update side by side).
     fn controller(&self) -> &Controller;
     /// [`Simulator::run`]'s controller sample (no cancel): what the
-    /// controller is fed when the step is one.
+    /// controller is fed when the step is one, and whether its `sin_cos`
+    /// are in it ([`Simulator::sample_raw`]).
     #[doc(hidden)]
     fn sample<R: ReferenceSource>(
         &self,
@@ -45,7 +47,7 @@ pub(crate) trait LaneSim: Copy {
         cur: &mut Cursor,
         reference: &R,
         tr: StepTrig,
-    ) -> Option<Fed>;
+    ) -> Option<(Fed, bool)>;
     /// [`Simulator::check_start`] (no trace).
     #[doc(hidden)]
     fn check_start(&self, s: &mut SimState) -> Result<(), Outcome>;
@@ -102,9 +104,9 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
         cur: &mut Cursor,
         reference: &R,
         tr: StepTrig,
-    ) -> Option<Fed> {
+    ) -> Option<(Fed, bool)> {
         // Without a cancel flag there is no other end here.
-        Simulator::sample(self, s, cur, reference, None, tr).unwrap_or(None)
+        Simulator::sample_raw(self, s, cur, reference, None, tr).unwrap_or(None)
     }
     #[inline(always)]
     fn check_start(&self, s: &mut SimState) -> Result<(), Outcome> {
@@ -184,7 +186,7 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
         cur: &mut Cursor,
         reference: &R,
         tr: StepTrig,
-    ) -> Option<Fed> {
+    ) -> Option<(Fed, bool)> {
         either!(self, s => s.sample(st, cur, reference, tr))
     }
     #[inline(always)]
@@ -265,6 +267,30 @@ struct Active<S, R> {
     cur: Cursor,
 }
 
+/// `StepTrig::of` the fed state of every lane in `stale`, four lanes to a
+/// `trig::sin_cos4` (bit for bit the scalar `sin_cos`).
+fn fed_trig<const W: usize>(fed: &mut [Fed; W], stale: &[bool; W]) {
+    for at in (0..W).step_by(4) {
+        let n = (W - at).min(4);
+        if !stale[at..at + n].iter().any(|&s| s) {
+            continue;
+        }
+        let lane = |i: usize, f: fn(&Fed) -> f64| fed.get(at + i).map_or(0.0, f);
+        let q5: [f64; 4] = std::array::from_fn(|i| lane(i, |f| f.x.q[2]));
+        let q57: [f64; 4] = std::array::from_fn(|i| lane(i, |f| f.x.q[2] + f.x.q[3]));
+        let (s5, c5) = sin_cos4(&q5);
+        let (s57, c57) = sin_cos4(&q57);
+        for i in 0..n {
+            if stale[at + i] {
+                fed[at + i].tr = StepTrig {
+                    t5: (s5[i], c5[i]),
+                    t57: (s57[i], c57[i]),
+                };
+            }
+        }
+    }
+}
+
 /// Flies every flight `feed` gives, `W` at a time (see the module doc).
 /// Allocation-free. Lanes are filled lowest first, and four idle lanes of
 /// one AVX2 register skip the plant step. The feed is asked for flights when
@@ -341,13 +367,19 @@ where
         let mut due = [false; W];
         let mut ctrl = [ControllerState::default(); W];
         let mut cmd = [Command::default(); W];
+        let mut stale = [false; W];
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let f = &mut a.flight;
-            if let Some(x) = f.sim.sample(&f.state, &mut a.cur, &f.reference, tr[l]) {
-                (fed[l], due[l]) = (x, true);
+            if let Some((x, fresh)) = f.sim.sample(&f.state, &mut a.cur, &f.reference, tr[l]) {
+                (fed[l], due[l], stale[l]) = (x, true, !fresh);
                 ctrl[l] = f.state.ctrl;
             }
+        }
+        // The `sin_cos` of angles the feedback moved (perturbed worlds'
+        // noise), four lanes at a time.
+        if stale.iter().any(|&s| s) {
+            fed_trig(&mut fed, &stale);
         }
         update_lanes(ctl, &fed, &mut ctrl, &mut cmd, &due);
         // The monitor's first checks, then the aerodynamic blocks: the

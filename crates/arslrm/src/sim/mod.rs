@@ -319,6 +319,29 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         cancel: Option<&AtomicBool>,
         tr: StepTrig,
     ) -> Result<Option<Fed>, Outcome> {
+        Ok(self
+            .sample_raw(s, cur, reference, cancel, tr)?
+            .map(|(mut f, fresh)| {
+                if !fresh {
+                    f.tr = StepTrig::of(&f.x.q);
+                }
+                f
+            }))
+    }
+
+    /// [`Simulator::sample`] with the fed angles' `sin_cos` left to the
+    /// caller when the feedback moved them: `(fed, fresh)`, where `fresh`
+    /// says whether `fed.tr` holds them (the lanes compute the others four
+    /// at a time).
+    #[inline(always)]
+    pub(crate) fn sample_raw<R: ReferenceSource>(
+        &self,
+        s: &SimState,
+        cur: &mut Cursor,
+        reference: &R,
+        cancel: Option<&AtomicBool>,
+        tr: StepTrig,
+    ) -> Result<Option<(Fed, bool)>, Outcome> {
         if cur.to_tick != 0 {
             return Ok(None);
         }
@@ -332,11 +355,12 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         // Fed the state's own angles (no feedback noise on them): their
         // sines and cosines are the step's, bit for bit.
         let same = x.q[2].to_bits() == s.x.q[2].to_bits() && x.q[3].to_bits() == s.x.q[3].to_bits();
-        Ok(Some(Fed {
+        let fed = Fed {
             x,
-            tr: if same { tr } else { StepTrig::of(&x.q) },
+            tr,
             r: reference.at(s.k),
-        }))
+        };
+        Ok(Some((fed, same)))
     }
 
     /// The rest of step `k` before the plant, once the controller has

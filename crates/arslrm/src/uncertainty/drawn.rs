@@ -68,10 +68,14 @@ impl<'a> Drawn<'a> {
     #[inline]
     fn entry(&self, k: u64) -> Option<&Entry> {
         let t = &*self.table;
-        if !k.is_multiple_of(t.every) {
+        // One step per sample (the default) needs no division.
+        let j = if t.every == 1 {
+            k
+        } else if k.is_multiple_of(t.every) {
+            k / t.every
+        } else {
             return None;
-        }
-        let j = k / t.every;
+        };
         let chunk = t.chunks.get((j / CHUNK) as usize)?;
         let c = chunk.get_or_init(|| {
             let first = j - j % CHUNK;
