@@ -1,5 +1,6 @@
 //! Planning the bridge scenario: one full MP-ARM-ADA plan with the scenario's
 //! own `[planner]` table (global rayon pool, then pools of 1 and 2 threads),
+//! one full MP-ARM-RADA plan (its 8 perturbed worlds per edge) on one thread,
 //! and the growth of the planner's cost with the iteration budget for MP-ARM
 //! (geometric edges) and MP-ARM-DA (closed-loop edges without aerodynamics);
 //! MP-ARM at 1 000, 3 000 and 10 000 iterations on pools of 1 and 2 threads
@@ -68,6 +69,12 @@ fn bench_ada(c: &mut Criterion) {
             b.iter(|| pool.install(|| plan_once(&scn, PlannerKind::Ada)))
         });
     }
+    g.finish();
+    let mut g = slow_group(c, "plan_rada_bridge");
+    let one = pool(1);
+    g.bench_with_input(BenchmarkId::new("threads", 1), &1, |b, _| {
+        b.iter(|| one.install(|| plan_once(&scn, PlannerKind::Rada)))
+    });
     g.finish();
 }
 
