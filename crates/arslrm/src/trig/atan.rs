@@ -3,7 +3,8 @@
 //! computes its pitch reference every sample: the arguments it meets take
 //! one path of libm's, here without the call and the special-case tests;
 //! every other argument goes to `libm::atan2` itself. The bits are libm's
-//! for every argument (tested against it).
+//! for every argument (tested against it). `atan2_x4` takes the same path
+//! four flights at a time for the lanes' controllers.
 //!
 //! Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
 //! Developed at SunSoft, a Sun Microsystems, Inc. business. Permission to

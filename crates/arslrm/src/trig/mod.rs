@@ -18,14 +18,15 @@
 // fdlibm's constants, digit for digit as published.
 #![allow(clippy::excessive_precision)]
 
-/// `atan2` inlined (fdlibm's, bit for bit libm's).
+/// `atan2` inlined (fdlibm's, bit for bit libm's), and in AVX2 lanes.
 mod atan;
 pub(crate) use atan::atan2;
 #[cfg(target_arch = "x86_64")]
 pub(crate) use atan::atan2_x4;
 
-/// The AVX2 lanes: this module's `sin_cos` and the plant step of
-/// `dynamics::rk4_lanes` with x86-64 intrinsics.
+/// The AVX2 lanes: this module's `sin_cos`, the plant step of
+/// `dynamics::rk4_lanes` and the operations of the lanes' controllers and
+/// aerodynamic blocks, with x86-64 intrinsics.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x4;
 
