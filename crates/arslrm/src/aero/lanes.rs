@@ -146,12 +146,10 @@ fn block_x4<const W: usize>(
     due: &[bool; W],
     out: &mut [BlockOut; W],
 ) {
-    use crate::trig::x4::{N, V};
+    use crate::trig::x4::{lane_bits, N, V};
     use std::arch::x86_64::{_CMP_GT_OQ, _CMP_NLE_UQ};
     for at in (0..W).step_by(N) {
-        let want = (0..N)
-            .filter(|&l| due[at + l] && c.on[at + l])
-            .fold(0u32, |m, l| m | 1 << l);
+        let want = lane_bits(&due[..], at) & lane_bits(&c.on[..], at);
         if want == 0 {
             continue;
         }

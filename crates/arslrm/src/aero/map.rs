@@ -171,16 +171,16 @@ impl TauMap {
     /// [`TauMap::tau_with`] by the hot path of [`TauMap::tau_pair_with`].
     #[inline(always)]
     fn tau_at(&self, m: &AeroModel, p: P2) -> f64 {
-        match self.cell(p) {
-            Some(cell) => self.side_tau(m, true, cell, p) * self.side_tau(m, false, cell, p),
-            None => self.tau_exact(m, p),
-        }
+        // `AeroModel::tau_of` of the surfaces (a side without one, `f = 0`,
+        // gives 1 as a missing surface does).
+        let [db, fb, da, fa] = self.lane_sides_with(m, p);
+        m.side(true, db, fb).0 * m.side(false, da, fa).0
     }
 
-    /// [`TauMap::surfaces`] under `m` as the lanes read them
-    /// (`aero::lane_sides`), by the hot path of [`TauMap::tau_pair_with`]:
-    /// no [`Surface`] goes through memory, and only a mixed cell or a point
-    /// off the grid takes the exact scan.
+    /// [`TauMap::surfaces`] under `m` as `aero::lane_sides` writes them: what
+    /// [`TauMap::tau_pair_with`] and the lanes' aerodynamic block read. No
+    /// [`Surface`] goes through memory, and only a mixed cell or a point off
+    /// the grid takes the exact scan.
     #[inline(always)]
     pub(crate) fn lane_sides_with(&self, m: &AeroModel, p: P2) -> [f64; 4] {
         let Some(cell) = self.cell(p) else {
@@ -222,41 +222,6 @@ impl TauMap {
     fn lane_sides_exact(&self, m: &AeroModel, p: P2) -> [f64; 4] {
         let (below, above) = self.exact.surfaces_with(m, p);
         super::lane_sides(below, above)
-    }
-
-    /// One side's factor of `AeroModel::tau_of` at `p` in cell `cell`.
-    #[inline(always)]
-    fn side_tau(&self, m: &AeroModel, below: bool, cell: usize, p: P2) -> f64 {
-        if !(if below { m.ground } else { m.ceiling }) {
-            return 1.0;
-        }
-        match self.cells[cell][usize::from(!below)] {
-            NONE => 1.0,
-            MIXED => self.side_tau_exact(m, below, p),
-            id => match self.exact.surface_at(below, id, p) {
-                Some(s) => m.side(below, s.d, s.f).0,
-                None => self.side_tau_exact(m, below, p),
-            },
-        }
-    }
-
-    /// [`TauMap::side_tau`] by the exact scan (a mixed cell, or the cell's
-    /// surface not over `p`).
-    #[cold]
-    #[inline(never)]
-    fn side_tau_exact(&self, m: &AeroModel, below: bool, p: P2) -> f64 {
-        match self.exact.nearest(below, p) {
-            Some(s) => m.side(below, s.d, s.f).0,
-            None => 1.0,
-        }
-    }
-
-    /// τ off the grid (or at NaN): the exact evaluation.
-    #[cold]
-    #[inline(never)]
-    fn tau_exact(&self, m: &AeroModel, p: P2) -> f64 {
-        let (below, above) = self.exact.surfaces_with(m, p);
-        m.tau_of(below, above)
     }
 
     /// The grid cell holding `p`, or `None` off the grid (or at NaN).

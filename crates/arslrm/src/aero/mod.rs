@@ -107,9 +107,9 @@ impl AeroModel {
         [b, a]
     }
 
-    /// [`AeroModel::combine`]'s `tau` alone (the same operations), for the
-    /// simulator, which needs nothing else of the sample.
-    #[inline]
+    /// [`AeroModel::combine`]'s `tau` alone (the same operations): what the
+    /// τ-map's and the lanes' readings of the surfaces are tested against.
+    #[cfg(test)]
     pub(crate) fn tau_of(&self, below: Option<Surface>, above: Option<Surface>) -> f64 {
         let [(tb, _), (ta, _)] = self.sides(below, above);
         tb * ta

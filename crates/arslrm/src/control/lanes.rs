@@ -124,13 +124,11 @@ fn update_x4<const W: usize>(
     cmd: &mut [Command; W],
     due: &[bool; W],
 ) {
-    use crate::trig::x4::{clamp, max, min, N, V};
+    use crate::trig::x4::{clamp, lane_bits, max, min, N, V};
     use std::arch::x86_64::{_CMP_EQ_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ};
     use std::f64::consts::{PI, TAU};
     for at in (0..W).step_by(N) {
-        let want = (0..N)
-            .filter(|&l| due[at + l])
-            .fold(0u32, |m, l| m | 1 << l);
+        let want = lane_bits(&due[..], at);
         if want == 0 {
             continue;
         }

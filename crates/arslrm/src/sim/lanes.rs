@@ -19,7 +19,7 @@
 //! The flights of one call may fly in different worlds, even of two types
 //! ([`Either`]: the nominal world and perturbed ones).
 
-use super::{Cursor, Disturbance, Outcome, SimState, Simulator};
+use super::{set_block, Cursor, Disturbance, Outcome, SimState, Simulator};
 use crate::aero::{block_lanes, AeroModel, BlockIn, BlockOut, LaneAero, TauField};
 use crate::control::{update_lanes, Command, Controller, ControllerState, Fed, LaneControllers};
 use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
@@ -126,7 +126,7 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
     }
     #[inline(always)]
     fn aero_block(&self, s: &mut SimState, tr: StepTrig) {
-        (s.inp, s.tau) = Simulator::aero_block(self, &s.x, &s.cmd, self.model.params.d1, tr.t5);
+        Simulator::aero_block(self, s, tr.t5);
     }
     #[inline(always)]
     fn add_force(&self, s: &mut SimState) {
@@ -422,15 +422,8 @@ where
             let s = &mut a.flight.state;
             if block[l] {
                 if aero.on(l) {
-                    let ((f3, t2), tau) = block_out[l];
-                    s.inp = Inputs {
-                        f3,
-                        t2,
-                        t7: s.cmd.t7,
-                        fx: 0.0,
-                        fz: 0.0,
-                    };
-                    s.tau = tau;
+                    let (force, tau) = block_out[l];
+                    set_block(s, force, tau);
                 } else {
                     a.flight.sim.aero_block(s, tr[l]);
                 }

@@ -47,7 +47,7 @@ mod dense;
 pub const GRAZE: f64 = 1e-6;
 
 use crate::aero::{block, TauField};
-use crate::control::{Command, Controller, Fed};
+use crate::control::{Controller, Fed};
 use crate::dynamics::{Inputs, Model, State, StepTrig};
 use crate::error::FieldError;
 use crate::geometry::{rotor_positions_trig, Footprint};
@@ -378,7 +378,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         self.check_start(s, trace.as_deref_mut())?;
         debug_assert_eq!(tr, StepTrig::of(&s.x.q), "sin_cos of the state's angles");
         if self.aero_due(ticked) {
-            (s.inp, s.tau) = self.aero_block(&s.x, &s.cmd, self.model.params.d1, tr.t5);
+            self.aero_block(s, tr.t5);
             self.add_force(s);
         }
         if let Some(tr) = trace {
@@ -545,30 +545,31 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         [self.tau.lane_sides(l), self.tau.lane_sides(r)]
     }
 
-    /// The aerodynamic block (eq. 10-12): what the plant receives for `cmd`,
-    /// with `sin_cos(q5)` of the state already known.
+    /// The aerodynamic block (eq. 10-12): what the plant receives for the
+    /// command `s.cmd`, with `sin_cos(q5)` of the state already known; sets
+    /// `s.inp` (without the disturbance's force) and `s.tau`.
     #[inline(always)]
-    pub(crate) fn aero_block(
-        &self,
-        x: &State,
-        cmd: &Command,
-        d1: f64,
-        t5: (f64, f64),
-    ) -> (Inputs, (f64, f64)) {
-        let (l, r) = rotor_positions_trig(&self.model.params, &x.q, t5);
-        let (tl, tr) = self.tau.tau_pair(l, r);
-        let (f3, t2) = block::apply(cmd.f3, cmd.t2, tl, tr, d1);
-        (
-            Inputs {
-                f3,
-                t2,
-                t7: cmd.t7,
-                fx: 0.0,
-                fz: 0.0,
-            },
-            (tl, tr),
-        )
+    pub(crate) fn aero_block(&self, s: &mut SimState, t5: (f64, f64)) {
+        let (l, r) = rotor_positions_trig(&self.model.params, &s.x.q, t5);
+        let tau = self.tau.tau_pair(l, r);
+        let d1 = self.model.params.d1;
+        let force = block::apply(s.cmd.f3, s.cmd.t2, tau.0, tau.1, d1);
+        set_block(s, force, tau);
     }
+}
+
+/// The block's `(F3, T2)` in effect and `(τ_L, τ_R)` into `s`: the plant's
+/// inputs with the command's `T7` (the disturbance's force is added after).
+#[inline(always)]
+pub(crate) fn set_block(s: &mut SimState, (f3, t2): (f64, f64), tau: (f64, f64)) {
+    s.inp = Inputs {
+        f3,
+        t2,
+        t7: s.cmd.t7,
+        fx: 0.0,
+        fz: 0.0,
+    };
+    s.tau = tau;
 }
 
 /// What a flight's loop carries between steps besides its [`SimState`]

@@ -38,6 +38,12 @@ pub(crate) fn avx2() -> bool {
     })
 }
 
+/// Bit `l` set where `lanes[at + l]` is true, for the `N` lanes from `at`.
+#[inline]
+pub(crate) fn lane_bits(lanes: &[bool], at: usize) -> u32 {
+    (0..N).filter(|&l| lanes[at + l]).fold(0, |m, l| m | 1 << l)
+}
+
 /// Registers per [`V`].
 const R: usize = 1;
 
