@@ -18,6 +18,23 @@ const NONE: u32 = u32::MAX;
 /// A cell whose corners disagree on the nearest surface.
 const MIXED: u32 = u32::MAX - 1;
 
+/// One grid cell: per side (below, above) the surface its four corners
+/// agree on, and the height of that surface where it is flat and covers
+/// the whole disk of every rotor centred in the cell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Cell {
+    /// `[below, above]`: the surface's height \[m\] where a lookup needs
+    /// only the vertical gap (its coverage is 1); `+∞` below and `-∞` above
+    /// where it does not, so that no gap there is positive.
+    flat: [f64; 2],
+    /// `[below_id, above_id]`: the id the cell's four corner nodes agree
+    /// on, `NONE` when they agree there is none, `MIXED` when they disagree.
+    id: [u32; 2],
+}
+
+/// Heights of [`Cell::flat`] that give no positive gap.
+const NOT_FLAT: [f64; 2] = [f64::INFINITY, f64::NEG_INFINITY];
+
 /// Precomputed nearest-surface grid over a box, with exact fallback.
 #[derive(Clone, Debug)]
 pub struct TauMap {
@@ -27,10 +44,8 @@ pub struct TauMap {
     inv_h: f64,
     nx: usize,
     nz: usize,
-    /// `[below_id, above_id]` per cell (`nx - 1` per row, row-major in x):
-    /// the id the cell's four corner nodes agree on, `NONE` when they agree
-    /// there is none, `MIXED` when they disagree.
-    cells: Vec<[u32; 2]>,
+    /// The cells, `nx - 1` per row, row-major in x.
+    cells: Vec<Cell>,
 }
 
 impl TauMap {
@@ -53,21 +68,29 @@ impl TauMap {
             .into_par_iter()
             .flat_map_iter(|j| (0..nx).map(move |i| node(i, j)))
             .collect();
-        let cells: Vec<[u32; 2]> = (0..nz - 1)
+        let exact_ref = &exact;
+        let cells: Vec<Cell> = (0..nz - 1)
             .into_par_iter()
             .flat_map_iter(|j| {
                 let ids = &ids;
                 (0..nx - 1).map(move |i| {
                     let c0 = j * nx + i;
                     let corner = [c0, c0 + 1, c0 + nx, c0 + nx + 1];
-                    std::array::from_fn(|k| {
+                    let id: [u32; 2] = std::array::from_fn(|k| {
                         let id = ids[c0][k];
                         if corner.iter().all(|&c| ids[c][k] == id) {
                             id
                         } else {
                             MIXED
                         }
-                    })
+                    });
+                    let xs = [x[0] + i as f64 * h, x[0] + (i + 1) as f64 * h];
+                    let flat = std::array::from_fn(|k| {
+                        exact_ref
+                            .flat_over(k == 0, id[k], xs)
+                            .unwrap_or(NOT_FLAT[k])
+                    });
+                    Cell { flat, id }
                 })
             })
             .collect();
@@ -123,7 +146,7 @@ impl TauMap {
     /// or the exact scan where they disagree (or that surface is not over `p`).
     #[inline]
     fn side(&self, below: bool, k: usize, cell: usize, p: P2) -> Option<Surface> {
-        match self.cells[cell][k] {
+        match self.cells[cell].id[k] {
             NONE => None,
             MIXED => self.exact.nearest(below, p),
             id => self
@@ -198,7 +221,16 @@ impl TauMap {
         if !on {
             return (1.0, 0.0);
         }
-        match self.cells[cell][usize::from(!below)] {
+        let c = &self.cells[cell];
+        let k = usize::from(!below);
+        // A flat surface over the whole disk: `SceneTau::surface_at`'s gap
+        // and coverage (1) without reading the surface.
+        let h = c.flat[k];
+        let d = if below { p[1] - h } else { h - p[1] };
+        if d > 0.0 {
+            return (d, 1.0);
+        }
+        match c.id[k] {
             NONE => (1.0, 0.0),
             MIXED => self.lane_side_exact(below, p),
             id => match self.exact.surface_at(below, id, p) {
@@ -369,8 +401,18 @@ mod tests {
             assert_eq!(m.cells, map.cells, "{threads} threads");
         }
         // The cells hold both kinds: agreed surfaces and mixed cells.
-        assert!(map.cells.iter().any(|c| c[0] == MIXED || c[1] == MIXED));
-        assert!(map.cells.iter().any(|c| c[0] < MIXED && c[1] < MIXED));
+        assert!(map
+            .cells
+            .iter()
+            .any(|c| c.id[0] == MIXED || c.id[1] == MIXED));
+        assert!(map.cells.iter().any(|c| c.id[0] < MIXED && c.id[1] < MIXED));
+        // Some agreed surfaces are flat over whole disks, some are not.
+        let flat = |c: &Cell, k: usize| c.flat[k] != NOT_FLAT[k];
+        assert!(map.cells.iter().any(|c| flat(c, 0) && flat(c, 1)));
+        assert!(map
+            .cells
+            .iter()
+            .any(|c| c.id[0] < MIXED && !flat(c, 0) || c.id[1] < MIXED && !flat(c, 1)));
         let mut seed = 3u64;
         let mut next = || crate::lcg_unit(&mut seed);
         let mut checked = 0;
@@ -413,6 +455,23 @@ mod tests {
                 (alone.0.to_bits(), alone.1.to_bits())
             );
             lane_reading_is_tau(&map, &exact, &other, l);
+        }
+        // Where a flat cell's disk leaves its surface (the deck's right end
+        // at x = 2, the roof's slope ends at x = 3), on and between cell
+        // borders: the flat cells' gap and coverage are the surface's.
+        let r = exact.model.r;
+        for i in 0..20_000 {
+            let x = if i % 2 == 0 {
+                2.0 - r + 0.2 * (next() - 0.5)
+            } else {
+                3.0 - r + 0.05 * ((i / 2) % 9) as f64 - 0.2
+            };
+            let z = if i % 3 == 0 {
+                0.4 * next()
+            } else {
+                5.4 + 0.6 * next()
+            };
+            lane_reading_is_tau(&map, &exact, &other, [x, z]);
         }
         // A map without cells evaluates exactly everywhere.
         let none = TauMap::exact_only(exact.clone());

@@ -290,6 +290,19 @@ impl SceneTau {
         })
     }
 
+    /// The height \[m\] of surface `id` on one side (`below`: a floor)
+    /// when it is flat and covers the whole disk of every rotor centred at
+    /// an abscissa in `xs` (with 1 nm to spare for the rounding of a cell
+    /// lookup): there [`SceneTau::surface_at`] is the vertical gap alone,
+    /// with coverage 1.
+    pub(crate) fn flat_over(&self, below: bool, id: u32, xs: [f64; 2]) -> Option<f64> {
+        let edges = if below { &self.floors } else { &self.ceilings };
+        let (r, spare) = (self.model.r, 1e-9);
+        let e = edges.get(id as usize)?;
+        (e.a[1] == e.b[1] && e.a[0] <= xs[0] - r - spare && e.b[0] >= xs[1] + r + spare)
+            .then_some(e.a[1])
+    }
+
     /// Vertical gap from a rotor at `p` to the nearest surface on one side
     /// of it that overlaps its disk \[m\]: [`SceneTau::nearest`]'s `d`,
     /// without the disk's covered fraction.
