@@ -7,9 +7,12 @@
 //! is nearest on each side (ids into [`SceneTau`]'s floor and ceiling lists).
 //! A lookup reads its cell, which holds the surface its four corners agree
 //! on: that one surface is evaluated in closed form (distance and disk
-//! coverage, O(1)); where the corners disagree — a cell in which the nearest
-//! surface changes — the lookup falls back to the exact scan. The result equals the exact
-//! evaluation except for features smaller than a cell.
+//! coverage, O(1)); where that surface is flat and covers the whole disk of
+//! every rotor centred in the cell, the cell also holds its height and the
+//! lookup is the vertical gap alone (coverage 1). Where the corners
+//! disagree — a cell in which the nearest surface changes — the lookup
+//! falls back to the exact scan. The result equals the exact evaluation
+//! except for features smaller than a cell.
 
 use super::{AeroModel, SceneTau, Surface, TauField, TauSample};
 use crate::geometry::P2;
