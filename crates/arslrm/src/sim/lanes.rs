@@ -319,6 +319,14 @@ where
     // Steps since the feed was last asked for flights (it is asked when a
     // flight ended, and every `ASK_EVERY` steps while a lane is idle).
     let mut since_ask = ASK_EVERY;
+    // The per-step lane arrays, kept across steps (a lane's entries are
+    // written before they are read in any step that reads them: the flags
+    // are reset each step, the rest is only read where a flag is set).
+    let mut fed = [Fed::default(); W];
+    let mut ctrl = [ControllerState::default(); W];
+    let mut cmd = [Command::default(); W];
+    let mut block_in = BlockIn::<W>::default();
+    let mut block_out: [BlockOut; W] = [((0.0, 0.0), (0.0, 0.0)); W];
     loop {
         // Fill idle lanes; a flight already at its end finishes at once.
         if since_ask >= ASK_EVERY && lanes.iter().any(Option::is_none) {
@@ -364,10 +372,7 @@ where
         since_ask = since_ask.saturating_add(1);
         // Before the plant: what each flight's controller is fed, the
         // controllers side by side, then the rest per flight.
-        let mut fed = [Fed::default(); W];
         let mut due = [false; W];
-        let mut ctrl = [ControllerState::default(); W];
-        let mut cmd = [Command::default(); W];
         let mut stale = [false; W];
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
@@ -387,7 +392,6 @@ where
         // surfaces per flight, the formulas side by side.
         let mut live = [false; W];
         let mut block = [false; W];
-        let mut block_in = BlockIn::<W>::default();
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let f = &mut a.flight;
@@ -413,7 +417,6 @@ where
                 block_in.set(l, cmd, f.sim.rotor_sides(&f.state, tr[l]));
             }
         }
-        let mut block_out: [BlockOut; W] = [((0.0, 0.0), (0.0, 0.0)); W];
         if (0..W).any(|l| block[l] && aero.on(l)) {
             block_lanes(&aero, &block_in, &block, &mut block_out);
         }
