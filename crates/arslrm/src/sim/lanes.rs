@@ -319,9 +319,11 @@ where
     // Steps since the feed was last asked for flights (it is asked when a
     // flight ended, and every `ASK_EVERY` steps while a lane is idle).
     let mut since_ask = ASK_EVERY;
-    // The per-step lane arrays, kept across steps (a lane's entries are
-    // written before they are read in any step that reads them: the flags
-    // are reset each step, the rest is only read where a flag is set).
+    // The per-step lane arrays, kept across steps: the flags are reset each
+    // step, and an entry is used only where its flag is set this step, after
+    // it was written. (The AVX2 paths load every lane of a register, but
+    // keep the results of the flagged lanes only, so another lane's entry
+    // left from an earlier step changes nothing.)
     let mut fed = [Fed::default(); W];
     let mut ctrl = [ControllerState::default(); W];
     let mut cmd = [Command::default(); W];
