@@ -59,9 +59,12 @@ impl StepTrig {
     /// The angles' sines and cosines of configuration `q`.
     #[inline(always)]
     pub(crate) fn of(q: &[f64; 4]) -> Self {
+        // Side by side (two lanes, bit for bit two `sin_cos`): the two
+        // angles' chains overlap.
+        let (s, c) = sin_cos_lanes(&[q[2], q[2] + q[3]]);
         Self {
-            t5: sin_cos(q[2]),
-            t57: sin_cos(q[2] + q[3]),
+            t5: (s[0], c[0]),
+            t57: (s[1], c[1]),
         }
     }
 }
@@ -292,9 +295,11 @@ impl Model {
     ) -> State {
         let d5 = x.q[2] - a5;
         let d57 = x.q[2] + x.q[3] - a57;
+        // Both angles side by side, in two lanes.
+        let (s, c) = shifted_lanes((&[t5.0, t57.0], &[t5.1, t57.1]), &[a5, a57], &[d5, d57]);
         State {
             q: x.u,
-            u: self.accelerations_trig(shifted(t5, a5, d5), shifted(t57, a57, d57), &x.u, inp),
+            u: self.accelerations_trig((s[0], c[0]), (s[1], c[1]), &x.u, inp),
         }
     }
 }
@@ -439,8 +444,9 @@ fn accelerations_lanes<const W: usize>(
     out
 }
 
-/// [`shifted`] in `W` lanes: the series of [`series_shift`] in every lane,
-/// then `sin_cos` in the (rare) lanes whose increment is too large for it.
+/// `sin_cos(a + d)` from `(sin a, cos a)` in `W` lanes: the series of
+/// [`series_shift`] in every lane, then `sin_cos` in the (rare) lanes whose
+/// increment is too large for it (`|d| > 0.02`).
 #[inline(always)]
 fn shifted_lanes<const W: usize>(
     (s, c): (&Lane<W>, &Lane<W>),
@@ -454,13 +460,21 @@ fn shifted_lanes<const W: usize>(
         far |= d[l].abs() > 0.02;
     }
     if far {
-        for l in 0..W {
-            if d[l].abs() > 0.02 {
-                (so[l], co[l]) = sin_cos(a[l] + d[l]);
-            }
-        }
+        far_shifts(&mut so, &mut co, a, d);
     }
     (so, co)
+}
+
+/// The lanes of [`shifted_lanes`] whose increment is too large for the
+/// series: out of line, so that the stages' common path keeps its registers.
+#[cold]
+#[inline(never)]
+fn far_shifts<const W: usize>(so: &mut Lane<W>, co: &mut Lane<W>, a: &Lane<W>, d: &Lane<W>) {
+    for l in 0..W {
+        if d[l].abs() > 0.02 {
+            (so[l], co[l]) = sin_cos(a[l] + d[l]);
+        }
+    }
 }
 
 /// One RK4 stage at `(xq, xu)` in `W` lanes (`Model::rk4_step_trig`'s `stage`).
@@ -715,23 +729,6 @@ fn rk4_lanes_generic<const W: usize>(
     }
 }
 
-/// `sin_cos(a + d)` from `(sin a, cos a)`.
-#[inline(always)]
-fn shifted((s, c): (f64, f64), a: f64, d: f64) -> (f64, f64) {
-    if d.abs() > 0.02 {
-        return far_shift(a, d);
-    }
-    series_shift((s, c), d)
-}
-
-/// `sin_cos(a + d)` for an increment too large for the series: out of line,
-/// so that the stages' common path keeps its registers.
-#[cold]
-#[inline(never)]
-fn far_shift(a: f64, d: f64) -> (f64, f64) {
-    sin_cos(a + d)
-}
-
 /// `sin_cos(a + d)` from `(sin a, cos a)` by the series of `d` (exact to
 /// rounding for `|d| ≤ 0.02`).
 #[inline(always)]
@@ -913,7 +910,9 @@ mod tests {
         for k in 0..2000 {
             let a = -7.0 + 0.007 * k as f64;
             for d in [0.0, 1e-6, -3e-4, 0.005, -0.0199, 0.05, -0.3] {
-                let (s, c) = shifted(a.sin_cos(), a, d);
+                let (s, c) = a.sin_cos();
+                let (s, c) = shifted_lanes((&[s], &[c]), &[a], &[d]);
+                let (s, c) = (s[0], c[0]);
                 let (s0, c0) = (a + d).sin_cos();
                 assert!((s - s0).abs() < 4e-16 && (c - c0).abs() < 4e-16, "{a} {d}");
             }

@@ -366,7 +366,7 @@ pub(crate) fn sin_cos(x: V) -> (V, V) {
     (sq, cq)
 }
 
-/// `dynamics::shifted` in `N` lanes: the series of `series_shift`, then
+/// `dynamics::shifted_lanes` in `N` lanes: the series of `series_shift`, then
 /// `sin_cos(a + d)` one lane at a time where `|d| > 0.02`.
 #[inline]
 #[target_feature(enable = "avx2")]
