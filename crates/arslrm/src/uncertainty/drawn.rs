@@ -65,7 +65,7 @@ impl<'a> Drawn<'a> {
     }
 
     /// The draws at step `k`, when it is a controller sample the table covers.
-    #[inline]
+    #[inline(always)]
     fn entry(&self, k: u64) -> Option<&Entry> {
         let t = &*self.table;
         // One step per sample (the default) needs no division.
@@ -77,7 +77,20 @@ impl<'a> Drawn<'a> {
             return None;
         };
         let chunk = t.chunks.get((j / CHUNK) as usize)?;
-        let c = chunk.get_or_init(|| {
+        let c = match chunk.get() {
+            Some(c) => c,
+            None => self.fill(chunk, j),
+        };
+        Some(&c[(j % CHUNK) as usize])
+    }
+
+    /// The chunk of the table holding sample `j`, drawn (once, whichever
+    /// thread gets there first).
+    #[cold]
+    #[inline(never)]
+    fn fill<'c>(&self, chunk: &'c OnceLock<Box<[Entry]>>, j: u64) -> &'c [Entry] {
+        let t = &*self.table;
+        chunk.get_or_init(|| {
             let first = j - j % CHUNK;
             (first..first + CHUNK)
                 .map(|j| {
@@ -88,28 +101,41 @@ impl<'a> Drawn<'a> {
                     }
                 })
                 .collect()
-        });
-        Some(&c[(j % CHUNK) as usize])
+        })
     }
 }
 
 impl Disturbance for Drawn<'_> {
-    #[inline]
+    #[inline(always)]
     fn feedback(&self, k: u64, x: &State) -> State {
         match self.entry(k) {
             Some(e) => super::Noise::add(&e.noise, x),
-            None => self.p.feedback(k, x),
+            None => undrawn_feedback(self.p, k, x),
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn force(&self, k: u64, t: f64, x: &State) -> [f64; 2] {
         match self.entry(k) {
             // The table's time of step `k` is the caller's.
             Some(e) if t == k as f64 * self.table.dt => self.p.wind.drag(e.wind, x),
-            _ => self.p.force(k, t, x),
+            _ => undrawn_force(self.p, k, t, x),
         }
     }
+}
+
+/// The noise of a step the table does not hold, drawn (out of line).
+#[cold]
+#[inline(never)]
+fn undrawn_feedback(p: &Perturbation, k: u64, x: &State) -> State {
+    p.feedback(k, x)
+}
+
+/// The force at a step the table does not hold, drawn (out of line).
+#[cold]
+#[inline(never)]
+fn undrawn_force(p: &Perturbation, k: u64, t: f64, x: &State) -> [f64; 2] {
+    p.force(k, t, x)
 }
 
 #[cfg(test)]
