@@ -6,7 +6,9 @@
 //! chains, so [`fly_lanes`] steps `W` of them together: the controllers
 //! update side by side at their samples (`control::update_lanes`), and so
 //! do the aerodynamic blocks' formulas (`aero::block_lanes`, from the
-//! surfaces each flight's τ field finds); the reference, the τ lookups and
+//! surfaces each flight's τ field finds) and the perturbed worlds' wind
+//! drags (`sim::drag_lanes`, where a disturbance's force is a drag law,
+//! `Disturbance::drag`); the reference, the τ lookups and
 //! the collision monitor stay per flight (the monitor's exact checks when a
 //! clearance budget runs out), and the plants move in one
 //! structure-of-arrays RK4 step (`dynamics::rk4_lanes`), each flight's own
@@ -19,7 +21,9 @@
 //! The flights of one call may fly in different worlds, even of two types
 //! ([`Either`]: the nominal world and perturbed ones).
 
-use super::{set_block, Cursor, Disturbance, Outcome, SimState, Simulator};
+use super::{
+    drag_lanes, set_block, Cursor, Disturbance, Drag, DragIn, Outcome, SimState, Simulator,
+};
 use crate::aero::{block_lanes, AeroModel, BlockIn, BlockOut, LaneAero, TauField};
 use crate::control::{update_lanes, Command, Controller, ControllerState, Fed, LaneControllers};
 use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
@@ -68,6 +72,9 @@ pub(crate) trait LaneSim: Copy {
     /// [`Simulator::add_force`].
     #[doc(hidden)]
     fn add_force(&self, s: &mut SimState);
+    /// [`Simulator::drag`]: `add_force`'s force as a drag law, if it is one.
+    #[doc(hidden)]
+    fn drag(&self, s: &SimState) -> Option<Drag>;
     /// [`Simulator::run`]'s step after the plant (`v1`: the moved state's
     /// speed bound, `vd` the bound over the step when known, both computed
     /// with the plant step).
@@ -131,6 +138,10 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
     #[inline(always)]
     fn add_force(&self, s: &mut SimState) {
         Simulator::add_force(self, s)
+    }
+    #[inline(always)]
+    fn drag(&self, s: &SimState) -> Option<Drag> {
+        Simulator::drag(self, s)
     }
     #[inline(always)]
     fn after_plant(
@@ -212,6 +223,10 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
     #[inline(always)]
     fn add_force(&self, st: &mut SimState) {
         either!(self, s => s.add_force(st))
+    }
+    #[inline(always)]
+    fn drag(&self, st: &SimState) -> Option<Drag> {
+        either!(self, s => s.drag(st))
     }
     #[inline(always)]
     fn after_plant(
@@ -329,6 +344,8 @@ where
     let mut cmd = [Command::default(); W];
     let mut block_in = BlockIn::<W>::default();
     let mut block_out: [BlockOut; W] = [((0.0, 0.0), (0.0, 0.0)); W];
+    let mut drag_in = DragIn::<W>::default();
+    let mut drag_out = [[0.0; 2]; W];
     loop {
         // Fill idle lanes; a flight already at its end finishes at once.
         if since_ask >= ASK_EVERY && lanes.iter().any(Option::is_none) {
@@ -422,6 +439,9 @@ where
         if (0..W).any(|l| block[l] && aero.on(l)) {
             block_lanes(&aero, &block_in, &block, &mut block_out);
         }
+        // Then the disturbances' forces: drag laws side by side, any other
+        // force per flight.
+        let mut drag = [false; W];
         for l in 0..W {
             let Some(a) = &mut lanes[l] else { continue };
             let s = &mut a.flight.state;
@@ -432,9 +452,24 @@ where
                 } else {
                     a.flight.sim.aero_block(s, tr[l]);
                 }
-                a.flight.sim.add_force(s);
+                match a.flight.sim.drag(s) {
+                    Some(d) => {
+                        drag_in.set(l, &d, &s.x.u);
+                        drag[l] = true;
+                    }
+                    None => a.flight.sim.add_force(s),
+                }
             }
             a.cur.x0 = s.x;
+        }
+        if drag.iter().any(|&d| d) {
+            drag_lanes(&drag_in, &drag, &mut drag_out);
+            for l in 0..W {
+                if let (true, Some(a)) = (drag[l], &mut lanes[l]) {
+                    let s = &mut a.flight.state;
+                    [s.inp.fx, s.inp.fz] = drag_out[l];
+                }
+            }
         }
         // The plants, together, each flight's own state moved in place
         // (idle lanes move a spare state, or nothing when a whole register

@@ -35,7 +35,8 @@ mod lanes;
 mod state;
 mod trace;
 
-pub use disturbance::{Calm, Disturbance};
+pub(crate) use disturbance::{drag_lanes, DragIn};
+pub use disturbance::{Calm, Disturbance, Drag};
 pub(crate) use lanes::{fly_lanes, Either, LaneFeed, LaneFlight, LaneSim};
 pub use state::{DivergenceReason, Outcome, OutcomeKind, SimState, Violation};
 pub use trace::Trace;
@@ -425,6 +426,13 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
     #[inline(always)]
     pub(crate) fn add_force(&self, s: &mut SimState) {
         [s.inp.fx, s.inp.fz] = self.disturbance.force(s.k, self.time(s), &s.x);
+    }
+
+    /// [`Simulator::add_force`]'s force as a drag law, when the disturbance
+    /// gives one ([`Disturbance::drag`]).
+    #[inline(always)]
+    pub(crate) fn drag(&self, s: &SimState) -> Option<Drag> {
+        self.disturbance.drag(s.k, self.time(s))
     }
 
     /// The part of a step after the plant has moved `s.x` to step `k + 1`

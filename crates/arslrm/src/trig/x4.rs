@@ -409,6 +409,44 @@ pub(crate) fn speed_bound(u: &[V; 4], body_radius: V, l_b: V) -> V {
         .add(u[2].add(u[3]).abs().mul(l_b))
 }
 
+/// `math::hypot` (musl's `hypot`) lane by lane, bit for bit: its plain
+/// case, `√(((ly + lx) + hy) + hx)` of the exact squares `h + l` of the
+/// larger and the smaller magnitude (Dekker's split), in every lane; the
+/// lanes where musl would scale, return early or see a zero, an infinity
+/// or a NaN are redone by it.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub(crate) fn hypot(x: V, y: V) -> V {
+    let (ax, ay) = (x.abs(), y.abs());
+    let swap = ax.cmp::<_CMP_LT_OQ>(ay);
+    let (hi, lo) = (V::select(swap, ay, ax), V::select(swap, ax, ay));
+    // musl's plain case (no scaling, `ex - ey ≤ 64`, no zero, all finite),
+    // or a subset of it: NaN fails every test.
+    let plain = lo
+        .cmp::<_CMP_GE_OQ>(lo.splat(f64::from_bits(0x3ff0_0000_0000_0000 - (450 << 52))))
+        .and(hi.cmp::<_CMP_LT_OQ>(hi.splat(f64::from_bits(0x3ff0_0000_0000_0000 + (511 << 52)))))
+        .and(hi.cmp::<_CMP_LT_OQ>(lo.mulc(f64::from_bits(0x3ff0_0000_0000_0000 + (64 << 52)))));
+    // `sq` of libm's `hypot`: `x² = hi + lo` exactly.
+    let sq = |x: V| {
+        let xc = x.mulc(134_217_728.0 + 1.0);
+        let xh = x.sub(xc).add(xc);
+        let xl = x.sub(xh);
+        let h = x.mul(x);
+        let l = xh.mul(xh).sub(h).add(xh.mulc(2.0).mul(xl)).add(xl.mul(xl));
+        (h, l)
+    };
+    let (hx, lx) = sq(hi);
+    let (hy, ly) = sq(lo);
+    let out = ly.add(lx).add(hy).add(hx).sqrt();
+    let redo = !plain.bits() & ((1 << N) - 1);
+    if redo == 0 {
+        return out;
+    }
+    let (xs, ys) = (x.to_array(), y.to_array());
+    // `math::hypot` is libm's (named here directly: `math` builds on `trig`).
+    out.patch(redo, |l| libm::hypot(xs[l], ys[l]))
+}
+
 /// `f64::max` lane by lane: `_mm256_max_pd` (which gives `b` when either is
 /// NaN) with the lanes where only `b` is NaN set to `a`.
 #[inline]
@@ -629,6 +667,65 @@ mod tests {
                 assert_eq!(co[l].to_bits(), wc.to_bits(), "cos {}", c[l]);
             }
         }
+    }
+
+    #[test]
+    fn hypot_in_lanes_is_the_scalar_one_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return; // nothing to compare on this CPU: the lanes never run here
+        }
+        // Zeros, subnormals, the scaling thresholds, far-apart magnitudes,
+        // equal ones, the specials; then random pairs over many exponents.
+        let edge = [
+            0.0,
+            -0.0,
+            5e-324,
+            2.2e-308,
+            f64::from_bits(0x3ff0_0000_0000_0000 - (450 << 52)),
+            f64::from_bits(0x3ff0_0000_0000_0000 - (450 << 52) - 1),
+            f64::from_bits(0x3ff0_0000_0000_0000 + (511 << 52)),
+            f64::from_bits(0x3ff0_0000_0000_0000 + (511 << 52) - 1),
+            1e-3,
+            1.0,
+            3.0,
+            -4.0,
+            1.8e19,
+            1.9e19,
+            1e300,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let mut pairs: Vec<(f64, f64)> = edge
+            .iter()
+            .flat_map(|&a| edge.iter().map(move |&b| (a, b)))
+            .collect();
+        let mut seed = 9u64;
+        let mut next = || {
+            seed = crate::uncertainty::mix64(seed);
+            crate::uncertainty::unit(seed) * 2.0 - 1.0
+        };
+        for i in 0..40_000 {
+            let (a, b) = (next(), next());
+            let (ea, eb) = ([0, 3, -20, 60, -300][i % 5], [0, -5, 30, -66, 250][i % 5]);
+            pairs.push((a * 2f64.powi(ea), b * 2f64.powi(eb)));
+        }
+        for c in pairs.chunks(N) {
+            let x: [f64; N] = std::array::from_fn(|l| c.get(l).map_or(1.0, |p| p.0));
+            let y: [f64; N] = std::array::from_fn(|l| c.get(l).map_or(1.0, |p| p.1));
+            // SAFETY: the CPU has AVX2 (checked above).
+            let h = unsafe { hypot_lanes(&x, &y) };
+            for l in 0..N {
+                let want = crate::math::hypot(x[l], y[l]);
+                assert_eq!(h[l].to_bits(), want.to_bits(), "hypot({}, {})", x[l], y[l]);
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn hypot_lanes(x: &[f64; N], y: &[f64; N]) -> [f64; N] {
+        hypot(V::load(x, 0), V::load(y, 0)).to_array()
     }
 
     #[target_feature(enable = "avx2")]

@@ -13,7 +13,7 @@
 
 use super::Perturbation;
 use crate::dynamics::State;
-use crate::sim::Disturbance;
+use crate::sim::{Disturbance, Drag};
 use std::sync::{Arc, OnceLock};
 
 /// Controller samples per chunk of the table.
@@ -116,10 +116,18 @@ impl Disturbance for Drawn<'_> {
 
     #[inline(always)]
     fn force(&self, k: u64, t: f64, x: &State) -> [f64; 2] {
+        match self.drag(k, t) {
+            Some(d) => d.force(&x.u),
+            None => undrawn_force(self.p, k, t, x),
+        }
+    }
+
+    #[inline(always)]
+    fn drag(&self, k: u64, t: f64) -> Option<Drag> {
         match self.entry(k) {
             // The table's time of step `k` is the caller's.
-            Some(e) if t == k as f64 * self.table.dt => self.p.wind.drag(e.wind, x),
-            _ => undrawn_force(self.p, k, t, x),
+            Some(e) if t == k as f64 * self.table.dt => Some(self.p.wind.drag_law(e.wind)),
+            _ => None,
         }
     }
 }

@@ -24,7 +24,7 @@ use crate::dynamics::{Model, State};
 use crate::geometry::P2;
 use crate::params::{UncertaintyConfig, VehicleParams};
 use crate::scenario::Start;
-use crate::sim::{Disturbance, Outcome, SimState, Simulator, Trace};
+use crate::sim::{Disturbance, Drag, Outcome, SimState, Simulator, Trace};
 use crate::trajectory::ReferenceSource;
 use crate::trig::sin_cos;
 use crate::world::World;
@@ -287,6 +287,10 @@ impl Disturbance for Perturbation {
     #[inline]
     fn force(&self, _k: u64, t: f64, x: &State) -> [f64; 2] {
         self.wind.force(t, x)
+    }
+    #[inline]
+    fn drag(&self, _k: u64, t: f64) -> Option<Drag> {
+        Some(self.wind.drag_law(self.wind.velocity(t)))
     }
 }
 

@@ -14,7 +14,7 @@
 
 use super::{mix64, unit};
 use crate::dynamics::State;
-use crate::math;
+use crate::sim::Drag;
 
 /// How the gusts of a [`Wind`] are placed in time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,8 +126,17 @@ impl Wind {
     /// velocity `w` \[m/s\].
     #[inline]
     pub fn drag(&self, w: [f64; 2], x: &State) -> [f64; 2] {
-        let r = [w[0] - x.u[0], w[1] - x.u[1]];
-        let k = self.mass * self.rotor_drag + self.drag_factor * math::hypot(r[0], r[1]);
-        [k * r[0], k * r[1]]
+        self.drag_law(w).force(&x.u)
+    }
+
+    /// The drag law in wind of velocity `w` \[m/s\]: linear rotor drag
+    /// `mass · rotor_drag`, quadratic body drag `drag_factor`.
+    #[inline]
+    pub fn drag_law(&self, w: [f64; 2]) -> Drag {
+        Drag {
+            wind: w,
+            linear: self.mass * self.rotor_drag,
+            quadratic: self.drag_factor,
+        }
     }
 }
