@@ -19,6 +19,12 @@ const FIRST_CELLS: usize = 64;
 /// per cell (measured on the bridge: ~1.5 per cell or ~16 both cost more).
 const REGRID_NODES: usize = 8;
 
+/// Nodes up to which NEAREST / NEAR scan every node (four to an AVX2
+/// register where the CPU has them) instead of visiting the grid: a young
+/// tree's whole scan costs less than the grid's box walk (the first
+/// solutions on the bridge come at 300-700 nodes).
+const SCAN_NODES: usize = 512;
+
 /// Room \[m\] taken off a cell's or a region's distance before it rules
 /// anything out: far above the rounding of coordinates of tens of metres.
 const SLACK: f64 = 1e-9;
@@ -45,9 +51,24 @@ pub(super) struct Index {
     /// The nodes `(q, index)` per cell, `x` fastest, then `z`, then `q7`
     /// (their configurations kept here, next to each other, for the search).
     cells: Vec<Vec<([f64; 3], usize)>>,
+    /// Every node's `x`, `z`, `q7` and index, in insertion order (the scan
+    /// of a young tree, [`SCAN_NODES`]; not kept beyond it).
+    scan: [Vec<f64>; 3],
+    scan_ids: Vec<usize>,
     len: usize,
     /// Node count at which the grid is rebuilt.
     regrid_at: usize,
+}
+
+/// Offers `e` (a node's squared distance and index) to `best`, the `k`
+/// nearest so far in [`rank`] order: kept, in order, if it ranks among them.
+#[inline]
+fn offer(best: &mut Vec<(f64, usize)>, k: usize, e: (f64, usize)) {
+    if best.len() < k || rank(e, best[k - 1]).is_lt() {
+        let at = best.partition_point(|b| rank(*b, e).is_lt());
+        best.insert(at, e);
+        best.truncate(k);
+    }
 }
 
 /// Distance from `t` to cell `i` of `n` along one axis (`[lo + i h,
@@ -101,6 +122,8 @@ impl Index {
             da: TAU / na as f64,
             n,
             cells: vec![Vec::new(); total],
+            scan: Default::default(),
+            scan_ids: Vec::new(),
             len: 0,
             regrid_at: total * REGRID_NODES,
         }
@@ -146,24 +169,102 @@ impl Index {
         if self.len >= self.regrid_at {
             let mut finer = Self::with_cells(&self.limits, self.w, 2 * self.len / REGRID_NODES);
             for (q, i) in self.cells.drain(..).flatten() {
-                finer.insert(&q, i);
+                finer.place(&q, i);
             }
+            finer.len = self.len;
+            finer.scan = std::mem::take(&mut self.scan);
+            finer.scan_ids = std::mem::take(&mut self.scan_ids);
             *self = finer;
         }
+        self.place(q, i);
+        if self.len < SCAN_NODES {
+            for (c, v) in self.scan.iter_mut().zip(q) {
+                c.push(*v);
+            }
+            self.scan_ids.push(i);
+        }
+        self.len += 1;
+    }
+
+    /// Puts node `i` at `q` into its grid cell.
+    fn place(&mut self, q: &[f64; 3], i: usize) {
         let slot = self.slot(self.cell(q));
         self.cells[slot].push((*q, i));
-        self.len += 1;
+    }
+
+    /// [`Index::k_nearest`] of a young tree ([`SCAN_NODES`]): every node's
+    /// distance, four at a time where the CPU has AVX2 (the same operations
+    /// as [`Index::dist2`], so the same bits), ranked as the grid ranks them.
+    fn k_nearest_scan(&self, q: &[f64; 3], k: usize) -> Vec<usize> {
+        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
+        let mut done = 0;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if crate::trig::x4::avx2() {
+                // SAFETY: the CPU has AVX2 (checked just above).
+                done = unsafe { self.scan_x4(q, k, &mut best) };
+            }
+        }
+        for j in done..self.scan_ids.len() {
+            let p = [self.scan[0][j], self.scan[1][j], self.scan[2][j]];
+            offer(&mut best, k, (self.dist2(&p, q), self.scan_ids[j]));
+        }
+        best.into_iter().map(|e| e.1).collect()
+    }
+
+    /// The scan's whole registers: each node's [`Index::dist2`] to `q`, four
+    /// at a time, [`offer`]ed to `best` where it could rank among the `k`
+    /// nearest; returns how many nodes it covered.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn scan_x4(&self, q: &[f64; 3], k: usize, best: &mut Vec<(f64, usize)>) -> usize {
+        use crate::trig::x4::V;
+        use std::arch::x86_64::_CMP_LE_OQ;
+        let n = self.scan_ids.len() / 4 * 4;
+        let v = V::from_array([0.0; 4]);
+        let (qx, qz, qa) = (v.splat(q[0]), v.splat(q[1]), v.splat(q[2]));
+        let (w, pi, tau) = (v.splat(self.w), v.splat(PI), v.splat(TAU));
+        let minus_pi = v.splat(-PI);
+        // The k-th distance so far (+∞ until there are k): a node farther
+        // cannot rank (a tie goes to `offer`, which breaks it by index).
+        let mut bar = v.splat(f64::INFINITY);
+        for at in (0..n).step_by(4) {
+            let dx = V::load(&self.scan[0], at).sub(qx);
+            let dz = V::load(&self.scan[1], at).sub(qz);
+            // `wrap_angle(a - q7)`: `a - τ ⌊(a + π) / τ⌋`, then `+ τ` at or below -π.
+            let d = V::load(&self.scan[2], at).sub(qa);
+            let wr = d.sub(tau.mul(d.add(pi).div(tau).floor()));
+            let wr = V::select(wr.cmp::<_CMP_LE_OQ>(minus_pi), wr.add(tau), wr);
+            let da = w.mul(wr);
+            let d2 = dx.mul(dx).add(dz.mul(dz)).add(da.mul(da));
+            let mut m = d2.cmp::<_CMP_LE_OQ>(bar).bits();
+            if m == 0 {
+                continue;
+            }
+            let d2 = d2.to_array();
+            while m != 0 {
+                let l = m.trailing_zeros() as usize;
+                m &= m - 1;
+                offer(best, k, (d2[l], self.scan_ids[at + l]));
+            }
+            if best.len() == k {
+                bar = v.splat(best[k - 1].0);
+            }
+        }
+        n
     }
 
     /// The `k` nearest nodes to `q` under the periodic metric, nearest first
     /// (ties by index), exactly as a brute-force search ranks them.
     pub(super) fn k_nearest(&self, q: &[f64; 3], k: usize) -> Vec<usize> {
         let k = k.min(self.len);
-        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
         if k == 0 {
             return Vec::new();
         }
-        let lt = |a: &(f64, usize), b: &(f64, usize)| rank(*a, *b).is_lt();
+        if self.len <= SCAN_NODES {
+            return self.k_nearest_scan(q, k);
+        }
+        let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
         let c = self.cell(q);
         let [nx, nz, na] = self.n;
         let mut s = 0usize;
@@ -203,12 +304,7 @@ impl Index {
                             continue;
                         }
                         for (p, i) in &self.cells[self.slot([ix, iz, j])] {
-                            let e = (self.dist2(p, q), *i);
-                            if best.len() < k || lt(&e, &best[k - 1]) {
-                                let at = best.partition_point(|b| lt(b, &e));
-                                best.insert(at, e);
-                                best.truncate(k);
-                            }
+                            offer(&mut best, k, (self.dist2(p, q), *i));
                         }
                     }
                 }
@@ -338,11 +434,14 @@ mod tests {
             z: [0.0, 3.0],
         };
         // The default weight, none (a grid in (x, z)) and a heavy one (many
-        // arm cells); some nodes and queries beyond the limits.
+        // arm cells); some nodes and queries beyond the limits. Queried as
+        // the tree grows: the scan of a young tree (up to SCAN_NODES, whole
+        // registers and a tail), and the grid beyond it.
         for w in [0.5, 0.0, 7.0] {
             let mut index = Index::new(&limits, w);
             let first_grid = index.n;
             let mut nodes = Vec::new();
+            let mut asked = [false; 6];
             for i in 0..1500 {
                 let q = [
                     rng.range(-4.5, 4.5),
@@ -355,28 +454,40 @@ mod tests {
                     index.insert(&q, nodes.len());
                     nodes.push(node(q));
                 }
-            }
-            assert_ne!(index.n, first_grid, "the grid was rebuilt finer");
-            for t in 0..400 {
-                // Arm angles everywhere, many near the ±π seam.
-                let a = if t % 2 == 0 {
-                    rng.range(-PI, PI)
-                } else {
-                    PI - rng.range(0.0, 0.3) * if t % 4 == 1 { 1.0 } else { -1.0 }
+                let at = [3, 101, SCAN_NODES - 1, SCAN_NODES, SCAN_NODES + 1, 1500];
+                let Some(stage) = (0..at.len()).find(|&j| !asked[j] && nodes.len() >= at[j]) else {
+                    continue;
                 };
-                let q = [rng.range(-5.0, 5.0), rng.range(-0.5, 3.5), wrap_angle(a)];
-                for k in [1, 7, 30, 2000] {
-                    let mut all: Vec<(f64, usize)> = nodes
-                        .iter()
-                        .enumerate()
-                        .map(|(i, n)| (index.dist2(&n.q, &q), i))
-                        .collect();
-                    all.sort_by(|a, b| rank(*a, *b));
-                    let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
-                    let got = index.k_nearest(&q, k);
-                    assert_eq!(got, want, "w {w}, q {q:?}, k {k}");
+                asked[stage] = true;
+                for t in 0..[40, 40, 60, 60, 60, 400][stage] {
+                    // Arm angles everywhere, many near the ±π seam.
+                    let a = if t % 2 == 0 {
+                        rng.range(-PI, PI)
+                    } else {
+                        PI - rng.range(0.0, 0.3) * if t % 4 == 1 { 1.0 } else { -1.0 }
+                    };
+                    let q = [rng.range(-5.0, 5.0), rng.range(-0.5, 3.5), wrap_angle(a)];
+                    // A query on a node: distance 0, and the tie of a twin.
+                    let q = if t % 9 == 4 {
+                        nodes[t % nodes.len()].q
+                    } else {
+                        q
+                    };
+                    for k in [1, 7, 30, 2000] {
+                        let mut all: Vec<(f64, usize)> = nodes
+                            .iter()
+                            .enumerate()
+                            .map(|(i, n)| (index.dist2(&n.q, &q), i))
+                            .collect();
+                        all.sort_by(|a, b| rank(*a, *b));
+                        let want: Vec<usize> = all.iter().take(k).map(|e| e.1).collect();
+                        let got = index.k_nearest(&q, k);
+                        assert_eq!(got, want, "w {w}, {} nodes, q {q:?}, k {k}", nodes.len());
+                    }
                 }
             }
+            assert_eq!(asked, [true; 6], "every stage queried");
+            assert_ne!(index.n, first_grid, "the grid was rebuilt finer");
         }
     }
 }
