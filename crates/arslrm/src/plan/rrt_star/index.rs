@@ -1,5 +1,6 @@
-//! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle (a grid),
-//! the portable RNG, SAMPLE and STEER.
+//! NEAREST / NEAR over `(x, z, w·q7)` with the periodic arm angle (a scan
+//! of every node while the tree is young, then a grid), the portable RNG,
+//! SAMPLE and STEER.
 
 use super::{rank, SearchSpace};
 use crate::angles::wrap_angle;
@@ -21,8 +22,9 @@ const REGRID_NODES: usize = 8;
 
 /// Nodes up to which NEAREST / NEAR scan every node (four to an AVX2
 /// register where the CPU has them) instead of visiting the grid: a young
-/// tree's whole scan costs less than the grid's box walk (the first
-/// solutions on the bridge come at 300-700 nodes).
+/// tree's whole scan costs less than the grid's box walk (MP-ARM's first
+/// solution on the bridge comes at a median sample 323, `benches/peers`;
+/// 1 024 was no faster, CHANGELOG).
 const SCAN_NODES: usize = 512;
 
 /// Room \[m\] taken off a cell's or a region's distance before it rules
@@ -35,7 +37,8 @@ const SLACK: f64 = 1e-9;
 /// around its own cell, skips cells whose distance already exceeds the
 /// `k`-th nearest found, and stops once no unvisited cell can hold one.
 /// The outermost cells also hold nodes beyond the limits (the root may be).
-/// The grid is rebuilt finer as the tree grows ([`REGRID_NODES`]).
+/// The grid is rebuilt finer as the tree grows ([`REGRID_NODES`]). Up to
+/// [`SCAN_NODES`] nodes a query scans them all instead (the same answer).
 pub(super) struct Index {
     w: f64,
     limits: Limits,
