@@ -200,14 +200,15 @@ impl Index {
     /// as [`Index::dist2`], so the same bits), ranked as the grid ranks them.
     fn k_nearest_scan(&self, q: &[f64; 3], k: usize) -> Vec<usize> {
         let mut best: Vec<(f64, usize)> = Vec::with_capacity(k + 1);
-        let mut done = 0;
         #[cfg(target_arch = "x86_64")]
-        {
-            if crate::trig::x4::avx2() {
-                // SAFETY: the CPU has AVX2 (checked just above).
-                done = unsafe { self.scan_x4(q, k, &mut best) };
-            }
-        }
+        let done = if crate::trig::x4::avx2() {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.scan_x4(q, k, &mut best) }
+        } else {
+            0
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = 0;
         for j in done..self.scan_ids.len() {
             let p = [self.scan[0][j], self.scan[1][j], self.scan[2][j]];
             offer(&mut best, k, (self.dist2(&p, q), self.scan_ids[j]));
