@@ -409,6 +409,20 @@ pub(crate) fn speed_bound(u: &[V; 4], body_radius: V, l_b: V) -> V {
         .add(u[2].add(u[3]).abs().mul(l_b))
 }
 
+/// `2^e`, exactly (`e` within the normal exponents).
+const fn pow2(e: i64) -> f64 {
+    f64::from_bits(((0x3ff + e) as u64) << 52)
+}
+
+/// musl's `hypot` scales up when the smaller magnitude is below this
+/// (`ey < 0x3ff - 450`).
+const HYPOT_SMALL: f64 = pow2(-450);
+/// musl's `hypot` scales down from this larger magnitude on (`ex > 0x3ff + 510`).
+const HYPOT_LARGE: f64 = pow2(511);
+/// Below this ratio of the magnitudes the exponents differ by at most 64
+/// (musl returns `x + y` beyond 64).
+const HYPOT_SPREAD: f64 = pow2(64);
+
 /// `math::hypot` (musl's `hypot`) lane by lane, bit for bit: its plain
 /// case, `√(((ly + lx) + hy) + hx)` of the exact squares `h + l` of the
 /// larger and the smaller magnitude (Dekker's split), in every lane; the
@@ -423,9 +437,9 @@ pub(crate) fn hypot(x: V, y: V) -> V {
     // musl's plain case (no scaling, `ex - ey ≤ 64`, no zero, all finite),
     // or a subset of it: NaN fails every test.
     let plain = lo
-        .cmp::<_CMP_GE_OQ>(lo.splat(f64::from_bits(0x3ff0_0000_0000_0000 - (450 << 52))))
-        .and(hi.cmp::<_CMP_LT_OQ>(hi.splat(f64::from_bits(0x3ff0_0000_0000_0000 + (511 << 52)))))
-        .and(hi.cmp::<_CMP_LT_OQ>(lo.mulc(f64::from_bits(0x3ff0_0000_0000_0000 + (64 << 52)))));
+        .cmp::<_CMP_GE_OQ>(lo.splat(HYPOT_SMALL))
+        .and(hi.cmp::<_CMP_LT_OQ>(hi.splat(HYPOT_LARGE)))
+        .and(hi.cmp::<_CMP_LT_OQ>(lo.mulc(HYPOT_SPREAD)));
     // `sq` of libm's `hypot`: `x² = hi + lo` exactly.
     let sq = |x: V| {
         let xc = x.mulc(134_217_728.0 + 1.0);
@@ -681,10 +695,10 @@ mod tests {
             -0.0,
             5e-324,
             2.2e-308,
-            f64::from_bits(0x3ff0_0000_0000_0000 - (450 << 52)),
-            f64::from_bits(0x3ff0_0000_0000_0000 - (450 << 52) - 1),
-            f64::from_bits(0x3ff0_0000_0000_0000 + (511 << 52)),
-            f64::from_bits(0x3ff0_0000_0000_0000 + (511 << 52) - 1),
+            HYPOT_SMALL,
+            f64::from_bits(HYPOT_SMALL.to_bits() - 1),
+            HYPOT_LARGE,
+            f64::from_bits(HYPOT_LARGE.to_bits() - 1),
             1e-3,
             1.0,
             3.0,

@@ -22,9 +22,9 @@ const REGRID_NODES: usize = 8;
 
 /// Nodes up to which NEAREST / NEAR scan every node (four to an AVX2
 /// register where the CPU has them) instead of visiting the grid: a young
-/// tree's whole scan costs less than the grid's box walk (MP-ARM's first
-/// solution on the bridge comes at a median sample 323, `benches/peers`;
-/// 1 024 was no faster, CHANGELOG).
+/// tree's whole scan costs less than the grid's box walk, and MP-ARM's
+/// first solution on the bridge comes in that range (the measurements
+/// behind the threshold are in CHANGELOG).
 const SCAN_NODES: usize = 512;
 
 /// Room \[m\] taken off a cell's or a region's distance before it rules
