@@ -1,4 +1,4 @@
-//! Plant benchmarks: closed-form accelerations (eq. 3), one RK4 step, and the
+//! Plant benchmarks: closed-form accelerations (eq. 3), one RK4 and one RK3 step, and the
 //! mass matrix `A(q)` (eq. 4), each over a batch of seeded random states.
 
 // `criterion_group!` expands to an undocumented `pub fn`.
@@ -43,6 +43,18 @@ fn bench_dynamics(c: &mut Criterion) {
             let mut acc = 0.0;
             for (s, inp) in black_box(&states) {
                 let n = m.rk4_step(s, inp, dt);
+                acc += n.q[0] + n.u[3];
+            }
+            acc
+        })
+    });
+
+    g.bench_function("rk3_step", |b| {
+        b.iter(|| {
+            let m = black_box(&model);
+            let mut acc = 0.0;
+            for (s, inp) in black_box(&states) {
+                let n = m.step(s, inp, dt, arslrm::params::Scheme::Rk3);
                 acc += n.q[0] + n.u[3];
             }
             acc

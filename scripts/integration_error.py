@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
 """The integration error of executed flights: each plan of the bridge flown
-at its own step and again at a step ``--refine`` times finer
-(``Plan.replay(dt=...)``, the same reference and controller instants), the
-largest UAV position and arm angle differences at the plan's steps, up to
-1 s before a first violation (a flight pulled into the deck is unstable,
-and any two integrations part there).
+at its own step and scheme and again at a step ``--refine`` times finer by
+RK4 (``Plan.replay(dt=..., scheme="rk4")``, the same reference and
+controller instants), the largest UAV position and arm angle differences at
+the plan's steps, up to 1 s before a first violation (a flight pulled into
+the deck is unstable, and any two integrations part there).
 
     .venv/bin/python scripts/integration_error.py --runs 50
+    .venv/bin/python scripts/integration_error.py --runs 50 --scheme rk4
 
-By default the plans fly at the scenario's sim.dt (5 ms) and again at
-dt/50 = 0.1 ms, each plan both as its smooth trajectory and as its
-rest-to-rest edges (the two rows of each campaign run).
+By default the plans are made and flown at the scenario's sim.dt (5 ms) by
+its sim.scheme (rk3) and again at dt/50 = 0.1 ms, each plan both as its
+smooth trajectory and as its rest-to-rest edges (the two rows of each
+campaign run).
 """
 
 import argparse
@@ -24,16 +26,17 @@ import arslrm_rs as ar
 REPO = Path(__file__).resolve().parents[1]
 
 
-def flights(plan, refine):
-    """The plan's flight at its own step and at a step `refine` times finer."""
-    return plan.replay(), plan.replay(dt=plan.reference["dt"] / refine)
+def flights(plan, refine, scheme="rk4"):
+    """The plan's flight at its own step and scheme, and by `scheme` (None:
+    the plan's) at a step `refine` times finer."""
+    return plan.replay(), plan.replay(dt=plan.reference["dt"] / refine, scheme=scheme)
 
 
-def gaps(plan, refine, flown=None):
+def gaps(plan, refine, flown=None, scheme="rk4"):
     """(largest UAV position gap [m], largest arm gap [rad]) of one plan, at
     the plan's steps (a collided flight's last row, at its violation inside
     a step, is left out), up to 1 s before the first violation."""
-    f, h = flown or flights(plan, refine)
+    f, h = flown or flights(plan, refine, scheme)
     fine = {c: h[c][::refine] for c in ("t", "q1", "q3", "q7")}
     n = min(len(f.t) - (f.violation is not None), len(fine["t"]))
     v = f.violation
@@ -49,10 +52,16 @@ def main():
     ap.add_argument("--refine", type=int, default=50, help="steps of the fine flight per plan step")
     ap.add_argument("--planners", default="mp-arm,da,ada")
     ap.add_argument("--trajectories", default="smooth,rest_to_rest")
+    ap.add_argument("--scheme", default=None, help="sim.scheme of the plans (default: the scenario's)")
     args = ap.parse_args()
     base = ar.Scenario.load(REPO / "scenarios" / "bridge.toml")
-    dt = base.sim["dt"]
-    print(f"bridge, seeds 1-{args.runs}, dt = {dt} s against dt/{args.refine}: largest gaps")
+    if args.scheme:
+        base = base.with_values({"sim.scheme": args.scheme})
+    dt, scheme = base.sim["dt"], base.sim["scheme"]
+    print(
+        f"bridge, seeds 1-{args.runs}, {scheme} at dt = {dt} s against rk4 at dt/{args.refine}:"
+        " largest gaps"
+    )
     for trajectory in args.trajectories.split(","):
         scn = base.with_values({"planner.smooth": trajectory == "smooth"})
         for planner in args.planners.split(","):

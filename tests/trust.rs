@@ -2,6 +2,7 @@
 //! can put in a name, a path or an edited file, against what the core writes
 //! and reads.
 
+use arslrm::params::Scheme;
 use arslrm::pipeline::OutputSet;
 use arslrm::{Campaign, PlannerKind, RunSummary, Scenario};
 
@@ -314,4 +315,61 @@ fn a_plan_replayed_at_a_finer_step_differs_by_the_integration_error_only() {
             assert!(e.contains("dt") && e.contains(says), "{bad}: {e}");
         }
     }
+}
+
+/// `with_scheme` flies the same reference by another Runge-Kutta scheme:
+/// the plan's own is a no-op, the other differs by the integration error
+/// only and is named in the flight file's name.
+#[test]
+fn a_plan_replayed_by_another_scheme_differs_by_the_integration_error_only() {
+    let run = arslrm::PlanRequest::new(small(), PlannerKind::Ada)
+        .run(&Default::default())
+        .unwrap();
+    assert_eq!(run.scenario.sim.scheme, Scheme::Rk3, "the default");
+    let exec = run.execution.as_ref().unwrap();
+    let json = run.document().unwrap().to_json();
+    let load = || arslrm::ReplayRequest::from_json(&json, "plan.json", true).unwrap();
+    let own = load().with_scheme(Scheme::Rk3);
+    assert_eq!(own.file_name(), "flight-replay.csv");
+    assert_eq!(own.run(None).unwrap().flight.trace, exec.flight.trace);
+    let rk4 = load().with_scheme(Scheme::Rk4);
+    assert_eq!(rk4.file_name(), "flight-replay-rk4.csv");
+    let other = rk4.run(None).unwrap();
+    let (a, b) = (&exec.flight.trace, &other.flight.trace);
+    assert_eq!(a.t, b.t);
+    let worst = (0..4)
+        .flat_map(|j| a.q[j].iter().zip(&b.q[j]).map(|(x, y)| (x - y).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst > 0.0, "another scheme integrates differently");
+    assert!(worst < 1e-6, "{worst} m or rad apart");
+    let fine = load().at_step(run.scenario.sim.dt / 10.0).unwrap();
+    assert_eq!(
+        fine.with_scheme(Scheme::Rk4).file_name(),
+        "flight-replay-dt-0.0005-rk4.csv"
+    );
+}
+
+/// A plan written before `sim.scheme` existed names no scheme in its
+/// scenario: it was flown by RK4, and is flown again by RK4, bit for bit.
+#[test]
+fn a_plan_written_before_schemes_is_flown_again_by_rk4() {
+    let mut scn = small();
+    scn.sim.scheme = Scheme::Rk4;
+    let run = arslrm::PlanRequest::new(scn, PlannerKind::Da)
+        .run(&Default::default())
+        .unwrap();
+    let recorded = &run.execution.as_ref().unwrap().flight.trace;
+    // The file as a build before sim.scheme wrote it.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&run.document().unwrap().to_json()).unwrap();
+    let toml = v["scenario_toml"].as_str().unwrap().to_string();
+    assert_eq!(toml.matches("scheme = \"rk4\"\n").count(), 1, "{toml}");
+    v["scenario_toml"] = toml.replace("scheme = \"rk4\"\n", "").into();
+    let old = redigested(v);
+    let req = arslrm::ReplayRequest::from_json(&old, "old.json", true).unwrap();
+    assert_eq!(req.scenario.sim.scheme, Scheme::Rk4);
+    assert_eq!(&req.run(None).unwrap().flight.trace, recorded);
+    // By today's default it is another flight.
+    let rk3 = req.with_scheme(Scheme::Rk3).run(None).unwrap();
+    assert_ne!(&rk3.flight.trace, recorded);
 }

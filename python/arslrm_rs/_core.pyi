@@ -399,12 +399,19 @@ class Plan(Record):
         node but the root (the start). None for a Plan read from JSON (not in plan.json).
         The plan's waypoints are tree nodes, except those a shortcut made."""
     def replay(
-        self, *, aero: bool = True, scenario: Optional[Scenario] = None, dt: Optional[float] = None
+        self,
+        *,
+        aero: bool = True,
+        scenario: Optional[Scenario] = None,
+        dt: Optional[float] = None,
+        scheme: Optional[Literal["rk3", "rk4"]] = None,
     ) -> Flight:
         """Flies the plan again in its embedded scenario (``arslrm simulate``), or on
         purpose in ``scenario``'s world (``simulate --scenario FILE``: the same step and
         start pose; DocumentError otherwise); ``dt`` [s] flies the same reference at a
-        finer integration step, the plan's divided by a whole number (``simulate --dt``)."""
+        finer integration step, the plan's divided by a whole number (``simulate --dt``),
+        ``scheme`` by another Runge-Kutta scheme than the plan's ``sim.scheme``
+        (``simulate --scheme``; FieldError naming ``scheme`` for another name)."""
     def trajectory(
         self,
         *,

@@ -181,15 +181,22 @@ impl PyPlan {
     /// or on purpose in the world of another `scenario` (as `simulate
     /// --scenario FILE`: the same step and start pose); `dt` flies it at a
     /// finer integration step (the plan's divided by a whole number, as
-    /// `simulate --dt`), for checking the integration's accuracy.
-    #[pyo3(signature = (*, aero=true, scenario=None, dt=None))]
+    /// `simulate --dt`), and `scheme` ("rk3" or "rk4", as `simulate
+    /// --scheme`) by another Runge-Kutta scheme than the plan's, for
+    /// checking the integration's accuracy.
+    #[pyo3(signature = (*, aero=true, scenario=None, dt=None, scheme=None))]
     fn replay<'py>(
         &self,
         py: Python<'py>,
         aero: bool,
         scenario: Option<&Bound<'py, PyScenario>>,
         dt: Option<f64>,
+        scheme: Option<&str>,
     ) -> PyResult<Bound<'py, PyFlight>> {
+        let scheme = scheme
+            .map(|s| s.parse::<arslrm::params::Scheme>())
+            .transpose()
+            .map_err(|m| crate::errors::field_error(&arslrm::FieldError::new("scheme", m)))?;
         let doc = self.doc.clone();
         let other = scenario.map(|s| {
             let s = s.get();
@@ -202,6 +209,9 @@ impl PyPlan {
             }
             if let Some(dt) = dt {
                 req = req.at_step(dt)?;
+            }
+            if let Some(s) = scheme {
+                req = req.with_scheme(s);
             }
             req.run(Some(cancel))
         })?;

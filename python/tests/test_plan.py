@@ -241,7 +241,7 @@ def test_from_json_round_trips(solved):
         solved["missing"]
 
 
-def test_replay_flies_the_same_flight(solved):
+def test_replay_flies_the_same_flight(bridge, solved):
     f = solved.replay()
     assert isinstance(f, ar.Flight)
     for c in EXEC_COLUMNS:
@@ -249,8 +249,8 @@ def test_replay_flies_the_same_flight(solved):
     assert f.outcome == solved.execution["outcome"]
     g = solved.replay(aero=False)
     assert g.aero is False and not np.array_equal(g.tau_left, f.tau_left)
-    # At a finer step: every tenth row at the plan's instants, within RK4's
-    # error, and the violation (this flight has one: its last row, inside a
+    # At a finer step: every tenth row at the plan's instants, within the
+    # scheme's error, and the violation (this flight has one: its last row, inside a
     # step) at the same time.
     dt = solved.reference["dt"]
     h = solved.replay(dt=dt / 10)
@@ -265,6 +265,15 @@ def test_replay_flies_the_same_flight(solved):
         assert 0 < gap < 1e-6, (c, gap)
     with pytest.raises(ValueError, match="dt: must be the plan's step"):
         solved.replay(dt=dt / 2.5)
+    # By another scheme than the plan's (rk3, the default): the same rows,
+    # within the integration error.
+    assert bridge.sim["scheme"] == "rk3"
+    k = solved.replay(scheme="rk4")
+    assert len(k.t) == len(f.t)
+    gap = max(np.max(np.abs(k[c][:n] - f[c][:n])) for c in ("q1", "q3", "q5", "q7"))
+    assert 0 < gap < 1e-6, gap
+    with pytest.raises(ValueError, match="scheme: `rk5`: expected rk3 or rk4"):
+        solved.replay(scheme="rk5")
 
 
 @pytest.mark.parametrize(

@@ -57,6 +57,10 @@ fn format_arg(s: &str) -> Result<arslrm::export::Format, String> {
     s.parse()
 }
 
+fn scheme_arg(s: &str) -> Result<arslrm::params::Scheme, String> {
+    s.parse()
+}
+
 fn planner_arg(s: &str) -> Result<PlannerKind, String> {
     s.parse().map_err(|e: arslrm::UnknownPlanner| e.to_string())
 }
@@ -151,6 +155,11 @@ enum Command {
         /// to check the integration's accuracy (`flight-replay-dt-DT.csv`).
         #[arg(long, value_name = "DT")]
         dt: Option<f64>,
+        /// Fly by this Runge-Kutta scheme (rk3 or rk4) instead of the
+        /// plan's sim.scheme (`flight-replay-rk4.csv`): with --dt, the fine
+        /// reference of an accuracy check by another scheme.
+        #[arg(long, value_parser = scheme_arg)]
+        scheme: Option<arslrm::params::Scheme>,
         /// Output directory for the flight CSV (default: next to the plan file).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -534,6 +543,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             no_aero,
             scenario,
             dt,
+            scheme,
             out,
         } => {
             let mut req = ReplayRequest::load(&plan, !no_aero)?;
@@ -544,6 +554,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             }
             if let Some(dt) = dt {
                 req = req.at_step(dt)?;
+            }
+            if let Some(s) = scheme {
+                req = req.with_scheme(s);
             }
             let dir = out.unwrap_or_else(|| plan.parent().unwrap_or(Path::new(".")).to_path_buf());
             OutputSet::check_target(&dir)?;

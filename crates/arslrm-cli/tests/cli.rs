@@ -242,6 +242,26 @@ fn plan_writes_the_outputs_and_simulate_replays_them() {
         err.contains("dt: must be the plan's step 0.005 s divided by a whole number"),
         "{err}"
     );
+    // By another scheme: its own file, the same rows, other values.
+    let r = bin()
+        .arg("simulate")
+        .arg(dir.join("plan.json"))
+        .args(["--dt", "0.0005", "--scheme", "rk4"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let fine4 = std::fs::read_to_string(dir.join("flight-replay-dt-0.0005-rk4.csv")).unwrap();
+    assert_eq!(fine4.lines().count(), fine.lines().count());
+    assert_ne!(fine4, fine);
+    let r = bin()
+        .arg("simulate")
+        .arg(dir.join("plan.json"))
+        .args(["--scheme", "rk5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(64), "a usage error: {err}");
+    assert!(err.contains("expected rk3 or rk4"), "{err}");
 }
 
 #[test]

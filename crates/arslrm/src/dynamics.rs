@@ -6,7 +6,7 @@
 //! `(u̇1, u̇3, ω̇)` with `ω = u5 + u7`, eliminated by hand. No LU, no heap.
 //!
 //! Eq. (3) is written once for `f64` (`eq3`): the one-flight step and the
-//! portable lanes (`rk4_lanes` without AVX2) call it, lane by lane. The AVX2
+//! portable lanes (`step_lanes` without AVX2) call it, lane by lane. The AVX2
 //! lanes (`trig/x4.rs`) write it a second time with intrinsics: an intrinsic is
 //! only inlined into a function compiled for AVX2, and a shared generic
 //! kernel would reach it through a trait method that is not (`trig/x4.rs` says
@@ -14,7 +14,7 @@
 //! `lanes_step_like_one_flight_bit_for_bit_in_both_builds` holds the two to
 //! the same bits.
 
-use crate::params::VehicleParams;
+use crate::params::{Scheme, VehicleParams};
 use crate::trig::{sin_cos, sin_cos_lanes};
 use nalgebra::{Matrix4, Vector4};
 
@@ -257,12 +257,44 @@ impl Model {
     #[inline]
     pub fn rk4_step_trig(&self, s: &State, inp: &Inputs, dt: f64, t5: (f64, f64)) -> State {
         let t57 = sin_cos(s.q[2] + s.q[3]);
-        self.rk4_step_angles(s, inp, dt, StepTrig { t5, t57 })
+        self.step_by::<4>(s, inp, dt, StepTrig { t5, t57 })
     }
 
-    /// [`Model::rk4_step`] with both angles' `sin_cos` of `s` already known.
+    /// One step of length `dt` with inputs held constant, by `scheme`
+    /// (the stage angles' sines and cosines as in [`Model::rk4_step`]).
+    #[inline]
+    pub fn step(&self, s: &State, inp: &Inputs, dt: f64, scheme: Scheme) -> State {
+        self.step_angles(s, inp, dt, StepTrig::of(&s.q), scheme)
+    }
+
+    /// [`Model::step`] with both angles' `sin_cos` of `s` already known.
     #[inline(always)]
-    pub(crate) fn rk4_step_angles(&self, s: &State, inp: &Inputs, dt: f64, tr: StepTrig) -> State {
+    pub(crate) fn step_angles(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        dt: f64,
+        tr: StepTrig,
+        scheme: Scheme,
+    ) -> State {
+        match scheme {
+            Scheme::Rk3 => self.step_by::<3>(s, inp, dt, tr),
+            Scheme::Rk4 => self.step_by::<4>(s, inp, dt, tr),
+        }
+    }
+
+    /// One step by the scheme of `STAGES` stages, 3 (Ralston's
+    /// third-order method, Ralston 1962: nodes 0, 1/2, 3/4, each stage from
+    /// the one before, weights 2/9, 3/9, 4/9) or 4 (classical RK4), with
+    /// both angles' `sin_cos` of `s` already known.
+    #[inline(always)]
+    pub(crate) fn step_by<const STAGES: u8>(
+        &self,
+        s: &State,
+        inp: &Inputs,
+        dt: f64,
+        tr: StepTrig,
+    ) -> State {
         let StepTrig { t5, t57 } = tr;
         let a5 = s.q[2];
         let a57 = s.q[2] + s.q[3];
@@ -272,18 +304,27 @@ impl Model {
         };
         let base = (a5, t5, a57, t57);
         let k2 = self.stage(&axpy(s, &k1, 0.5 * dt), inp, base);
-        let k3 = self.stage(&axpy(s, &k2, 0.5 * dt), inp, base);
-        let k4 = self.stage(&axpy(s, &k3, dt), inp, base);
-        let h6 = dt / 6.0;
+        let c3 = if STAGES == 4 { 0.5 } else { 0.75 };
+        let k3 = self.stage(&axpy(s, &k2, c3 * dt), inp, base);
         let mut out = *s;
-        for i in 0..4 {
-            out.q[i] += h6 * (k1.q[i] + 2.0 * k2.q[i] + 2.0 * k3.q[i] + k4.q[i]);
-            out.u[i] += h6 * (k1.u[i] + 2.0 * k2.u[i] + 2.0 * k3.u[i] + k4.u[i]);
+        if STAGES == 4 {
+            let k4 = self.stage(&axpy(s, &k3, dt), inp, base);
+            let h6 = dt / 6.0;
+            for i in 0..4 {
+                out.q[i] += h6 * (k1.q[i] + 2.0 * k2.q[i] + 2.0 * k3.q[i] + k4.q[i]);
+                out.u[i] += h6 * (k1.u[i] + 2.0 * k2.u[i] + 2.0 * k3.u[i] + k4.u[i]);
+            }
+        } else {
+            let h9 = dt / 9.0;
+            for i in 0..4 {
+                out.q[i] += h9 * (2.0 * k1.q[i] + 3.0 * k2.q[i] + 4.0 * k3.q[i]);
+                out.u[i] += h9 * (2.0 * k1.u[i] + 3.0 * k2.u[i] + 4.0 * k3.u[i]);
+            }
         }
         out
     }
 
-    /// One RK4 stage at `x`: its derivative, with the stage angles' sines
+    /// One Runge-Kutta stage at `x`: its derivative, with the stage angles' sines
     /// and cosines shifted from the step's `(a5, t5)` and `(a57, t57)`.
     /// Inlined, so that the stages' chain stays in registers.
     #[inline(always)]
@@ -304,7 +345,7 @@ impl Model {
     }
 }
 
-/// The constants of `W` models side by side, for [`rk4_lanes`].
+/// The constants of `W` models side by side, for [`step_lanes`].
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct LaneModels<const W: usize> {
     m: [f64; W],
@@ -509,7 +550,7 @@ fn axpy_lanes<const W: usize>(x: &[Lane<W>; 4], k: &[Lane<W>; 4], h: f64) -> [La
     o
 }
 
-/// One lane of [`rk4_lanes`]: the flight's plant state, moved in place,
+/// One lane of [`step_lanes`]: the flight's plant state, moved in place,
 /// and the inputs it is moved under (a flight's own [`State`] and
 /// [`Inputs`], so a step copies nothing per lane).
 pub(crate) struct Plant<'a> {
@@ -535,20 +576,22 @@ pub(crate) struct Plant<'a> {
 /// every lane. Rust never fuses a multiply and an add, so every build gives
 /// the same bits in the live lanes.
 #[inline]
-pub(crate) fn rk4_lanes<const W: usize>(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step_lanes<const W: usize>(
     p: &LaneModels<W>,
     plants: &mut [Plant<'_>; W],
     tr: &mut [StepTrig; W],
     v: &mut [f64; W],
     vd: &mut [f64; W],
     dt: f64,
+    scheme: Scheme,
     live: &[bool; W],
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::trig::x4::avx2() && W.is_multiple_of(crate::trig::x4::N) {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { rk4_lanes_x4(p, plants, tr, v, vd, dt, live) };
+            unsafe { step_lanes_x4(p, plants, tr, v, vd, dt, scheme, live) };
             return true;
         }
     }
@@ -558,16 +601,16 @@ pub(crate) fn rk4_lanes<const W: usize>(
     {
         if crate::trig::x4::avx2() {
             // SAFETY: as above.
-            unsafe { rk4_lanes_avx2(p, &mut x, &inp, tr, dt) };
+            unsafe { step_lanes_avx2(p, &mut x, &inp, tr, dt, scheme) };
         } else {
-            rk4_lanes_generic(p, &mut x, &inp, tr, dt);
+            step_lanes_generic(p, &mut x, &inp, tr, dt, scheme);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         // Every lane is stepped; only the AVX2 path skips the dead ones.
         let _ = live;
-        rk4_lanes_generic(p, &mut x, &inp, tr, dt);
+        step_lanes_generic(p, &mut x, &inp, tr, dt, scheme);
     }
     for (l, (pl, x)) in plants.iter_mut().zip(x).enumerate() {
         *pl.x = x;
@@ -577,16 +620,18 @@ pub(crate) fn rk4_lanes<const W: usize>(
     false
 }
 
-/// [`rk4_lanes`] four lanes at a time in AVX2 registers (`x4::rk4`).
+/// [`step_lanes`] four lanes at a time in AVX2 registers (`x4::step_by`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn rk4_lanes_x4<const W: usize>(
+#[allow(clippy::too_many_arguments)]
+fn step_lanes_x4<const W: usize>(
     p: &LaneModels<W>,
     plants: &mut [Plant<'_>; W],
     tr: &mut [StepTrig; W],
     v: &mut [f64; W],
     vd: &mut [f64; W],
     dt: f64,
+    scheme: Scheme,
     live: &[bool; W],
 ) {
     use crate::trig::x4::{Inputs as In4, Models, N, V};
@@ -621,7 +666,10 @@ fn rk4_lanes_x4<const W: usize>(
             V::from_array(std::array::from_fn(|l| tr[at + l].t57.1)),
         );
         let (q0, u0) = (q, u);
-        crate::trig::x4::rk4(&pm, &inp4, &mut q, &mut u, t5, t57, dt);
+        match scheme {
+            Scheme::Rk3 => crate::trig::x4::step_by::<3>(&pm, &inp4, &mut q, &mut u, t5, t57, dt),
+            Scheme::Rk4 => crate::trig::x4::step_by::<4>(&pm, &inp4, &mut q, &mut u, t5, t57, dt),
+        }
         let (s5, c5) = crate::trig::x4::sin_cos(q[2]);
         let (s5, c5) = (s5.to_array(), c5.to_array());
         let (s57, c57) = crate::trig::x4::sin_cos(q[2].add(q[3]));
@@ -643,26 +691,28 @@ fn rk4_lanes_x4<const W: usize>(
     }
 }
 
-/// [`rk4_lanes_generic`] compiled for AVX2.
+/// [`step_lanes_generic`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn rk4_lanes_avx2<const W: usize>(
+unsafe fn step_lanes_avx2<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
     tr: &mut [StepTrig; W],
     dt: f64,
+    scheme: Scheme,
 ) {
-    rk4_lanes_generic(p, x, inp, tr, dt)
+    step_lanes_generic(p, x, inp, tr, dt, scheme)
 }
 
 #[inline(always)]
-fn rk4_lanes_generic<const W: usize>(
+fn step_lanes_generic<const W: usize>(
     p: &LaneModels<W>,
     x: &mut [State; W],
     inp: &[Inputs; W],
     tr: &mut [StepTrig; W],
     dt: f64,
+    scheme: Scheme,
 ) {
     let mut q = [[0.0; W]; 4];
     let mut u = [[0.0; W]; 4];
@@ -699,19 +749,35 @@ fn rk4_lanes_generic<const W: usize>(
         axpy_lanes(&u, &k1u, 0.5 * dt),
     );
     let k2u = stage_lanes(p, &li, base, base57, &x2q, &x2u);
-    let (x3q, x3u) = (
-        axpy_lanes(&q, &x2u, 0.5 * dt),
-        axpy_lanes(&u, &k2u, 0.5 * dt),
-    );
+    // The third stage's node: 1/2 (RK4) or 3/4 (Ralston's RK3).
+    let c3 = match scheme {
+        Scheme::Rk4 => 0.5,
+        Scheme::Rk3 => 0.75,
+    };
+    let (x3q, x3u) = (axpy_lanes(&q, &x2u, c3 * dt), axpy_lanes(&u, &k2u, c3 * dt));
     let k3u = stage_lanes(p, &li, base, base57, &x3q, &x3u);
-    let (x4q, x4u) = (axpy_lanes(&q, &x3u, dt), axpy_lanes(&u, &k3u, dt));
-    let k4u = stage_lanes(p, &li, base, base57, &x4q, &x4u);
-    let (k2q, k3q, k4q) = (x2u, x3u, x4u);
-    let h6 = dt / 6.0;
-    for i in 0..4 {
-        for l in 0..W {
-            q[i][l] += h6 * (k1q[i][l] + 2.0 * k2q[i][l] + 2.0 * k3q[i][l] + k4q[i][l]);
-            u[i][l] += h6 * (k1u[i][l] + 2.0 * k2u[i][l] + 2.0 * k3u[i][l] + k4u[i][l]);
+    match scheme {
+        Scheme::Rk4 => {
+            let (x4q, x4u) = (axpy_lanes(&q, &x3u, dt), axpy_lanes(&u, &k3u, dt));
+            let k4u = stage_lanes(p, &li, base, base57, &x4q, &x4u);
+            let (k2q, k3q, k4q) = (x2u, x3u, x4u);
+            let h6 = dt / 6.0;
+            for i in 0..4 {
+                for l in 0..W {
+                    q[i][l] += h6 * (k1q[i][l] + 2.0 * k2q[i][l] + 2.0 * k3q[i][l] + k4q[i][l]);
+                    u[i][l] += h6 * (k1u[i][l] + 2.0 * k2u[i][l] + 2.0 * k3u[i][l] + k4u[i][l]);
+                }
+            }
+        }
+        Scheme::Rk3 => {
+            let (k2q, k3q) = (x2u, x3u);
+            let h9 = dt / 9.0;
+            for i in 0..4 {
+                for l in 0..W {
+                    q[i][l] += h9 * (2.0 * k1q[i][l] + 3.0 * k2q[i][l] + 4.0 * k3q[i][l]);
+                    u[i][l] += h9 * (2.0 * k1u[i][l] + 3.0 * k2u[i][l] + 4.0 * k3u[i][l]);
+                }
+            }
         }
     }
     let (s5, c5) = sin_cos_lanes(&q[2]);
@@ -782,8 +848,10 @@ mod tests {
         for (l, m) in models.iter().enumerate() {
             lm.set(l, m);
         }
-        for round in 0..200 {
+        for round in 0..400 {
             let fast = if round % 10 == 0 { 60.0 } else { 3.0 };
+            // Both schemes, every kind of round.
+            let scheme = [Scheme::Rk3, Scheme::Rk4][(round / 10) % 2];
             let mut x = [State::default(); 8];
             let mut inp = [Inputs::default(); 8];
             for l in 0..8 {
@@ -799,13 +867,20 @@ mod tests {
                     fz: lcg(&mut seed),
                 };
             }
-            let t5 = x.map(|s| sin_cos(s.q[2]));
+            let dt = [1e-3, 5e-3][round % 2];
             let want: Vec<State> = (0..8)
-                .map(|l| models[l].rk4_step_trig(&x[l], &inp[l], 1e-3, t5[l]))
+                .map(|l| models[l].step(&x[l], &inp[l], dt, scheme))
                 .collect();
+            if scheme == Scheme::Rk4 {
+                let t5 = x.map(|s| sin_cos(s.q[2]));
+                for l in 0..8 {
+                    let alone = models[l].rk4_step_trig(&x[l], &inp[l], dt, t5[l]);
+                    assert_eq!(alone, want[l], "rk4_step_trig, lane {l}");
+                }
+            }
             let t5 = x.map(|s| StepTrig::of(&s.q));
             let (mut generic, mut t5g) = (x, t5);
-            rk4_lanes_generic(&lm, &mut generic, &inp, &mut t5g, 1e-3);
+            step_lanes_generic(&lm, &mut generic, &inp, &mut t5g, dt, scheme);
             let (mut dispatched, mut t5d) = (x, t5);
             // Some rounds leave lanes idle, a whole register among them.
             let live: [bool; 8] = if round % 3 == 1 {
@@ -821,7 +896,16 @@ mod tests {
                 })
             };
             let (mut v, mut vd) = ([f64::NAN; 8], [f64::NAN; 8]);
-            let filled = rk4_lanes(&lm, &mut plants, &mut t5d, &mut v, &mut vd, 1e-3, &live);
+            let filled = step_lanes(
+                &lm,
+                &mut plants,
+                &mut t5d,
+                &mut v,
+                &mut vd,
+                dt,
+                scheme,
+                &live,
+            );
             // The bound over the step comes with the AVX2 lanes (the
             // simulator's debug builds check its bits against `dense`).
             #[cfg(target_arch = "x86_64")]
@@ -919,9 +1003,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn rk4_step_matches_a_plain_rk4_of_the_accelerations() {
-        let m = model();
+    /// A state, inputs, and the derivative `f` of the held-input ODE.
+    fn sample_step(m: &Model) -> (State, Inputs, impl Fn(&State) -> State + '_) {
         let s = State {
             q: [0.1, 2.0, 0.3, 1.1],
             u: [0.5, -0.2, 1.5, -2.5],
@@ -932,20 +1015,87 @@ mod tests {
             t7: -0.4,
             ..Default::default()
         };
-        let dt = 1e-3;
-        let f = |x: &State| State {
+        let f = move |x: &State| State {
             q: x.u,
             u: m.accelerations(&x.q, &x.u, &inp),
         };
+        (s, inp, f)
+    }
+
+    #[test]
+    fn rk4_step_matches_a_plain_rk4_of_the_accelerations() {
+        let m = model();
+        let (s, inp, f) = sample_step(&m);
+        let dt = 1e-3;
         let k1 = f(&s);
         let k2 = f(&axpy(&s, &k1, 0.5 * dt));
         let k3 = f(&axpy(&s, &k2, 0.5 * dt));
         let k4 = f(&axpy(&s, &k3, dt));
         let fast = m.rk4_step(&s, &inp, dt);
+        assert_eq!(fast, m.step(&s, &inp, dt, Scheme::Rk4));
         for i in 0..4 {
             let q = s.q[i] + dt / 6.0 * (k1.q[i] + 2.0 * k2.q[i] + 2.0 * k3.q[i] + k4.q[i]);
             let u = s.u[i] + dt / 6.0 * (k1.u[i] + 2.0 * k2.u[i] + 2.0 * k3.u[i] + k4.u[i]);
             assert!((q - fast.q[i]).abs() < 1e-14 && (u - fast.u[i]).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn rk3_step_is_ralstons_tableau() {
+        let m = model();
+        let (s, inp, f) = sample_step(&m);
+        let dt = 5e-3;
+        // Butcher tableau: c = (0, 1/2, 3/4), a21 = 1/2, a31 = 0,
+        // a32 = 3/4, b = (2/9, 1/3, 4/9).
+        let k1 = f(&s);
+        let k2 = f(&axpy(&s, &k1, 0.5 * dt));
+        let k3 = f(&axpy(&s, &k2, 0.75 * dt));
+        let fast = m.step(&s, &inp, dt, Scheme::Rk3);
+        for i in 0..4 {
+            let q = s.q[i] + dt * (2.0 / 9.0 * k1.q[i] + k2.q[i] / 3.0 + 4.0 / 9.0 * k3.q[i]);
+            let u = s.u[i] + dt * (2.0 / 9.0 * k1.u[i] + k2.u[i] / 3.0 + 4.0 / 9.0 * k3.u[i]);
+            assert!((q - fast.q[i]).abs() < 1e-14 && (u - fast.u[i]).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn schemes_converge_at_their_order() {
+        // A fast turn under held inputs over 0.4 s: halving the step divides
+        // the global error by 2^p (8 for RK3, 16 for RK4).
+        let m = model();
+        let s0 = State {
+            q: [0.1, 2.0, 0.3, 1.1],
+            u: [0.5, -0.2, 1.5, -4.0],
+        };
+        let inp = Inputs {
+            f3: 58.0,
+            t2: 2.0,
+            t7: -1.5,
+            ..Default::default()
+        };
+        let fly = |n: usize, scheme: Scheme| {
+            let mut s = s0;
+            for _ in 0..n {
+                s = m.step(&s, &inp, 0.4 / n as f64, scheme);
+            }
+            s
+        };
+        let exact = fly(6400, Scheme::Rk4);
+        let gap = |s: State| {
+            (0..4)
+                .map(|i| (s.q[i] - exact.q[i]).abs().max((s.u[i] - exact.u[i]).abs()))
+                .fold(0.0, f64::max)
+        };
+        for scheme in [Scheme::Rk3, Scheme::Rk4] {
+            let p = scheme.order() as i32;
+            for n in [20, 40] {
+                let ratio = gap(fly(n, scheme)) / gap(fly(2 * n, scheme));
+                let want = 2f64.powi(p);
+                assert!(
+                    (0.8 * want..1.25 * want).contains(&ratio),
+                    "{scheme:?} at {n} steps: error ratio {ratio}, want ~{want}"
+                );
+            }
         }
     }
 

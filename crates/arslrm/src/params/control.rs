@@ -105,14 +105,59 @@ impl ControllerConfig {
     }
 }
 
+/// The explicit Runge-Kutta scheme of the plant's fixed step (eq. 3 with
+/// the inputs held over the step).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Ralston's third-order method, three stages (the minimum error bound
+    /// of its class; Ralston 1962, Math. Comp. 16): the default, its error
+    /// over the bridge's flights at 5 ms is ~1e-7 m (docs/performance.md).
+    #[default]
+    Rk3,
+    /// The classical fourth-order method, four stages.
+    Rk4,
+}
+
+impl Scheme {
+    /// The scheme's name as the scenario spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Rk3 => "rk3",
+            Scheme::Rk4 => "rk4",
+        }
+    }
+
+    /// Its order of accuracy.
+    pub fn order(self) -> u32 {
+        match self {
+            Scheme::Rk3 => 3,
+            Scheme::Rk4 => 4,
+        }
+    }
+}
+
+impl std::str::FromStr for Scheme {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "rk3" => Ok(Scheme::Rk3),
+            "rk4" => Ok(Scheme::Rk4),
+            _ => Err(format!("`{s}`: expected rk3 or rk4")),
+        }
+    }
+}
+
 /// Closed-loop simulator configuration.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimConfig {
-    /// Fixed RK4 step \[s\]; default 0.005, the controller period: one step
-    /// per controller sample, whose inputs it holds. `1/controller.rate_hz`
-    /// must be a whole number of steps.
+    /// Fixed integration step \[s\]; default 0.005, the controller period:
+    /// one step per controller sample, whose inputs it holds.
+    /// `1/controller.rate_hz` must be a whole number of steps.
     pub dt: f64,
+    /// Runge-Kutta scheme of each step; default `"rk3"` (Ralston's).
+    pub scheme: Scheme,
     /// Time the vehicle keeps hovering at the end of a plan before the flight
     /// ends \[s\] (the inspection itself); default 3.
     pub hold_s: f64,
@@ -129,6 +174,7 @@ impl Default for SimConfig {
     fn default() -> Self {
         Self {
             dt: 0.005,
+            scheme: Scheme::Rk3,
             hold_s: 3.0,
             max_speed: 50.0,
             aero_every_step: false,

@@ -15,7 +15,7 @@ mod uncertainty;
 mod vehicle;
 
 pub use aero::{AeroConfig, LengthUnit};
-pub use control::{controller_steps, ControllerConfig, SimConfig, MAX_FLIGHT_ROWS};
+pub use control::{controller_steps, ControllerConfig, Scheme, SimConfig, MAX_FLIGHT_ROWS};
 pub use frame::{Facing, FrameConfig};
 pub use planner::{
     EnergyModel, EnsembleConfig, ObjectiveConfig, PlannerConfig, MAX_ENSEMBLE, MAX_ITERATIONS,

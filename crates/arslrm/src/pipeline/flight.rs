@@ -3,6 +3,7 @@
 
 use super::Error;
 use crate::error::FieldError;
+use crate::params::Scheme;
 use crate::plan::execute::{attribute, execute, measure};
 use crate::plan::Execution;
 use crate::report::PlanDocument;
@@ -36,6 +37,10 @@ pub struct ReplayRequest {
     /// `m`: `sim.dt / m`, the same reference flown at a finer step, for
     /// checking the integration's accuracy; see [`ReplayRequest::at_step`]).
     pub refine: u64,
+    /// The Runge-Kutta scheme when it was set to another than the
+    /// scenario's `sim.scheme` (None: the scenario's; see
+    /// [`ReplayRequest::with_scheme`]).
+    pub scheme: Option<Scheme>,
 }
 
 /// Reads and checks a `plan.json` file (at most [`MAX_PLAN_JSON_BYTES`]);
@@ -65,6 +70,7 @@ impl ReplayRequest {
             aero,
             other_world: None,
             refine: 1,
+            scheme: None,
         })
     }
 
@@ -102,6 +108,17 @@ impl ReplayRequest {
         Ok(self)
     }
 
+    /// The same plan flown by another Runge-Kutta scheme (with
+    /// [`ReplayRequest::at_step`], a fine reference flight by another
+    /// scheme than the plan's, e.g. RK4 at 0.1 ms against RK3 at 5 ms).
+    pub fn with_scheme(mut self, scheme: Scheme) -> Self {
+        if scheme != self.scenario.sim.scheme {
+            self.scenario.sim.scheme = scheme;
+            self.scheme = Some(scheme);
+        }
+        self
+    }
+
     /// The same plan, flown on purpose in the world of `scenario` (from
     /// `origin`, a file name): it must take the same step and start at the
     /// same pose, and the reference must lie inside its limits.
@@ -115,7 +132,8 @@ impl ReplayRequest {
     }
 
     /// The name of the flight file `simulate` writes next to the plan
-    /// (`-in-<scenario>` when flown in another world).
+    /// (`-in-<scenario>` when flown in another world, `-dt-DT` at another
+    /// step, `-rk4` / `-rk3` by another scheme).
     pub fn file_name(&self) -> String {
         let base = if self.aero {
             "flight-replay"
@@ -130,7 +148,11 @@ impl ReplayRequest {
             1 => String::new(),
             _ => format!("-dt-{}", crate::error::num(self.scenario.sim.dt)),
         };
-        format!("{base}{world}{step}.csv")
+        let scheme = match self.scheme {
+            None => String::new(),
+            Some(s) => format!("-{}", s.name()),
+        };
+        format!("{base}{world}{step}{scheme}.csv")
     }
 
     /// Which world the plan is flown in, in words (for the summary).

@@ -640,9 +640,20 @@ impl PlanDocument {
     /// The scenario embedded in the document, validated like a file.
     ///
     /// (Its `reference.dt` must be the scenario's `sim.dt`.)
+    ///
+    /// A plan written before `sim.scheme` existed was flown by RK4: its
+    /// scenario, which names no scheme, gets `rk4` back (not today's
+    /// default), so that it is flown again as it was validated.
     pub fn scenario(&self, origin: &str) -> Result<Scenario, DocumentError> {
-        let scn =
+        let mut scn =
             Scenario::from_toml_str(&self.scenario_toml, &format!("{origin} (scenario_toml)"))?;
+        let names_scheme = toml::from_str::<toml::Table>(&self.scenario_toml)
+            .ok()
+            .and_then(|t| t.get("sim")?.get("scheme").cloned())
+            .is_some();
+        if !names_scheme {
+            scn.sim.scheme = crate::params::Scheme::Rk4;
+        }
         self.fits(&scn, origin)?;
         Ok(scn)
     }

@@ -1,7 +1,7 @@
 //! The flight between two steps: the cubic Hermite interpolant of the step
-//! states (positions `q`, their derivatives `u`), RK4's usual dense output
-//! (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6: third order, local
-//! error `O(h⁴)`), and a bound on how fast the footprint moves along it.
+//! states (positions `q`, their derivatives `u`), a Runge-Kutta step's usual
+//! dense output (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.6: third
+//! order, local error `O(h⁴)`, as RK3's own), and a bound on how fast the footprint moves along it.
 
 use crate::dynamics::State;
 

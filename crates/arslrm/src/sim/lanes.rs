@@ -1,6 +1,6 @@
 //! Many closed-loop flights stepped side by side, in `W` lanes.
 //!
-//! One flight's RK4 step is a chain of dependent operations: the processor
+//! One flight's Runge-Kutta step is a chain of dependent operations: the processor
 //! waits on each result's latency. Independent flights (the members of an
 //! ensemble, the candidate edges of a planner batch) have independent
 //! chains, so [`fly_lanes`] steps `W` of them together: the controllers
@@ -11,7 +11,7 @@
 //! `Disturbance::drag`); the reference, the τ lookups and
 //! the collision monitor stay per flight (the monitor's exact checks when a
 //! clearance budget runs out), and the plants move in one
-//! structure-of-arrays RK4 step (`dynamics::rk4_lanes`), each flight's own
+//! structure-of-arrays Runge-Kutta step (`dynamics::step_lanes`), each flight's own
 //! state in place, which also gives the moved states' speed bounds for the
 //! divergence check and (AVX2) the bounds over the steps for the collision
 //! monitor. Each flight ends exactly as [`Simulator::run`] would end it,
@@ -26,7 +26,8 @@ use super::{
 };
 use crate::aero::{block_lanes, AeroModel, BlockIn, BlockOut, LaneAero, TauField};
 use crate::control::{update_lanes, Command, Controller, ControllerState, Fed, LaneControllers};
-use crate::dynamics::{rk4_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
+use crate::dynamics::{step_lanes, Inputs, LaneModels, Model, Plant, State, StepTrig};
+use crate::params::Scheme;
 use crate::trajectory::ReferenceSource;
 use crate::trig::sin_cos4;
 
@@ -37,6 +38,8 @@ pub(crate) trait LaneSim: Copy {
     fn model(&self) -> &Model;
     /// Integration step \[s\].
     fn dt(&self) -> f64;
+    /// Runge-Kutta scheme of the step.
+    fn scheme(&self) -> Scheme;
     /// The loop state of a flight starting at `s`.
     #[doc(hidden)]
     fn cursor(&self, s: &SimState) -> Cursor;
@@ -97,6 +100,9 @@ impl<T: TauField, D: Disturbance> LaneSim for &Simulator<'_, T, D> {
     }
     fn dt(&self) -> f64 {
         self.cfg.dt
+    }
+    fn scheme(&self) -> Scheme {
+        self.cfg.scheme
     }
     #[inline(always)]
     fn cursor(&self, s: &SimState) -> Cursor {
@@ -183,6 +189,9 @@ impl<A: LaneSim, B: LaneSim> LaneSim for Either<A, B> {
     }
     fn dt(&self) -> f64 {
         either!(self, s => s.dt())
+    }
+    fn scheme(&self) -> Scheme {
+        either!(self, s => s.scheme())
     }
     #[inline(always)]
     fn cursor(&self, st: &SimState) -> Cursor {
@@ -331,6 +340,7 @@ where
     let mut v = [0.0; W];
     let mut vd = [0.0; W];
     let mut dt = 0.0;
+    let mut scheme = Scheme::default();
     // Steps since the feed was last asked for flights (it is asked when a
     // flight ended, and every `ASK_EVERY` steps while a lane is idle).
     let mut since_ask = ASK_EVERY;
@@ -363,7 +373,12 @@ where
                         continue;
                     }
                     debug_assert!(dt == 0.0 || dt == f.sim.dt(), "one step for all lanes");
+                    debug_assert!(
+                        dt == 0.0 || scheme == f.sim.scheme(),
+                        "one scheme for all lanes"
+                    );
                     dt = f.sim.dt();
+                    scheme = f.sim.scheme();
                     match &mut models {
                         Some((m, c)) => {
                             m.set(l, f.sim.model());
@@ -491,7 +506,7 @@ where
                 },
                 None => unreachable!("W lanes"),
             });
-            rk4_lanes(p, &mut plants, &mut tr, &mut v, &mut vd, dt, &live)
+            step_lanes(p, &mut plants, &mut tr, &mut v, &mut vd, dt, scheme, &live)
         };
         // After the plant, per flight.
         for l in 0..W {

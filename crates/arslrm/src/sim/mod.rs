@@ -1,10 +1,11 @@
 //! The closed-loop simulator (Fig. 13b): controller → aerodynamic block →
-//! plant, integrated by fixed-step RK4.
+//! plant, integrated by a fixed-step explicit Runge-Kutta scheme
+//! (`sim.scheme`: Ralston's RK3 by default, or RK4).
 //!
 //! * The plant (eq. 3-5) is integrated with step `dt`; the controller is
 //!   sampled every `period / dt` steps and its command held (zero-order hold).
-//!   By default `dt` is the controller period (5 ms): one RK4 step per
-//!   sample, over which the plant's inputs are constant.
+//!   By default `dt` is the controller period (5 ms): one step per sample,
+//!   over which the plant's inputs are constant.
 //! * With each controller sample, τ is read at both rotor centres (eq. 11)
 //!   and the command is passed through the aerodynamic block (eq. 10, 12);
 //!   the resulting `(F3, T2, T7)` are held with the command (or renewed every
@@ -52,7 +53,7 @@ use crate::control::{Controller, Fed};
 use crate::dynamics::{Inputs, Model, State, StepTrig};
 use crate::error::FieldError;
 use crate::geometry::{rotor_positions_trig, Footprint};
-use crate::params::{controller_steps, SimConfig};
+use crate::params::{controller_steps, Scheme, SimConfig};
 use crate::scene::Scene;
 use crate::trajectory::ReferenceSource;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -250,6 +251,22 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
         s: &mut SimState,
         reference: &R,
         k_end: u64,
+        trace: Option<&mut Trace>,
+        cancel: Option<&AtomicBool>,
+    ) -> Outcome {
+        // One loop per scheme, so that the step's stages stay inline.
+        match self.cfg.scheme {
+            Scheme::Rk3 => self.run_by::<3, R>(s, reference, k_end, trace, cancel),
+            Scheme::Rk4 => self.run_by::<4, R>(s, reference, k_end, trace, cancel),
+        }
+    }
+
+    /// [`Simulator::run`] by the scheme of `STAGES` stages.
+    fn run_by<const STAGES: u8, R: ReferenceSource>(
+        &self,
+        s: &mut SimState,
+        reference: &R,
+        k_end: u64,
         mut trace: Option<&mut Trace>,
         cancel: Option<&AtomicBool>,
     ) -> Outcome {
@@ -261,7 +278,7 @@ impl<'a, T: TauField, D: Disturbance> Simulator<'a, T, D> {
                     Ok(tr) => tr,
                     Err(o) => return o,
                 };
-            s.x = self.model.rk4_step_angles(&s.x, &s.inp, self.cfg.dt, tr);
+            s.x = self.model.step_by::<STAGES>(&s.x, &s.inp, self.cfg.dt, tr);
             if let Some(o) = self.after_plant(s, &mut cur, self.speed_bound(&s.x), None) {
                 if let (Some(tr), Outcome::Collision(v)) = (trace.as_deref_mut(), &o) {
                     // The monitor's own check of that pose gave its clearance.

@@ -25,7 +25,7 @@ pub(crate) use atan::atan2;
 pub(crate) use atan::atan2_x4;
 
 /// The AVX2 lanes: this module's `sin_cos`, the plant step of
-/// `dynamics::rk4_lanes` and the operations of the lanes' controllers and
+/// `dynamics::step_lanes` and the operations of the lanes' controllers and
 /// aerodynamic blocks, with x86-64 intrinsics.
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod x4;

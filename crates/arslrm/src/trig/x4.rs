@@ -1,5 +1,5 @@
 //! Four flights per AVX2 register: the plant step of
-//! `dynamics::rk4_lanes` and the `sin_cos` of `trig`, written with x86-64
+//! `dynamics::step_lanes` and the `sin_cos` of `trig`, written with x86-64
 //! intrinsics, and the operations the lanes' controller
 //! (`control::update_lanes`) and `atan2` are written in.
 //!
@@ -598,12 +598,14 @@ macro_rules! stage {
     }};
 }
 
-/// One RK4 step of `N` flights (`Model::rk4_step_trig`, same operations):
-/// `q`, `u` are moved in place; `t5`, `t57` are `sin_cos(q5)` and
-/// `sin_cos(q5 + q7)` of the start.
+/// One step of `N` flights by the scheme of `STAGES` stages, 3 (Ralston's
+/// RK3) or 4 (RK4), with `Model::step_by`'s operations: `q`, `u` are moved
+/// in place; `t5`, `t57` are `sin_cos(q5)` and `sin_cos(q5 + q7)` of the
+/// start.
 #[inline]
 #[target_feature(enable = "avx2")]
-pub(crate) fn rk4(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn step_by<const STAGES: u8>(
     p: &Models,
     inp: &Inputs,
     q: &mut [V; 4],
@@ -618,19 +620,31 @@ pub(crate) fn rk4(
     let half = a5.splat(0.5 * dt);
     let (x2q, x2u) = (axpy(q, u, half), axpy(u, &k1u, half));
     let k2u = stage!(p, inp, (a5, t5, a57, t57), &x2q, &x2u);
-    let (x3q, x3u) = (axpy(q, &x2u, half), axpy(u, &k2u, half));
+    let c3 = a5.splat(if STAGES == 4 { 0.5 * dt } else { 0.75 * dt });
+    let (x3q, x3u) = (axpy(q, &x2u, c3), axpy(u, &k2u, c3));
     let k3u = stage!(p, inp, (a5, t5, a57, t57), &x3q, &x3u);
-    let full = a5.splat(dt);
-    let (x4q, x4u) = (axpy(q, &x3u, full), axpy(u, &k3u, full));
-    let k4u = stage!(p, inp, (a5, t5, a57, t57), &x4q, &x4u);
-    let h6 = a5.splat(dt / 6.0);
-    let two = a5.splat(2.0);
     let k1q = *u;
-    for i in 0..4 {
-        let dq = k1q[i].add(two.mul(x2u[i])).add(two.mul(x3u[i])).add(x4u[i]);
-        let du = k1u[i].add(two.mul(k2u[i])).add(two.mul(k3u[i])).add(k4u[i]);
-        q[i] = q[i].add(h6.mul(dq));
-        u[i] = u[i].add(h6.mul(du));
+    if STAGES == 4 {
+        let full = a5.splat(dt);
+        let (x4q, x4u) = (axpy(q, &x3u, full), axpy(u, &k3u, full));
+        let k4u = stage!(p, inp, (a5, t5, a57, t57), &x4q, &x4u);
+        let h6 = a5.splat(dt / 6.0);
+        let two = a5.splat(2.0);
+        for i in 0..4 {
+            let dq = k1q[i].add(two.mul(x2u[i])).add(two.mul(x3u[i])).add(x4u[i]);
+            let du = k1u[i].add(two.mul(k2u[i])).add(two.mul(k3u[i])).add(k4u[i]);
+            q[i] = q[i].add(h6.mul(dq));
+            u[i] = u[i].add(h6.mul(du));
+        }
+    } else {
+        let h9 = a5.splat(dt / 9.0);
+        let (two, three, four) = (a5.splat(2.0), a5.splat(3.0), a5.splat(4.0));
+        for i in 0..4 {
+            let dq = two.mul(k1q[i]).add(three.mul(x2u[i])).add(four.mul(x3u[i]));
+            let du = two.mul(k1u[i]).add(three.mul(k2u[i])).add(four.mul(k3u[i]));
+            q[i] = q[i].add(h9.mul(dq));
+            u[i] = u[i].add(h9.mul(du));
+        }
     }
 }
 
