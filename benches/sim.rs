@@ -1,7 +1,8 @@
 //! One simulated second of closed-loop flight in the bridge world
-//! (controller → aerodynamic block → Runge-Kutta plant (RK3 by default), one step per 5 ms controller
-//! period, one thread): with the τ-map, without aerodynamics, recording a
-//! trace, and at 1 ms steps with the aerodynamic block every step.
+//! (controller → aerodynamic block → Runge-Kutta plant, RK3 by default, one
+//! step per 5 ms controller period, one thread): with the τ-map, without
+//! aerodynamics, recording a trace, and at 1 ms steps with the aerodynamic
+//! block every step.
 //! Target: ≤ 40 µs per simulated second with the τ-map.
 
 // `criterion_group!` expands to an undocumented `pub fn`.

@@ -150,6 +150,12 @@ fn parse_errors() {
         "the text ends here, in the middle of an entry",
     );
     expect_parse(
+        data!("bad_scheme.toml"),
+        19,
+        10,
+        "sim.scheme: unknown variant `rk5`, expected `rk3` or `rk4`",
+    );
+    expect_parse(
         data!("bad_unknown_field.toml"),
         3,
         1,

@@ -112,7 +112,8 @@ impl ControllerConfig {
 pub enum Scheme {
     /// Ralston's third-order method, three stages (the minimum error bound
     /// of its class; Ralston 1962, Math. Comp. 16): the default, its error
-    /// over the bridge's flights at 5 ms is ~1e-7 m (docs/performance.md).
+    /// over the bridge campaign's flights at 5 ms is at most 2.3e-7 m
+    /// (docs/performance.md).
     #[default]
     Rk3,
     /// The classical fourth-order method, four stages.

@@ -1,7 +1,7 @@
 //! Many closed-loop flights stepped side by side, in `W` lanes.
 //!
-//! One flight's Runge-Kutta step is a chain of dependent operations: the processor
-//! waits on each result's latency. Independent flights (the members of an
+//! One flight's Runge-Kutta step is a chain of dependent operations: the
+//! processor waits on each result's latency. Independent flights (the members of an
 //! ensemble, the candidate edges of a planner batch) have independent
 //! chains, so [`fly_lanes`] steps `W` of them together: the controllers
 //! update side by side at their samples (`control::update_lanes`), and so
@@ -11,8 +11,8 @@
 //! `Disturbance::drag`); the reference, the τ lookups and
 //! the collision monitor stay per flight (the monitor's exact checks when a
 //! clearance budget runs out), and the plants move in one
-//! structure-of-arrays Runge-Kutta step (`dynamics::step_lanes`), each flight's own
-//! state in place, which also gives the moved states' speed bounds for the
+//! structure-of-arrays Runge-Kutta step (`dynamics::step_lanes`), each
+//! flight's own state in place, which also gives the moved states' speed bounds for the
 //! divergence check and (AVX2) the bounds over the steps for the collision
 //! monitor. Each flight ends exactly as [`Simulator::run`] would end it,
 //! bit for bit: the same code or the same operations in the same order
