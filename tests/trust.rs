@@ -252,10 +252,13 @@ fn a_plan_flown_on_purpose_in_another_world_says_so() {
     let mut other = small();
     other.name = "small-windy".into();
     other.aero.ceiling = false;
+    // The world changes, not the integration: the plan's scheme is kept.
+    other.sim.scheme = Scheme::Rk4;
     let req = arslrm::ReplayRequest::from_json(&text, "plan.json", true)
         .unwrap()
         .in_world(other, "windy.toml")
         .unwrap();
+    assert_eq!(req.scenario.sim.scheme, Scheme::Rk3);
     assert_eq!(req.file_name(), "flight-replay-in-small-windy.csv");
     assert!(
         req.world_line().contains("ANOTHER world"),

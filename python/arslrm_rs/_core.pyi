@@ -408,10 +408,11 @@ class Plan(Record):
     ) -> Flight:
         """Flies the plan again in its embedded scenario (``arslrm simulate``), or on
         purpose in ``scenario``'s world (``simulate --scenario FILE``: the same step and
-        start pose; DocumentError otherwise); ``dt`` [s] flies the same reference at a
-        finer integration step, the plan's divided by a whole number (``simulate --dt``),
-        ``scheme`` by another Runge-Kutta scheme than the plan's ``sim.scheme``
-        (``simulate --scheme``; FieldError naming ``scheme`` for another name)."""
+        start pose, DocumentError otherwise; the plan's own scheme); ``dt`` [s] flies the
+        same reference at a finer integration step, the plan's divided by a whole number
+        (``simulate --dt``), ``scheme`` by another Runge-Kutta scheme than the plan's
+        ``sim.scheme`` (``simulate --scheme``; ValueError naming ``scheme`` for another
+        name)."""
     def trajectory(
         self,
         *,

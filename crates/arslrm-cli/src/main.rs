@@ -147,7 +147,8 @@ enum Command {
         #[arg(long)]
         no_aero: bool,
         /// Fly the plan's reference in this scenario's world instead of its
-        /// own (same step and start; the flight is labelled as such).
+        /// own (same step and start, the plan's scheme; the flight is
+        /// labelled as such).
         #[arg(long, value_name = "FILE")]
         scenario: Option<PathBuf>,
         /// Fly at this integration step [s]: the plan's sim.dt divided by a

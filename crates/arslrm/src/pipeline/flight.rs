@@ -121,9 +121,11 @@ impl ReplayRequest {
 
     /// The same plan, flown on purpose in the world of `scenario` (from
     /// `origin`, a file name): it must take the same step and start at the
-    /// same pose, and the reference must lie inside its limits.
-    pub fn in_world(self, scenario: Scenario, origin: &str) -> Result<Self, Error> {
+    /// same pose, and the reference must lie inside its limits. The world
+    /// changes, not the integration: the flight keeps the plan's scheme.
+    pub fn in_world(self, mut scenario: Scenario, origin: &str) -> Result<Self, Error> {
         self.document.fits(&scenario, origin)?;
+        scenario.sim.scheme = self.scenario.sim.scheme;
         Ok(Self {
             scenario,
             other_world: Some(origin.to_string()),
