@@ -264,19 +264,7 @@ impl Model {
     /// (the stage angles' sines and cosines as in [`Model::rk4_step`]).
     #[inline]
     pub fn step(&self, s: &State, inp: &Inputs, dt: f64, scheme: Scheme) -> State {
-        self.step_angles(s, inp, dt, StepTrig::of(&s.q), scheme)
-    }
-
-    /// [`Model::step`] with both angles' `sin_cos` of `s` already known.
-    #[inline(always)]
-    pub(crate) fn step_angles(
-        &self,
-        s: &State,
-        inp: &Inputs,
-        dt: f64,
-        tr: StepTrig,
-        scheme: Scheme,
-    ) -> State {
+        let tr = StepTrig::of(&s.q);
         match scheme {
             Scheme::Rk3 => self.step_by::<3>(s, inp, dt, tr),
             Scheme::Rk4 => self.step_by::<4>(s, inp, dt, tr),

@@ -1,25 +1,25 @@
 //! Many closed-loop flights stepped side by side, in `W` lanes.
 //!
 //! One flight's Runge-Kutta step is a chain of dependent operations: the
-//! processor waits on each result's latency. Independent flights (the members of an
-//! ensemble, the candidate edges of a planner batch) have independent
-//! chains, so [`fly_lanes`] steps `W` of them together: the controllers
-//! update side by side at their samples (`control::update_lanes`), and so
-//! do the aerodynamic blocks' formulas (`aero::block_lanes`, from the
-//! surfaces each flight's τ field finds) and the perturbed worlds' wind
-//! drags (`sim::drag_lanes`, where a disturbance's force is a drag law,
-//! `Disturbance::drag`); the reference, the τ lookups and
-//! the collision monitor stay per flight (the monitor's exact checks when a
-//! clearance budget runs out), and the plants move in one
-//! structure-of-arrays Runge-Kutta step (`dynamics::step_lanes`), each
-//! flight's own state in place, which also gives the moved states' speed bounds for the
-//! divergence check and (AVX2) the bounds over the steps for the collision
-//! monitor. Each flight ends exactly as [`Simulator::run`] would end it,
-//! bit for bit: the same code or the same operations in the same order
-//! before and after the plant, and a plant step with the same operations in
-//! the same order. A lane whose flight ends takes the next one from the feed.
-//! The flights of one call may fly in different worlds, even of two types
-//! ([`Either`]: the nominal world and perturbed ones).
+//! processor waits on each result's latency. Independent flights (the
+//! members of an ensemble, the candidate edges of a planner batch) have
+//! independent chains, so [`fly_lanes`] steps `W` of them together: the
+//! controllers update side by side at their samples
+//! (`control::update_lanes`), and so do the aerodynamic blocks' formulas
+//! (`aero::block_lanes`, from the surfaces each flight's τ field finds) and
+//! the perturbed worlds' wind drags (`sim::drag_lanes`, where a
+//! disturbance's force is a drag law, `Disturbance::drag`); the reference,
+//! the τ lookups and the collision monitor stay per flight (the monitor's
+//! exact checks when a clearance budget runs out), and the plants move in
+//! one structure-of-arrays Runge-Kutta step (`dynamics::step_lanes`), each
+//! flight's own state in place, which also gives the moved states' speed
+//! bounds for the divergence check and (AVX2) the bounds over the steps for
+//! the collision monitor. Each flight ends exactly as [`Simulator::run`]
+//! would end it, bit for bit: the same code or the same operations in the
+//! same order before and after the plant, and a plant step with the same
+//! operations in the same order. A lane whose flight ends takes the next
+//! one from the feed. The flights of one call may fly in different worlds,
+//! even of two types ([`Either`]: the nominal world and perturbed ones).
 
 use super::{
     drag_lanes, set_block, Cursor, Disturbance, Drag, DragIn, Outcome, SimState, Simulator,

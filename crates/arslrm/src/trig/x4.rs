@@ -604,7 +604,6 @@ macro_rules! stage {
 /// start.
 #[inline]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn step_by<const STAGES: u8>(
     p: &Models,
     inp: &Inputs,
